@@ -1,0 +1,6 @@
+#!/usr/bin/env bash
+# Set up the environment and run the main job on a small default.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+.venv/bin/mrtabench demo "$@"

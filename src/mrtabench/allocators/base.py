@@ -1,0 +1,155 @@
+"""The allocator contract: what an allocator sees, what it may say, what it returns.
+
+An allocator answers one question for its own robot, "which target next?", and speaks
+its own protocol through messages (SPEC 3, 5). It never sees the world, the engine or a
+peer's internals: only a read-only :class:`RobotView` of its own robot and the messages
+the bus actually delivered to it. The shell owns planning, motion, safety and metrics.
+
+Lifecycle, driven by the robot shell:
+
+* ``plan(view)`` at a planning event (no valid goal): return a target cell or ``None``.
+  This is the timed "allocator call" (``alloc_calls``, ``alloc_time_s``).
+* ``receive(message, view)`` for each delivered allocator message about a locally
+  active cell (or an explicit release); return ``True`` when the robot's current goal
+  is no longer held, so the shell clears it and re-plans at the next wake.
+* ``flush(view)`` right after each ``plan`` call and right after each move: return the
+  buffered outgoing messages (each one is a publication).
+* ``on_target_removed(cell, by_self, view)`` when a target leaves the local active set
+  (own visit or a peer state report on that cell). The shell clears the goal anyway.
+* ``on_collision_event(view)`` after a collision-prevention event; return ``True`` to
+  clear the assignment (the methods that release their bundle on it).
+* ``recover(view)`` when the shell's stall recovery fires (reset tables).
+
+Constructors only store parameters (scikit-learn style) so ``(name, params)`` rebuilds
+any allocator; per-robot state is created in ``setup``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import ClassVar, Mapping, Sequence
+
+import numpy as np
+
+from ..geometry import Cell
+
+#: Float comparison tolerance shared by all allocators (SPEC 5 conventions).
+EPS = 1e-9
+#: Constant reward in every bid: ``bid = REWARD - cost`` (SPEC 5 conventions).
+REWARD = 5.0
+
+
+@dataclass(frozen=True, slots=True)
+class AllocatorMessage:
+    """Base of every allocator protocol message.
+
+    ``cell`` is the target the record is about (``None`` for a record about no single
+    cell, e.g. a clear-path record). The shell discards a delivered record whose cell
+    is no longer locally active unless ``is_release`` is true (SPEC 3.4).
+    Subclasses add their protocol fields and must stay frozen and picklable.
+    """
+
+    sender: int
+    cell: Cell | None
+
+    @property
+    def is_release(self) -> bool:
+        return False
+
+
+@dataclass(frozen=True, slots=True)
+class RobotView:
+    """Read-only view of one robot's local mission state at a planning event.
+
+    Attributes:
+        robot_id: this robot's id (0-based).
+        n_robots: team size (known a priori, as in the study).
+        grid_size: side ``g`` of the grid.
+        time_s: current simulated time.
+        cell: the robot's cell.
+        heading: the robot's heading (0..3 = N, E, S, W).
+        start_cell: the robot's start cell ``p_i^0``.
+        active_targets: locally active targets, sorted by ``(x, y)``.
+        quarantined: locally quarantined targets, sorted.
+        valid_targets: active and not quarantined (and so not visited by this robot),
+            sorted: the only cells an allocator may return.
+        peer_positions: last known cell of each peer heard from (perception snapshot),
+            keyed by robot id, in id order.
+        current_goal: the goal the shell currently follows (``None`` at a call).
+    """
+
+    robot_id: int
+    n_robots: int
+    grid_size: int
+    time_s: float
+    cell: Cell
+    heading: int
+    start_cell: Cell
+    active_targets: tuple[Cell, ...]
+    quarantined: tuple[Cell, ...]
+    valid_targets: tuple[Cell, ...]
+    peer_positions: Mapping[int, Cell]
+    current_goal: Cell | None = None
+
+    def is_valid(self, cell: Cell) -> bool:
+        return cell in self.valid_targets
+
+
+def make_view(**fields) -> RobotView:
+    """Build a :class:`RobotView`, freezing the peer mapping (used by the shell and tests)."""
+    peers = fields.pop("peer_positions", {})
+    fields["peer_positions"] = MappingProxyType(dict(sorted(peers.items())))
+    return RobotView(**fields)
+
+
+class Allocator:
+    """Base class of every allocator; subclass and register with :func:`register`.
+
+    Class attributes:
+        name: registry name (lower case, e.g. ``"cbaa"``).
+        objective_specific: ``False`` when one implementation serves both objectives
+            (its records carry ``objective = "shared"``), ``True`` when the objective
+            selects behaviour or settings (records carry ``minmax``/``minsum``).
+        default_params: per-objective default parameters, keyed ``"minmax"``,
+            ``"minsum"`` (or ``"shared"``).
+    """
+
+    name: ClassVar[str] = ""
+    objective_specific: ClassVar[bool] = False
+    default_params: ClassVar[Mapping[str, Mapping[str, object]]] = {"shared": {}}
+
+    def __init__(self, **params):
+        self.params = dict(params)
+
+    # -- construction ---------------------------------------------------------------
+    def setup(self, robot_id: int, n_robots: int, objective: str, rng: np.random.Generator) -> None:
+        """Create per-robot state. ``rng`` is this robot's own stream (trial seed + id)."""
+        self.robot_id = robot_id
+        self.n_robots = n_robots
+        self.objective = objective
+        self.rng = rng
+
+    # -- the protocol -----------------------------------------------------------------
+    def plan(self, view: RobotView) -> Cell | None:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def receive(self, message: AllocatorMessage, view: RobotView) -> bool:
+        return False
+
+    def flush(self, view: RobotView) -> Sequence[AllocatorMessage]:
+        return ()
+
+    def on_target_removed(self, cell: Cell, by_self: bool, view: RobotView) -> None:
+        return None
+
+    def on_collision_event(self, view: RobotView) -> bool:
+        return False
+
+    def recover(self, view: RobotView) -> None:
+        return None
+
+    # -- introspection for records and replay -------------------------------------------
+    def current_route(self) -> tuple[Cell, ...]:
+        """The robot's current local visit sequence (for replay and the observer)."""
+        return ()

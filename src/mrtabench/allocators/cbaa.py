@@ -1,0 +1,143 @@
+"""CBAA: the Consensus-Based Auction Algorithm (Choi, Brunet & How 2009), SPEC 5.1.
+
+Single-task auction with consensus on a winner/bid table. A robot keeps its current
+task while it is valid and still won locally; otherwise it takes the highest-bid
+claimable valid cell (``bid = 5 - d1``). Table changes are gossiped as per-cell deltas,
+coalesced and not re-sent when unchanged. The own bid is refreshed at every flush (it
+grows as the robot approaches), so CBAA publishes about once per move.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..geometry import Cell, manhattan
+from . import register
+from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView
+
+
+@dataclass(frozen=True, slots=True)
+class CbaaDelta(AllocatorMessage):
+    """One winner-bid table entry ``(x, y, winner, bid)``; ``release`` marks a released claim."""
+
+    winner: int = -1
+    bid: float = 0.0
+    release: bool = False
+
+    @property
+    def is_release(self) -> bool:
+        return self.release
+
+
+def outbids(bid: float, robot: int, other_bid: float, other: int) -> bool:
+    """CBAA's deterministic comparison: higher bid, or equal bid (within eps) and lower id."""
+    return bid > other_bid + EPS or (abs(bid - other_bid) <= EPS and robot < other)
+
+
+@register
+class CBAA(Allocator):
+    name = "cbaa"
+    objective_specific = False
+    default_params = {"shared": {}}
+
+    def setup(self, robot_id, n_robots, objective, rng):
+        super().setup(robot_id, n_robots, objective, rng)
+        self.winner: dict[Cell, int] = {}
+        self.bid: dict[Cell, float] = {}
+        self.task: Cell | None = None
+        self.outbox: dict[Cell, CbaaDelta] = {}
+        self.last_sent: dict[Cell, CbaaDelta] = {}
+
+    # -- table helpers ------------------------------------------------------------------
+    def _queue(self, cell: Cell, winner: int, bid: float, release: bool = False) -> None:
+        self.outbox[cell] = CbaaDelta(self.robot_id, cell, winner, bid, release)
+
+    def _set(self, cell: Cell, winner: int, bid: float) -> None:
+        self.winner[cell] = winner
+        self.bid[cell] = bid
+        self._queue(cell, winner, bid)
+
+    def _clear(self, cell: Cell) -> None:
+        winner, bid = self.winner.pop(cell), self.bid.pop(cell)
+        self._queue(cell, winner, bid, release=True)
+
+    def claimable(self, cell: Cell, bid: float) -> bool:
+        owner = self.winner.get(cell)
+        return owner is None or owner == self.robot_id or outbids(bid, self.robot_id, self.bid[cell], owner)
+
+    # -- protocol ---------------------------------------------------------------------------
+    def plan(self, view: RobotView) -> Cell | None:
+        me, task = self.robot_id, self.task
+        if task is not None:
+            if view.is_valid(task) and self.winner.get(task) == me:
+                return task
+            if self.winner.get(task) == me:
+                self._clear(task)
+            self.task = None
+        best, best_bid = None, 0.0
+        for cell in view.valid_targets:  # sorted by (x, y): ties go to the smaller cell
+            bid = REWARD - manhattan(view.cell, cell)
+            if self.claimable(cell, bid) and (best is None or bid > best_bid + EPS):
+                best, best_bid = cell, bid
+        for cell in [c for c, w in self.winner.items() if w == me and c != best]:
+            self._clear(cell)
+        if best is not None:
+            self._set(best, me, best_bid)
+            self.task = best
+        return best
+
+    def flush(self, view: RobotView):
+        task = self.task
+        if task is not None and self.winner.get(task) == self.robot_id:
+            bid = REWARD - manhattan(view.cell, task)
+            if abs(bid - self.bid[task]) > EPS:
+                self._set(task, self.robot_id, bid)
+        out = []
+        for cell, delta in self.outbox.items():
+            if self.last_sent.get(cell) != delta:
+                out.append(delta)
+                self.last_sent[cell] = delta
+        self.outbox.clear()
+        return out
+
+    def receive(self, message: AllocatorMessage, view: RobotView) -> bool:
+        if not isinstance(message, CbaaDelta):
+            return False
+        me, cell, sender_winner = self.robot_id, message.cell, message.winner
+        if sender_winner == me or sender_winner < 0:
+            return False  # this robot is the authority on its own claims
+        if message.release:
+            if self.winner.get(cell) == sender_winner and self.bid[cell] <= message.bid + EPS:
+                self._clear(cell)
+            return False
+        for other in [c for c, w in self.winner.items() if w == sender_winner and c != cell]:
+            self._clear(other)
+        owner = self.winner.get(cell)
+        if owner == sender_winner:
+            if abs(self.bid[cell] - message.bid) > EPS:
+                self._set(cell, sender_winner, message.bid)
+            return False
+        if owner is not None and not outbids(message.bid, sender_winner, self.bid[cell], owner):
+            return False
+        lost = owner == me and cell == self.task
+        self._set(cell, sender_winner, message.bid)
+        if lost:
+            self.task = None
+        return lost
+
+    def on_target_removed(self, cell, by_self, view):
+        self.winner.pop(cell, None)
+        self.bid.pop(cell, None)
+        self.outbox.pop(cell, None)
+        if self.task == cell:
+            self.task = None
+
+    def recover(self, view):
+        for cell in [c for c, w in self.winner.items() if w == self.robot_id]:
+            self._clear(cell)
+        self.winner.clear()
+        self.bid.clear()
+        self.task = None
+
+    def current_route(self):
+        return (self.task,) if self.task is not None else ()

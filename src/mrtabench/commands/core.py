@@ -1,0 +1,148 @@
+"""Core commands: ``scenarios``, ``trial`` and ``demo``."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from ..allocators import ALLOCATORS, resolve_setting
+from ..comms.models import parse_channel
+from ..scenarios import generate_scenarios, read_scenarios_csv, write_scenarios_csv
+from ..sim.engine import TrialSpec, run_trial
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise ValueError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise ValueError(f"expected a positive integer, got {value}")
+    return value
+
+
+def add_scenario_source(parser) -> None:
+    """``(--scenario-id K | --scenarios FILE --row K)`` plus the grid/team/target factors."""
+    src = parser.add_mutually_exclusive_group(required=True)
+    src.add_argument("--scenario-id", type=int, help="id in the generated set (nominal: seed 20260630)")
+    src.add_argument("--scenarios", type=Path, help="scenario CSV file")
+    parser.add_argument("--row", type=int, help="trial_id within --scenarios")
+    parser.add_argument("--grid", type=_positive, default=19)
+    parser.add_argument("--robots", type=_positive, default=4)
+    parser.add_argument("--targets", type=_positive, default=10)
+    parser.add_argument("--set-seed", type=int, default=20260630, help="scenario set seed")
+
+
+def scenario_from_args(args):
+    """Resolve the scenario named by :func:`add_scenario_source` flags (ValueError if bad)."""
+    if args.scenarios is not None:
+        if args.row is None:
+            raise ValueError("--scenarios needs --row K (the trial_id of the row to run)")
+        return read_scenarios_csv(args.scenarios, args.grid, args.robots, args.set_seed).by_id(args.row)
+    if args.row is not None:
+        raise ValueError("--row goes with --scenarios")
+    if args.scenario_id < 0:
+        raise ValueError(f"--scenario-id must be >= 0, got {args.scenario_id}")
+    scenario_set = generate_scenarios(args.grid, args.robots, args.targets, args.scenario_id + 1, args.set_seed)
+    return scenario_set.by_id(args.scenario_id)
+
+
+def add_trial_flags(parser) -> None:
+    parser.add_argument("--algorithm", required=True, help="allocator name (see --help of 'algorithms')")
+    parser.add_argument("--comm", default="ideal", help="MODEL[:LEVEL], e.g. bernoulli:0.25, rayleigh:-50.66")
+    parser.add_argument("--objective", default="minmax", choices=("minmax", "minsum"))
+    parser.add_argument("--depth", type=_positive, default=None, help="planning depth B (ACBBA, PI, HIPC)")
+    parser.add_argument("--seed", type=int, default=None, help="override the trial's simulator seed")
+    parser.add_argument("--timing", action="store_true",
+                        help="measure allocator wall time (alloc_time_s; otherwise NaN, keeping records bit-identical)")
+    add_scenario_source(parser)
+
+
+def trial_spec_from_args(args, campaign: str = "adhoc") -> TrialSpec:
+    overrides = {"depth": args.depth} if args.depth is not None else {}
+    setting = resolve_setting(args.algorithm.lower(), args.objective, **overrides)
+    parse_channel(args.comm)  # validate early: a clear message, exit 2
+    scenario = scenario_from_args(args)
+    if args.seed is not None:
+        from dataclasses import replace
+        scenario = replace(scenario, seed=int(args.seed))
+    return TrialSpec(scenario, setting, args.comm, campaign=campaign, timing=args.timing)
+
+
+def json_safe(record: dict) -> dict:
+    """Record with NaN as ``None`` (JSON has no NaN) and NumPy scalars as Python ones."""
+    out = {}
+    for key, value in record.items():
+        if hasattr(value, "item"):
+            value = value.item()
+        if isinstance(value, float) and math.isnan(value):
+            value = None
+        out[key] = value
+    return out
+
+
+def cmd_trial(args) -> int:
+    result = run_trial(trial_spec_from_args(args))
+    record = result.record
+    if args.json:
+        print(json.dumps(json_safe(record), allow_nan=False))
+    else:
+        width = max(len(k) for k in record)
+        for key, value in record.items():
+            print(f"{key:<{width}}  {value}")
+    return 0 if record["termination"] != "error" else 1
+
+
+def cmd_scenarios(args) -> int:
+    scenario_set = generate_scenarios(args.grid, args.robots, args.targets, args.trials, args.seed)
+    path = write_scenarios_csv(scenario_set, args.out)
+    print(f"wrote {len(scenario_set)} scenarios to {path}")
+    return 0
+
+
+def cmd_algorithms(args) -> int:
+    from ..allocators import get_allocator
+    for name in ALLOCATORS.names():
+        cls = get_allocator(name)
+        kind = "objective-specific" if cls.objective_specific else "shared"
+        print(f"{name:<8} {kind:<19} {dict(cls.default_params)}")
+    return 0
+
+
+def cmd_demo(args) -> int:
+    """A handful of nominal trials per registered algorithm, printed as a small table."""
+    scenario_set = generate_scenarios(19, 4, 10, args.trials)
+    print(f"{'algorithm':<8} {'channel':<16} {'scen':>4} {'done':>5} {'s_max':>5} {'s_sum':>5} "
+          f"{'m_sum':>5} {'dup':>4}")
+    for name in ALLOCATORS.names():
+        setting = resolve_setting(name, "minmax")
+        for channel in ("ideal", "bernoulli:0.25"):
+            for scenario in scenario_set.scenarios:
+                r = run_trial(TrialSpec(scenario, setting, channel, campaign="demo")).record
+                print(f"{name:<8} {channel:<16} {r['scenario_id']:>4} {str(r['completed']):>5} "
+                      f"{r['s_max']:>5} {r['s_sum']:>5} {r['m_sum']:>5} {r['duplicate_visits']:>4}")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("trial", help="run one trial and print its record")
+    add_trial_flags(p)
+    p.add_argument("--json", action="store_true", help="print the record as one JSON object")
+    p.set_defaults(func=cmd_trial)
+
+    p = sub.add_parser("scenarios", help="generate a scenario set and write it as CSV")
+    p.add_argument("--grid", type=_positive, default=19)
+    p.add_argument("--robots", type=_positive, default=4)
+    p.add_argument("--targets", type=_positive, default=10)
+    p.add_argument("--trials", type=_positive, default=500)
+    p.add_argument("--seed", type=int, default=20260630)
+    p.add_argument("--out", type=Path, required=True)
+    p.set_defaults(func=cmd_scenarios)
+
+    p = sub.add_parser("algorithms", help="list registered allocators and their default settings")
+    p.set_defaults(func=cmd_algorithms)
+
+    p = sub.add_parser("demo", help="run a few nominal trials of every algorithm")
+    p.add_argument("--trials", type=_positive, default=3)
+    p.set_defaults(func=cmd_demo)

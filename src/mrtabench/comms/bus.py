@@ -1,0 +1,118 @@
+"""The communication bus (SPEC 4).
+
+Each publication is evaluated independently for every directed receiver ``j != i``;
+delivered copies arrive after ``0.04 + U(-0.01, 0.01)`` s. Collision intents keep the
+delay but bypass loss (and do not clock a Gilbert-Elliott link). One publication
+counts once whatever the number of receivers; directed copies of droppable categories
+are counted as dropped at publication and as delivered when they arrive, so
+``delivered + dropped + in flight = droppable publications x (N - 1)``.
+"""
+
+from __future__ import annotations
+
+import heapq
+from dataclasses import dataclass
+from typing import Any, Callable, NamedTuple
+
+import numpy as np
+
+from ..geometry import Cell
+from .models import LossModel
+
+STATE, INTENT, ALLOC = "state", "intent", "alloc"
+CATEGORIES = (STATE, INTENT, ALLOC)
+
+
+@dataclass(frozen=True, slots=True)
+class StateMessage:
+    """Shared-core peer state report ``{loc}``."""
+
+    sender: int
+    loc: Cell
+
+
+@dataclass(frozen=True, slots=True)
+class IntentMessage:
+    """Collision intent ``{loc, next cell}``; ``intent is None`` when going idle."""
+
+    sender: int
+    loc: Cell
+    intent: Cell | None
+
+
+class Delivery(NamedTuple):
+    arrival_s: float
+    seq: int
+    receiver: int
+    category: str
+    message: Any
+
+
+class Bus:
+    """Directed-copy channel shared by one trial's robots.
+
+    Args:
+        n_robots: team size.
+        loss_model: a bound :class:`LossModel`.
+        rng: the bus's own stream (delays).
+        delay_s, jitter_s: ``tau = delay_s + U(-jitter_s, jitter_s)``.
+        observer: optional ``f(time, sender, category, message, receivers_delivered,
+            receivers_dropped)`` called at each publication (tracing).
+    """
+
+    def __init__(self, n_robots: int, loss_model: LossModel, rng: np.random.Generator,
+                 delay_s: float = 0.04, jitter_s: float = 0.01,
+                 observer: Callable | None = None):
+        self.n_robots = n_robots
+        self.loss_model = loss_model
+        self.rng = rng
+        self.delay_s = delay_s
+        self.jitter_s = jitter_s
+        self.observer = observer
+        self._queue: list[Delivery] = []
+        self._seq = 0
+        self.published = {c: 0 for c in CATEGORIES}
+        self.delivered = 0
+        self.dropped = 0
+        self.delivered_by_category = {c: 0 for c in CATEGORIES}
+
+    def publish(self, time_s: float, sender: int, category: str, message: Any,
+                positions: list[Cell]) -> None:
+        """Publish one message; ``positions`` are the true cells at publish time."""
+        self.published[category] += 1
+        droppable = category != INTENT
+        deliver = self.loss_model.deliver
+        sender_cell = positions[sender]
+        uniform = self.rng.random
+        got, lost = [], []
+        for receiver in range(self.n_robots):
+            if receiver == sender:
+                continue
+            if droppable and not deliver(sender, receiver, sender_cell, positions[receiver]):
+                lost.append(receiver)
+                continue
+            got.append(receiver)
+            arrival = time_s + self.delay_s + self.jitter_s * (2.0 * uniform() - 1.0)
+            self._seq += 1
+            heapq.heappush(self._queue, Delivery(arrival, self._seq, receiver, category, message))
+        if droppable:
+            self.dropped += len(lost)
+        if self.observer is not None:
+            self.observer(time_s, sender, category, message, got, lost)
+
+    def due(self, now_s: float):
+        """Pop, in arrival order, every copy due by ``now_s``."""
+        queue = self._queue
+        while queue and queue[0].arrival_s <= now_s:
+            delivery = heapq.heappop(queue)
+            if delivery.category != INTENT:
+                self.delivered += 1
+            self.delivered_by_category[delivery.category] += 1
+            yield delivery
+
+    @property
+    def in_flight(self) -> int:
+        return len(self._queue)
+
+    def in_flight_droppable(self) -> int:
+        return sum(1 for d in self._queue if d.category != INTENT)

@@ -1,0 +1,219 @@
+"""Loss models: the pluggable channel components of SPEC 4.
+
+A loss model decides, per directed copy ``sender -> receiver``, whether a droppable
+publication is delivered. One instance serves one trial (it may keep per-link state,
+e.g. the Gilbert-Elliott chains) and draws only from the generator it is bound to.
+
+Write a new model by subclassing :class:`LossModel`, implementing ``deliver`` and
+decorating it with :func:`register_loss_model`; ``from_level`` maps the CLI's
+``MODEL:LEVEL`` text to constructor parameters.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import ClassVar
+
+import numpy as np
+
+from ..geometry import Cell
+from ..registry import Registry
+
+LOSS_MODELS: Registry[type["LossModel"]] = Registry("loss model", "mrtabench.loss_models")
+
+
+def register_loss_model(cls):
+    LOSS_MODELS.add(cls.name, cls)
+    return cls
+
+
+class LossModel:
+    """Base class. ``level`` is the scalar the trial record stores as ``comm_level``."""
+
+    name: ClassVar[str] = ""
+
+    def bind(self, n_robots: int, rng: np.random.Generator) -> None:
+        """Start a trial: ``rng`` is the channel's own stream."""
+        self.n_robots = n_robots
+        self.rng = rng
+
+    def deliver(self, sender: int, receiver: int, sender_cell: Cell, receiver_cell: Cell) -> bool:
+        raise NotImplementedError  # pragma: no cover
+
+    @property
+    def level(self) -> float:
+        return 0.0
+
+    @classmethod
+    def from_level(cls, text: str | None) -> "LossModel":
+        if text:
+            raise ValueError(f"loss model {cls.name!r} takes no level, got {text!r}")
+        return cls()
+
+
+def _probability(value: float, what: str) -> float:
+    if not (isinstance(value, (int, float)) and 0.0 <= float(value) <= 1.0) or math.isnan(value):
+        raise ValueError(f"{what} must be a probability in [0, 1], got {value!r}")
+    return float(value)
+
+
+def _parse_float(text: str, what: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"{what} must be a number, got {text!r}") from None
+
+
+@register_loss_model
+class Ideal(LossModel):
+    """Every copy is delivered."""
+
+    name = "ideal"
+
+    def deliver(self, sender, receiver, sender_cell, receiver_cell) -> bool:
+        return True
+
+
+@register_loss_model
+class Bernoulli(LossModel):
+    """Independent loss: each directed copy is dropped with probability ``p_drop``."""
+
+    name = "bernoulli"
+
+    def __init__(self, p_drop: float):
+        self.p_drop = _probability(p_drop, "bernoulli p_drop")
+
+    @property
+    def level(self) -> float:
+        return self.p_drop
+
+    def deliver(self, sender, receiver, sender_cell, receiver_cell) -> bool:
+        return self.rng.random() >= self.p_drop
+
+    @classmethod
+    def from_level(cls, text):
+        if not text:
+            raise ValueError("bernoulli needs a drop probability, e.g. bernoulli:0.25")
+        return cls(_parse_float(text, "bernoulli p_drop"))
+
+
+@register_loss_model
+class GilbertElliott(LossModel):
+    """Burst loss: a two-state (GOOD delivers, BAD drops) Markov chain per directed link.
+
+    Parameterised either by stationary drop fraction ``p_drop`` and lag-one state
+    correlation ``rho`` (``p_GG = 1-(1-rho) p``, ``p_BB = rho+(1-rho) p``), or directly
+    by ``p_gg``/``p_bb`` (the frozen variant of the pre-allocation study). Each link
+    starts from its stationary distribution; the state is read, then it transitions,
+    once per droppable copy on that link (message-clocked, SPEC 4).
+    """
+
+    name = "gilbert_elliott"
+
+    def __init__(self, p_drop: float | None = None, rho: float = 0.8,
+                 p_gg: float | None = None, p_bb: float | None = None):
+        if p_drop is not None:
+            if p_gg is not None or p_bb is not None:
+                raise ValueError("gilbert_elliott takes either p_drop (and rho) or p_gg and p_bb, not both")
+            p = _probability(p_drop, "gilbert_elliott p_drop")
+            r = _probability(rho, "gilbert_elliott rho")
+            p_gg, p_bb = 1.0 - (1.0 - r) * p, r + (1.0 - r) * p
+        elif p_gg is None or p_bb is None:
+            raise ValueError("gilbert_elliott needs p_drop, or both p_gg and p_bb")
+        self.p_gg = _probability(p_gg, "gilbert_elliott p_gg")
+        self.p_bb = _probability(p_bb, "gilbert_elliott p_bb")
+        if self.p_gg == 1.0 and self.p_bb == 1.0:
+            raise ValueError("gilbert_elliott with p_gg = p_bb = 1 has no stationary distribution")
+        self.p_drop_nominal = p_drop
+        self.rho = rho if p_drop is not None else None
+
+    @property
+    def stationary_bad(self) -> float:
+        """Stationary probability of BAD: ``(1-p_GG) / ((1-p_GG) + (1-p_BB))``."""
+        leave_good, leave_bad = 1.0 - self.p_gg, 1.0 - self.p_bb
+        return leave_good / (leave_good + leave_bad)
+
+    @property
+    def level(self) -> float:
+        return self.p_drop_nominal if self.p_drop_nominal is not None else self.stationary_bad
+
+    def bind(self, n_robots, rng):
+        super().bind(n_robots, rng)
+        pi_bad = self.stationary_bad
+        self._bad = [[bool(rng.random() < pi_bad) for _ in range(n_robots)] for _ in range(n_robots)]
+
+    def deliver(self, sender, receiver, sender_cell, receiver_cell) -> bool:
+        bad = self._bad[sender][receiver]
+        stay = self.p_bb if bad else self.p_gg
+        self._bad[sender][receiver] = bad if self.rng.random() < stay else not bad
+        return not bad
+
+    @classmethod
+    def from_level(cls, text):
+        if not text:
+            raise ValueError("gilbert_elliott needs p_drop (e.g. gilbert_elliott:0.25) or pgg=..,pbb=..")
+        if "=" not in text:
+            return cls(p_drop=_parse_float(text, "gilbert_elliott p_drop"))
+        fields = {}
+        for part in text.split(","):
+            key, _, value = part.partition("=")
+            key = key.strip().lower()
+            if key not in ("pgg", "pbb", "p", "rho"):
+                raise ValueError(f"gilbert_elliott: unknown field {key!r} (use pgg=,pbb= or p=,rho=)")
+            fields[key] = _parse_float(value, f"gilbert_elliott {key}")
+        if "p" in fields:
+            return cls(p_drop=fields["p"], rho=fields.get("rho", 0.8))
+        return cls(p_gg=fields.get("pgg"), p_bb=fields.get("pbb"))
+
+
+@register_loss_model
+class Rayleigh(LossModel):
+    """Log-distance path loss with Rayleigh fading (SPEC 4).
+
+    ``d_m = max(d0, dist * s_c)``, ``PL = L0 + 10 eta log10(d_m/d0)``,
+    ``P_rx = P_tx - PL + 10 log10(h)``, ``h ~ Exp(1)``; delivered iff ``P_rx >= P_sens``.
+    Equivalent closed form used here: delivered iff ``h >= 10^((P_sens - P_tx + PL)/10)``.
+    """
+
+    name = "rayleigh"
+
+    def __init__(self, p_sens_dbm: float, l0_db: float = 40.0, eta: float = 3.0,
+                 d0_m: float = 1.0, cell_m: float = 1.0, p_tx_dbm: float = 30.0):
+        if not math.isfinite(p_sens_dbm) or not -200.0 <= p_sens_dbm <= 100.0:
+            raise ValueError(f"rayleigh P_sens must be a dBm value in [-200, 100], got {p_sens_dbm!r}")
+        self.p_sens_dbm = float(p_sens_dbm)
+        self.l0_db, self.eta, self.d0_m, self.cell_m, self.p_tx_dbm = l0_db, eta, d0_m, cell_m, p_tx_dbm
+
+    @property
+    def level(self) -> float:
+        return self.p_sens_dbm
+
+    def threshold(self, distance_cells: float) -> float:
+        """Fading gain ``h`` needed for delivery at a Euclidean cell distance."""
+        d_m = max(self.d0_m, distance_cells * self.cell_m)
+        path_loss = self.l0_db + 10.0 * self.eta * math.log10(d_m / self.d0_m)
+        return 10.0 ** ((self.p_sens_dbm - self.p_tx_dbm + path_loss) / 10.0)
+
+    def delivery_probability(self, distance_cells: float) -> float:
+        return math.exp(-self.threshold(distance_cells))
+
+    def deliver(self, sender, receiver, sender_cell, receiver_cell) -> bool:
+        distance = math.hypot(sender_cell[0] - receiver_cell[0], sender_cell[1] - receiver_cell[1])
+        return self.rng.exponential() >= self.threshold(distance)
+
+    @classmethod
+    def from_level(cls, text):
+        if not text:
+            raise ValueError("rayleigh needs a receiver sensitivity in dBm, e.g. rayleigh:-50.66")
+        return cls(_parse_float(text, "rayleigh P_sens"))
+
+
+def parse_channel(text: str) -> LossModel:
+    """Parse ``MODEL[:LEVEL]`` (e.g. ``bernoulli:0.25``, ``rayleigh:-50.66``) into a model.
+
+    Raises:
+        ValueError: unknown model or a level out of range, with a message naming it.
+    """
+    model, _, level = text.strip().partition(":")
+    cls = LOSS_MODELS.get(model.strip().lower())
+    return cls.from_level(level.strip() or None)

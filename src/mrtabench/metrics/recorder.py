@@ -1,0 +1,53 @@
+"""The recorder: the single writer of a trial's ground-truth log and counters.
+
+The engine reports facts (cell entries, publications, allocator calls, safety events);
+the recorder keeps them and nothing else reads the world's completion log during a
+trial, so allocators can never see it.
+"""
+
+from __future__ import annotations
+
+from ..geometry import Cell
+
+
+class Recorder:
+    def __init__(self, n_robots: int, targets: tuple[Cell, ...]):
+        self.n_robots = n_robots
+        self.targets = targets
+        self.target_index = {cell: k for k, cell in enumerate(targets)}
+        self.first_time: list[float | None] = [None] * len(targets)
+        self.first_robot: list[int | None] = [None] * len(targets)
+        self.duplicates_per_target = [0] * len(targets)
+        self.remaining = len(targets)
+        self.steps = [0] * n_robots
+        self.completions = [0] * n_robots
+        self.alloc_calls = [0] * n_robots
+        self.alloc_time_s = [0.0] * n_robots
+        self.collision_preventions = [0] * n_robots
+        self.quarantines = [0] * n_robots
+        self.stall_recoveries = [0] * n_robots
+        self.path_failures = [0] * n_robots
+        self.duplicate_visits = 0
+        self.last_completion_s = 0.0
+        self.events = 0
+
+    def record_entry(self, robot: int, cell: Cell, time_s: float) -> bool:
+        """A robot entered ``cell``; return True when it is a target's first completion."""
+        self.steps[robot] += 1
+        k = self.target_index.get(cell)
+        if k is None:
+            return False
+        if self.first_time[k] is None:
+            self.first_time[k] = time_s
+            self.first_robot[k] = robot
+            self.completions[robot] += 1
+            self.remaining -= 1
+            self.last_completion_s = time_s
+            return True
+        self.duplicates_per_target[k] += 1
+        self.duplicate_visits += 1
+        return False
+
+    def record_call(self, robot: int, elapsed_s: float) -> None:
+        self.alloc_calls[robot] += 1
+        self.alloc_time_s[robot] += elapsed_s

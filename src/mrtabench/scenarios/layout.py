@@ -1,0 +1,149 @@
+"""Paired, reproducible scenario layouts (SPEC 2).
+
+The exact reproduction rule lists eligible cells in ``for y: for x:`` order (start
+cells skipped), opens one :class:`random.Random` stream with the set's seed and draws
+trial after trial with ``rng.sample(eligible, M)``. That single stdlib stream is the
+only use of :mod:`random` in the package: it exists to match the published layouts.
+Everything else draws from ``numpy.random.SeedSequence`` streams.
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from ..geometry import EAST, Cell
+
+NOMINAL_GRID = 19
+NOMINAL_ROBOTS = 4
+NOMINAL_TARGETS = 10
+NOMINAL_SEED = 20260630
+NOMINAL_TRIALS = 500
+
+
+def edge_even_starts(grid_size: int, n_robots: int) -> tuple[Cell, ...]:
+    """Start cells on the ``x = 0`` edge, evenly spread (SPEC 2 "edge_even").
+
+    Raises:
+        ValueError: unless ``1 <= n_robots <= grid_size``.
+    """
+    if grid_size < 2:
+        raise ValueError(f"grid size must be at least 2, got {grid_size}")
+    if not 1 <= n_robots <= grid_size:
+        raise ValueError(f"edge_even needs 1 <= robots <= grid size ({grid_size}), got {n_robots}")
+    if n_robots == 1:
+        return ((0, (grid_size - 1) // 2),)
+    return tuple((0, round(i * (grid_size - 1) / (n_robots - 1))) for i in range(n_robots))
+
+
+def trial_seed(set_seed: int, scenario_id: int) -> int:
+    """Deterministic simulator seed of one trial, derived from the set seed and trial id."""
+    state = np.random.SeedSequence([int(set_seed), int(scenario_id)]).generate_state(1, dtype=np.uint32)
+    return int(state[0])
+
+
+@dataclass(frozen=True, slots=True)
+class Scenario:
+    """One trial layout: grid, robot starts (all facing east) and target cells."""
+
+    scenario_id: int
+    grid_size: int
+    starts: tuple[Cell, ...]
+    targets: tuple[Cell, ...]
+    seed: int
+
+    @property
+    def n_robots(self) -> int:
+        return len(self.starts)
+
+    @property
+    def n_targets(self) -> int:
+        return len(self.targets)
+
+    @property
+    def start_headings(self) -> tuple[int, ...]:
+        return (EAST,) * len(self.starts)
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first problem (duplicates, bounds, start overlap)."""
+        g = self.grid_size
+        seen: set[Cell] = set()
+        for cell in self.starts:
+            if not (0 <= cell[0] < g and 0 <= cell[1] < g):
+                raise ValueError(f"start {cell} is outside the {g}x{g} grid")
+            if cell in seen:
+                raise ValueError(f"duplicate start cell {cell}")
+            seen.add(cell)
+        starts = set(self.starts)
+        targets: set[Cell] = set()
+        for cell in self.targets:
+            if not (0 <= cell[0] < g and 0 <= cell[1] < g):
+                raise ValueError(f"target {cell} is outside the {g}x{g} grid")
+            if cell in starts:
+                raise ValueError(f"target {cell} is on a start cell")
+            if cell in targets:
+                raise ValueError(f"duplicate target {cell}")
+            targets.add(cell)
+        if not self.targets:
+            raise ValueError("a scenario needs at least one target")
+
+
+@dataclass(frozen=True)
+class ScenarioSet:
+    """An ordered set of paired layouts sharing grid, starts and target count."""
+
+    grid_size: int
+    starts: tuple[Cell, ...]
+    scenarios: tuple[Scenario, ...]
+    seed: int
+
+    def __len__(self) -> int:
+        return len(self.scenarios)
+
+    def __getitem__(self, scenario_id: int) -> Scenario:
+        return self.by_id(scenario_id)
+
+    def by_id(self, scenario_id: int) -> Scenario:
+        for scenario in self.scenarios:
+            if scenario.scenario_id == scenario_id:
+                return scenario
+        raise KeyError(f"no scenario with id {scenario_id} (ids {self.scenarios[0].scenario_id}.."
+                       f"{self.scenarios[-1].scenario_id})")
+
+
+def eligible_cells(grid_size: int, starts: tuple[Cell, ...]) -> list[Cell]:
+    """Cells in ``for y in range(g): for x in range(g)`` order, start cells skipped."""
+    start_set = set(starts)
+    return [(x, y) for y in range(grid_size) for x in range(grid_size) if (x, y) not in start_set]
+
+
+@lru_cache(maxsize=64)
+def generate_scenarios(grid_size: int = NOMINAL_GRID, n_robots: int = NOMINAL_ROBOTS,
+                       n_targets: int = NOMINAL_TARGETS, n_trials: int = NOMINAL_TRIALS,
+                       seed: int = NOMINAL_SEED) -> ScenarioSet:
+    """Generate ``n_trials`` layouts by the exact reproduction rule (SPEC 2).
+
+    Trial ids are ``0 .. n_trials-1`` in draw order; each trial's simulator seed is
+    :func:`trial_seed` of the set seed and trial id.
+    """
+    starts = edge_even_starts(grid_size, n_robots)
+    eligible = eligible_cells(grid_size, starts)
+    if not 1 <= n_targets <= len(eligible):
+        raise ValueError(f"targets must be in 1..{len(eligible)} for a {grid_size}x{grid_size} grid "
+                         f"with {n_robots} robots, got {n_targets}")
+    if n_trials < 1:
+        raise ValueError(f"trials must be at least 1, got {n_trials}")
+    rng = random.Random(seed)
+    scenarios = tuple(
+        Scenario(i, grid_size, starts, tuple(rng.sample(eligible, n_targets)), trial_seed(seed, i))
+        for i in range(n_trials)
+    )
+    return ScenarioSet(grid_size, starts, scenarios, seed)
+
+
+def nominal_scenarios(n_trials: int = NOMINAL_TRIALS) -> ScenarioSet:
+    """The nominal core set: 19x19, 4 robots, 10 targets, seed 20260630."""
+    return generate_scenarios(NOMINAL_GRID, NOMINAL_ROBOTS, NOMINAL_TARGETS, n_trials, NOMINAL_SEED)

@@ -1,0 +1,1 @@
+"""The asynchronous simulator: event kernel, A* planner, robot shell and trial engine."""

@@ -1,0 +1,39 @@
+"""Frozen shell configuration: timing constants, caps and planner costs (SPEC 3)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .planner import PlannerCosts
+
+
+@dataclass(frozen=True)
+class ShellConfig:
+    """Timing and safety constants of the robot shell. Defaults are the study's values."""
+
+    turn_s: float = 0.30
+    settle_s: float = 0.10
+    motion_mean_s: float = 1.60
+    motion_jitter_s: float = 0.10
+    motion_min_s: float = 1.50
+    motion_max_s: float = 1.70
+    backoff_s: float = 0.30
+    idle_s: float = 0.50
+    first_wake_max_s: float = 0.16
+    delay_s: float = 0.04
+    delay_jitter_s: float = 0.01
+    quarantine_s: tuple[float, ...] = (5.0, 15.0, 45.0, 120.0)
+    blocks_to_quarantine: int = 2
+    stall_s: float = 120.0
+    max_events: int = 20_000
+    max_stagnant_events: int = 2_000
+    planner: PlannerCosts = field(default_factory=PlannerCosts)
+
+    def __post_init__(self):
+        for name in ("turn_s", "settle_s", "motion_mean_s", "backoff_s", "idle_s", "stall_s"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"shell config {name} must be positive, got {getattr(self, name)}")
+        if self.settle_s <= self.delay_s + self.delay_jitter_s:
+            raise ValueError("settle interval must exceed the maximum message delay (SPEC 3.3)")
+        if self.max_events < 1 or self.max_stagnant_events < 1:
+            raise ValueError("event caps must be positive")

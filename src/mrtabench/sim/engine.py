@@ -1,0 +1,165 @@
+"""Run one trial from a frozen spec and turn it into a trial record (SPEC 3, 9).
+
+``run_trial(spec)`` is the single entry point used by the CLI, the campaign runner
+and the replay. It never raises for a problem inside the trial: an exception becomes a
+record with ``termination = "error"`` and the error text, so a campaign goes on.
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import __version__
+from ..allocators import AllocatorSetting
+from ..comms.bus import ALLOC, INTENT, STATE, Bus
+from ..comms.models import parse_channel
+from ..metrics.record import EXTRA_COLUMNS, RECORD_COLUMNS, TrialResult, gini
+from ..scenarios.layout import Scenario
+from .config import ShellConfig
+from .shell import Simulation
+
+# Spawn keys of a trial's streams: shell, bus delays, channel, then one per robot.
+_SHELL, _BUS, _CHANNEL, _ROBOTS = 0, 1, 2, 3
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """Everything that determines one simulation.
+
+    Attributes:
+        scenario: the layout (its ``seed`` is the trial's simulator seed).
+        setting: the resolved allocator setting.
+        channel: ``MODEL[:LEVEL]`` text, parsed into a fresh loss model per run.
+        severity: nominal severity ``q`` (0 for ideal), stored in the record.
+        campaign: campaign name for the record.
+        trial_id: unique id within the campaign (default derived from the other fields).
+        shell: shell constants.
+        timing: measure allocator wall time. Off by default: ``alloc_time_s`` is then NaN
+            and every column of the record is bit-identical across runs and machines.
+    """
+
+    scenario: Scenario
+    setting: AllocatorSetting
+    channel: str = "ideal"
+    severity: float = 0.0
+    campaign: str = "adhoc"
+    trial_id: str = ""
+    shell: ShellConfig = field(default_factory=ShellConfig)
+    timing: bool = False
+
+    @property
+    def resolved_trial_id(self) -> str:
+        if self.trial_id:
+            return self.trial_id
+        s = self.setting
+        return f"{s.name}/{s.record_objective}/{self.channel}/{self.scenario.scenario_id}"
+
+
+def trial_streams(seed: int, n_robots: int) -> list[np.random.Generator]:
+    """The trial's independent generators, all from ``SeedSequence(seed)``."""
+    children = np.random.SeedSequence(int(seed)).spawn(_ROBOTS + n_robots)
+    return [np.random.Generator(np.random.PCG64(c)) for c in children]
+
+
+def build_simulation(spec: TrialSpec, tracer=None) -> Simulation:
+    scenario = spec.scenario
+    n = scenario.n_robots
+    streams = trial_streams(scenario.seed, n)
+    loss = parse_channel(spec.channel)
+    loss.bind(n, streams[_CHANNEL])
+    observer = tracer.published if tracer is not None else None
+    bus = Bus(n, loss, streams[_BUS], spec.shell.delay_s, spec.shell.delay_jitter_s, observer)
+    allocators = []
+    for rid in range(n):
+        allocator = spec.setting.build()
+        allocator.setup(rid, n, spec.setting.objective, streams[_ROBOTS + rid])
+        allocators.append(allocator)
+    clock = time.perf_counter if spec.timing else _no_clock
+    return Simulation(scenario.grid_size, scenario.starts, scenario.start_headings, scenario.targets,
+                      allocators, bus, streams[_SHELL], spec.shell, tracer, clock)
+
+
+def _no_clock() -> float:
+    return 0.0
+
+
+def _base_record(spec: TrialSpec) -> dict:
+    scenario = spec.scenario
+    try:
+        level = parse_channel(spec.channel).level
+        model = spec.channel.split(":", 1)[0].strip().lower()
+    except ValueError:
+        level, model = float("nan"), spec.channel
+    record = dict.fromkeys(RECORD_COLUMNS + EXTRA_COLUMNS)
+    record.update(
+        campaign=spec.campaign, trial_id=spec.resolved_trial_id, scenario_id=scenario.scenario_id,
+        algorithm=spec.setting.name, objective=spec.setting.record_objective,
+        comm_model=model, comm_level=float(level), severity=float(spec.severity),
+        grid_size=scenario.grid_size, n_robots=scenario.n_robots, n_targets=scenario.n_targets,
+        seed=int(scenario.seed), params=spec.setting.params_text(), channel=spec.channel,
+        error="",
+    )
+    return record
+
+
+def run_trial(spec: TrialSpec, tracer=None) -> TrialResult:
+    """Run one trial; return its record and detail tables (never raises for trial errors)."""
+    record = _base_record(spec)
+    try:
+        sim = build_simulation(spec, tracer)
+        termination = sim.run()
+    except Exception as exc:  # recorded, never a crash of the campaign
+        record.update(completed=False, termination="error",
+                      error=f"{type(exc).__name__}: {exc} | {traceback.format_exc(limit=-3).strip()}"[:2000])
+        for name in RECORD_COLUMNS:
+            if record[name] is None:
+                record[name] = 0
+        record["s_max"] = record["s_sum"] = 0
+        record["m_step"] = record["completion_gini"] = record["mission_time_s"] = float("nan")
+        record["alloc_time_s"] = record["sim_time_s"] = float("nan")
+        return TrialResult(record, (), (), tracer)
+    return _finish(spec, sim, termination, record, tracer)
+
+
+def _finish(spec: TrialSpec, sim: Simulation, termination: str, record: dict, tracer) -> TrialResult:
+    rec, bus = sim.recorder, sim.bus
+    steps = rec.steps
+    s_sum = sum(steps)
+    m_sum = sum(bus.published.values())
+    record.update(
+        completed=termination == "all_visited", termination=termination,
+        s_max=max(steps), s_sum=s_sum,
+        m_sum=m_sum, m_step=(m_sum / s_sum) if s_sum else float("nan"),
+        m_alloc=bus.published[ALLOC], m_state=bus.published[STATE], m_intent=bus.published[INTENT],
+        copies_delivered=bus.delivered, copies_dropped=bus.dropped,
+        duplicate_visits=rec.duplicate_visits, completion_gini=gini(rec.completions),
+        mission_time_s=rec.last_completion_s,
+        alloc_calls=sum(rec.alloc_calls), alloc_time_s=float(sum(rec.alloc_time_s)) if spec.timing else float("nan"),
+        events=rec.events, collision_preventions=sum(rec.collision_preventions),
+        quarantines=sum(rec.quarantines), stall_recoveries=sum(rec.stall_recoveries),
+        sim_time_s=sim.now, path_failures=sum(rec.path_failures),
+    )
+    trial_id = record["trial_id"]
+    robots = tuple(
+        dict(trial_id=trial_id, robot=i, steps=steps[i], first_completions=rec.completions[i],
+             alloc_calls=rec.alloc_calls[i],
+             alloc_time_s=rec.alloc_time_s[i] if spec.timing else float("nan"),
+             collision_preventions=rec.collision_preventions[i], quarantines=rec.quarantines[i],
+             stall_recoveries=rec.stall_recoveries[i])
+        for i in range(sim.n))
+    targets = tuple(
+        dict(trial_id=trial_id, target=k, x=cell[0], y=cell[1],
+             first_completion_s=rec.first_time[k] if rec.first_time[k] is not None else float("nan"),
+             first_robot=rec.first_robot[k] if rec.first_robot[k] is not None else -1,
+             duplicates=rec.duplicates_per_target[k])
+        for k, cell in enumerate(sim.targets))
+    if tracer is not None:
+        tracer.finish(sim.now, record)
+    return TrialResult(record, robots, targets, tracer)
+
+
+__all__ = ["TrialSpec", "build_simulation", "run_trial", "trial_streams", "__version__"]

@@ -1,0 +1,79 @@
+"""Per-robot shell state (SPEC 3): what the shell knows and does for one robot.
+
+Everything here is the robot's *local* knowledge: its pose, goal and path, its local
+active target set, quarantine table, the peer positions and intents it has received,
+and the perception snapshot the allocator and the plan-time check see. The engine
+(:mod:`mrtabench.sim.shell`) mutates it; allocators only ever get a
+:class:`~mrtabench.allocators.base.RobotView` built from it.
+"""
+
+from __future__ import annotations
+
+from ..geometry import Cell
+
+# Action-cycle phases: plan -> (turning)* -> announce -> move.
+PLAN, TURNING, ANNOUNCE, MOVE = 0, 1, 2, 3
+
+
+class RobotState:
+    __slots__ = (
+        "rid", "cell", "heading", "start_cell", "goal", "phase", "turns_left", "turn_step",
+        "next_cell", "active", "visited", "quarantine_until", "quarantine_level",
+        "peer_live", "intent_live", "peer_seen", "protected_seen", "temp_blocked",
+        "goal_blocks", "announced", "none_since", "goal_distance",
+    )
+
+    def __init__(self, rid: int, cell: Cell, heading: int, targets):
+        self.rid = rid
+        self.cell = cell
+        self.heading = heading
+        self.start_cell = cell
+        self.goal: Cell | None = None
+        self.phase = PLAN
+        self.turns_left = 0
+        self.turn_step = 0
+        self.next_cell: Cell | None = None
+        self.active: set[Cell] = set(targets)
+        self.visited: set[Cell] = {cell}
+        self.quarantine_until: dict[Cell, float] = {}
+        self.quarantine_level: dict[Cell, int] = {}
+        self.peer_live: dict[int, Cell] = {}
+        self.intent_live: dict[int, tuple[Cell, Cell | None]] = {}
+        self.peer_seen: dict[int, Cell] = {}
+        self.protected_seen: frozenset[Cell] = frozenset()
+        self.temp_blocked: set[Cell] = set()
+        self.goal_blocks: dict[Cell, int] = {}
+        self.announced: tuple[Cell, Cell | None] | None = None
+        self.none_since: float | None = None
+        self.goal_distance: int | None = None
+
+    def protected_live(self) -> set[Cell]:
+        """Cells protected by the latest intents received (current cell and announced cell)."""
+        cells: set[Cell] = set()
+        for loc, nxt in self.intent_live.values():
+            cells.add(loc)
+            if nxt is not None:
+                cells.add(nxt)
+        return cells
+
+    def sense(self) -> None:
+        """Take the perception snapshot (a robot senses when it stops, SPEC 3.1)."""
+        self.peer_seen = dict(self.peer_live)
+        self.protected_seen = frozenset(self.protected_live())
+
+    def quarantined(self, now_s: float) -> list[Cell]:
+        return sorted(c for c, until in self.quarantine_until.items() if until > now_s and c in self.active)
+
+    def valid_targets(self, now_s: float) -> list[Cell]:
+        q = self.quarantine_until
+        return sorted(c for c in self.active if not (c in q and q[c] > now_s))
+
+    def is_valid(self, cell: Cell, now_s: float) -> bool:
+        until = self.quarantine_until.get(cell)
+        return cell in self.active and (until is None or until <= now_s)
+
+    def cancel_pending(self) -> None:
+        """Drop pending turns/settling; the robot re-plans at its next wake."""
+        self.phase = PLAN
+        self.turns_left = 0
+        self.next_cell = None

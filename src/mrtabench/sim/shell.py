@@ -1,0 +1,315 @@
+"""The event-driven robot shell shared by every allocator (SPEC 3).
+
+One :class:`Simulation` holds the ground-truth recorder, one :class:`RobotState` and
+one allocator per robot, and the bus. Processing one wake event delivers every message
+due by now, lets exactly one robot complete one shell-level action, checks
+termination and schedules that robot's next wake. Allocators are called only when the
+robot lacks a valid goal; they see a :class:`RobotView` and their delivered messages.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..allocators.base import Allocator, AllocatorMessage, RobotView
+from ..comms.bus import ALLOC, INTENT, STATE, Bus, IntentMessage, StateMessage
+from ..geometry import STEPS, Cell, manhattan, quarter_turns
+from ..metrics.recorder import Recorder
+from .config import ShellConfig
+from .events import WakeQueue
+from .planner import astar
+from .robot import ANNOUNCE, MOVE, PLAN, TURNING, RobotState
+
+
+class InvalidGoalError(RuntimeError):
+    """An allocator returned a cell that is not one of its valid targets."""
+
+
+class Simulation:
+    """One asynchronous trial. Build it, then call :meth:`run`.
+
+    Args:
+        grid_size, starts, headings, targets: the scenario.
+        allocators: one set-up allocator per robot.
+        bus: the trial's bus (bound loss model).
+        rng: the shell's stream (first wakes, motion times).
+        config: shell constants.
+        tracer: optional event tracer (see :mod:`mrtabench.replay`); ``None`` costs nothing.
+        clock: wall clock used to time allocator calls.
+    """
+
+    def __init__(self, grid_size: int, starts, headings, targets, allocators: list[Allocator],
+                 bus: Bus, rng: np.random.Generator, config: ShellConfig = ShellConfig(),
+                 tracer=None, clock=time.perf_counter):
+        self.g = grid_size
+        self.targets = tuple(targets)
+        self.robots = [RobotState(i, c, h, self.targets) for i, (c, h) in enumerate(zip(starts, headings))]
+        self.allocators = allocators
+        self.bus = bus
+        self.rng = rng
+        self.cfg = config
+        self.tracer = tracer
+        self.clock = clock
+        self.n = len(self.robots)
+        self.positions = [r.cell for r in self.robots]
+        self.recorder = Recorder(self.n, self.targets)
+        self.queue = WakeQueue()
+        self.now = 0.0
+        self.termination: str | None = None
+
+    # -- views ------------------------------------------------------------------------
+    def view(self, robot: RobotState) -> RobotView:
+        now = self.now
+        return RobotView(
+            robot_id=robot.rid, n_robots=self.n, grid_size=self.g, time_s=now,
+            cell=robot.cell, heading=robot.heading, start_cell=robot.start_cell,
+            active_targets=tuple(sorted(robot.active)),
+            quarantined=tuple(robot.quarantined(now)),
+            valid_targets=tuple(robot.valid_targets(now)),
+            peer_positions=dict(sorted(robot.peer_seen.items())),
+            current_goal=robot.goal,
+        )
+
+    # -- publication helpers ----------------------------------------------------------
+    def publish_state(self, robot: RobotState) -> None:
+        self.bus.publish(self.now, robot.rid, STATE, StateMessage(robot.rid, robot.cell), self.positions)
+
+    def publish_intent(self, robot: RobotState, intent: Cell | None) -> None:
+        key = (robot.cell, intent)
+        if robot.announced == key:
+            return
+        robot.announced = key
+        self.bus.publish(self.now, robot.rid, INTENT, IntentMessage(robot.rid, robot.cell, intent), self.positions)
+
+    def flush(self, robot: RobotState) -> None:
+        messages = self.allocators[robot.rid].flush(self.view(robot))
+        for message in messages:
+            self.bus.publish(self.now, robot.rid, ALLOC, message, self.positions)
+
+    # -- local knowledge changes ------------------------------------------------------------
+    def clear_goal(self, robot: RobotState) -> None:
+        robot.goal = None
+        robot.goal_distance = None
+        robot.cancel_pending()
+
+    def remove_target(self, robot: RobotState, cell: Cell, by_self: bool) -> None:
+        """A local completion (own visit or inferred from a peer state report)."""
+        robot.active.discard(cell)
+        robot.quarantine_until.pop(cell, None)
+        robot.quarantine_level.pop(cell, None)
+        self.allocators[robot.rid].on_target_removed(cell, by_self, self.view(robot))
+        self.clear_goal(robot)
+
+    def deliver(self, receiver: int, category: str, message) -> None:
+        robot = self.robots[receiver]
+        if category == STATE:
+            robot.peer_live[message.sender] = message.loc
+            if message.loc in robot.active:
+                self.remove_target(robot, message.loc, by_self=False)
+        elif category == INTENT:
+            robot.intent_live[message.sender] = (message.loc, message.intent)
+        else:
+            cell = message.cell
+            if cell is not None and cell not in robot.active and not message.is_release:
+                return
+            if self.allocators[receiver].receive(message, self.view(robot)):
+                self.clear_goal(robot)
+        if self.tracer is not None:
+            self.tracer.delivered(self.now, receiver, category, message)
+
+    # -- the action cycle -----------------------------------------------------------------
+    def act(self, robot: RobotState) -> float:
+        """Complete one shell-level action; return the delay to the robot's next wake."""
+        if robot.phase == TURNING:
+            robot.heading = (robot.heading + robot.turn_step) % 4
+            robot.turns_left -= 1
+            if robot.turns_left == 0:
+                robot.phase = ANNOUNCE
+            self._trace_pose(robot)
+            return self.cfg.turn_s
+        if robot.phase == ANNOUNCE:
+            return self.announce(robot)
+        if robot.phase == MOVE:
+            return self.move(robot)
+        return self.plan(robot)
+
+    def announce(self, robot: RobotState) -> float:
+        self.publish_intent(robot, robot.next_cell)
+        robot.phase = MOVE
+        return self.cfg.settle_s
+
+    def plan(self, robot: RobotState) -> float:
+        cfg, now = self.cfg, self.now
+        robot.sense()
+        if robot.goal is not None and not robot.is_valid(robot.goal, now):
+            robot.goal = None
+        if robot.goal is None:
+            goal = self.call_allocator(robot)
+            if goal is None:
+                return self.idle(robot)
+            robot.goal = goal
+            robot.goal_distance = manhattan(robot.cell, goal)
+        robot.none_since = None
+        goal = robot.goal
+        blocked = set(robot.peer_seen.values())
+        blocked |= robot.temp_blocked
+        robot.temp_blocked = set()
+        path = astar(self.g, robot.cell, robot.heading, goal, blocked, robot.visited, robot.active, cfg.planner)
+        if not path:
+            self.recorder.path_failures[robot.rid] += 1
+            if self.count_goal_block(robot, goal):
+                return cfg.backoff_s
+            self.clear_goal(robot)
+            return cfg.backoff_s
+        nxt = path[0]
+        if nxt in robot.protected_seen:
+            return self.block(robot, nxt)
+        new_heading = STEPS.index((nxt[0] - robot.cell[0], nxt[1] - robot.cell[1]))
+        turns = quarter_turns(robot.heading, new_heading)
+        robot.next_cell = nxt
+        if turns == 0:
+            return self.announce(robot)
+        robot.turn_step = 1 if (new_heading - robot.heading) % 4 != 3 else -1
+        robot.heading = (robot.heading + robot.turn_step) % 4
+        robot.turns_left = turns - 1
+        robot.phase = TURNING if robot.turns_left else ANNOUNCE
+        self._trace_pose(robot)
+        return cfg.turn_s
+
+    def call_allocator(self, robot: RobotState) -> Cell | None:
+        allocator = self.allocators[robot.rid]
+        view = self.view(robot)
+        start = self.clock()
+        goal = allocator.plan(view)
+        elapsed = self.clock() - start
+        self.recorder.record_call(robot.rid, elapsed)
+        if goal is not None:
+            goal = (int(goal[0]), int(goal[1]))
+            if goal not in view.valid_targets:
+                raise InvalidGoalError(
+                    f"{type(allocator).__name__} (robot {robot.rid}) returned {goal}, "
+                    f"which is not a valid target (valid: {list(view.valid_targets)})")
+        if self.tracer is not None:
+            self.tracer.allocator_call(self.now, robot.rid, goal, elapsed, allocator.current_route())
+        self.flush(robot)
+        return goal
+
+    def idle(self, robot: RobotState) -> float:
+        self.publish_intent(robot, None)
+        if robot.active:
+            if robot.none_since is None:
+                robot.none_since = self.now
+            elif self.now - robot.none_since >= self.cfg.stall_s:
+                self.allocators[robot.rid].recover(self.view(robot))
+                self.recorder.stall_recoveries[robot.rid] += 1
+                robot.none_since = self.now
+                if self.tracer is not None:
+                    self.tracer.stall_recovery(self.now, robot.rid)
+        return self.cfg.idle_s
+
+    def count_goal_block(self, robot: RobotState, goal: Cell) -> bool:
+        """Count a block of ``goal`` in this move cycle; quarantine it on the second.
+
+        Returns True when the goal was quarantined (and so cleared).
+        """
+        count = robot.goal_blocks.get(goal, 0) + 1
+        robot.goal_blocks[goal] = count
+        if count < self.cfg.blocks_to_quarantine:
+            return False
+        level = robot.quarantine_level.get(goal, 0)
+        durations = self.cfg.quarantine_s
+        robot.quarantine_until[goal] = self.now + durations[min(level, len(durations) - 1)]
+        robot.quarantine_level[goal] = level + 1
+        robot.goal_blocks.pop(goal, None)
+        self.recorder.quarantines[robot.rid] += 1
+        if self.tracer is not None:
+            self.tracer.quarantine(self.now, robot.rid, goal, robot.quarantine_until[goal])
+        self.clear_goal(robot)
+        return True
+
+    def block(self, robot: RobotState, cell: Cell) -> float:
+        """A collision-prevention event: keep ``cell`` blocked, back off, maybe quarantine."""
+        self.recorder.collision_preventions[robot.rid] += 1
+        if self.tracer is not None:
+            self.tracer.collision(self.now, robot.rid, cell)
+        robot.temp_blocked.add(cell)
+        robot.cancel_pending()
+        goal = robot.goal
+        if goal is not None:
+            self.count_goal_block(robot, goal)
+        if self.allocators[robot.rid].on_collision_event(self.view(robot)):
+            self.clear_goal(robot)
+        return self.cfg.backoff_s
+
+    def move(self, robot: RobotState) -> float:
+        nxt = robot.next_cell
+        if nxt is None:  # pending move was cancelled
+            robot.phase = PLAN
+            return self.plan(robot)
+        if nxt in robot.protected_live():
+            return self.block(robot, nxt)
+        cfg, now = self.cfg, self.now
+        robot.cell = nxt
+        self.positions[robot.rid] = nxt
+        robot.visited.add(nxt)
+        robot.phase = PLAN
+        robot.next_cell = None
+        robot.goal_blocks.clear()
+        first = self.recorder.record_entry(robot.rid, nxt, now)
+        if self.tracer is not None:
+            self.tracer.moved(now, robot.rid, nxt, robot.heading, first, nxt in self.recorder.target_index)
+        self.publish_state(robot)
+        goal = robot.goal
+        if goal is not None and nxt != goal:
+            distance = manhattan(nxt, goal)
+            if robot.goal_distance is not None and distance < robot.goal_distance:
+                robot.quarantine_level.pop(goal, None)
+            robot.goal_distance = distance
+        if nxt in robot.active:
+            self.remove_target(robot, nxt, by_self=True)
+        self.flush(robot)
+        motion = cfg.motion_mean_s + cfg.motion_jitter_s * (2.0 * self.rng.random() - 1.0)
+        return min(max(motion, cfg.motion_min_s), cfg.motion_max_s)
+
+    def _trace_pose(self, robot: RobotState) -> None:
+        if self.tracer is not None:
+            self.tracer.pose(self.now, robot.rid, robot.cell, robot.heading)
+
+    # -- the loop ---------------------------------------------------------------------------
+    def run(self) -> str:
+        """Run to termination; return ``all_visited``, ``event_cap`` or ``stagnation``."""
+        cfg = self.cfg
+        for robot in self.robots:
+            self.publish_state(robot)
+            self.publish_intent(robot, None)
+        for robot in self.robots:
+            self.queue.schedule(float(self.rng.random()) * cfg.first_wake_max_s, robot.rid)
+        recorder = self.recorder
+        stagnant = 0
+        last_key = (recorder.remaining, tuple(self.positions))
+        while True:
+            now, _, rid = self.queue.pop()
+            self.now = now
+            recorder.events += 1
+            for delivery in self.bus.due(now):
+                self.deliver(delivery.receiver, delivery.category, delivery.message)
+            delay = self.act(self.robots[rid])
+            if recorder.remaining == 0:
+                self.termination = "all_visited"
+                break
+            key = (recorder.remaining, tuple(self.positions))
+            if key == last_key:
+                stagnant += 1
+                if stagnant >= cfg.max_stagnant_events:
+                    self.termination = "stagnation"
+                    break
+            else:
+                stagnant = 0
+                last_key = key
+            if recorder.events >= cfg.max_events:
+                self.termination = "event_cap"
+                break
+            self.queue.schedule(now + delay, rid)
+        return self.termination
