@@ -36,6 +36,10 @@ class Registry(Generic[T]):
         self._items[name] = item
         return item
 
+    def remove(self, name: str) -> None:
+        """Forget ``name`` (used by tests that register throw-away plugins)."""
+        self._items.pop(name, None)
+
     def _load_entry_points(self) -> None:
         if self._entry_points_loaded:
             return

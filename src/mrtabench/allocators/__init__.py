@@ -7,7 +7,6 @@ or expose it from a package through the ``mrtabench.allocators`` entry point.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from types import MappingProxyType
 from typing import Mapping
 
 from ..registry import Registry
@@ -70,7 +69,7 @@ def resolve_setting(name: str, objective: str = "minmax", **overrides) -> Alloca
             raise ValueError(f"allocator {name!r} has no parameter {key!r} (parameters: {known})")
         base[key] = value
     record_objective = objective if cls.objective_specific else "shared"
-    return AllocatorSetting(name, objective, record_objective, MappingProxyType(base))
+    return AllocatorSetting(name, objective, record_objective, base)
 
 
 def _load_builtin() -> None:

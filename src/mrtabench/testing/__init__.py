@@ -1,0 +1,13 @@
+"""Public conformance checks for allocators and loss models (SPEC 5.7).
+
+Run them on your own plugin::
+
+    from mrtabench.testing import check_allocator
+    check_allocator("my_allocator")      # raises ConformanceError naming what to fix
+"""
+
+from .conformance import (ALLOCATOR_CHECKS, LOSS_MODEL_CHECKS, ConformanceError, check_allocator,
+                          check_loss_model)
+
+__all__ = ["ALLOCATOR_CHECKS", "LOSS_MODEL_CHECKS", "ConformanceError", "check_allocator",
+           "check_loss_model"]
