@@ -18,6 +18,7 @@ import numpy as np
 
 from ..geometry import Cell
 from .models import LossModel
+from .randbuf import UniformBuffer
 
 STATE, INTENT, ALLOC = "state", "intent", "alloc"
 CATEGORIES = (STATE, INTENT, ALLOC)
@@ -66,6 +67,7 @@ class Bus:
         self.n_robots = n_robots
         self.loss_model = loss_model
         self.rng = rng
+        self.uniform = UniformBuffer(rng)
         self.delay_s = delay_s
         self.jitter_s = jitter_s
         self.observer = observer
@@ -83,7 +85,7 @@ class Bus:
         droppable = category != INTENT
         deliver = self.loss_model.deliver
         sender_cell = positions[sender]
-        uniform = self.rng.random
+        uniform = self.uniform
         got, lost = [], []
         for receiver in range(self.n_robots):
             if receiver == sender:

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..geometry import Cell
 from ..registry import Registry
+from .randbuf import UniformBuffer
 
 LOSS_MODELS: Registry[type["LossModel"]] = Registry("loss model", "mrtabench.loss_models")
 
@@ -36,6 +37,7 @@ class LossModel:
         """Start a trial: ``rng`` is the channel's own stream."""
         self.n_robots = n_robots
         self.rng = rng
+        self.uniform = UniformBuffer(rng)
 
     def deliver(self, sender: int, receiver: int, sender_cell: Cell, receiver_cell: Cell) -> bool:
         raise NotImplementedError  # pragma: no cover
@@ -88,7 +90,7 @@ class Bernoulli(LossModel):
         return self.p_drop
 
     def deliver(self, sender, receiver, sender_cell, receiver_cell) -> bool:
-        return self.rng.random() >= self.p_drop
+        return self.uniform() >= self.p_drop
 
     @classmethod
     def from_level(cls, text):
@@ -140,12 +142,12 @@ class GilbertElliott(LossModel):
     def bind(self, n_robots, rng):
         super().bind(n_robots, rng)
         pi_bad = self.stationary_bad
-        self._bad = [[bool(rng.random() < pi_bad) for _ in range(n_robots)] for _ in range(n_robots)]
+        self._bad = [[self.uniform() < pi_bad for _ in range(n_robots)] for _ in range(n_robots)]
 
     def deliver(self, sender, receiver, sender_cell, receiver_cell) -> bool:
         bad = self._bad[sender][receiver]
         stay = self.p_bb if bad else self.p_gg
-        self._bad[sender][receiver] = bad if self.rng.random() < stay else not bad
+        self._bad[sender][receiver] = bad if self.uniform() < stay else not bad
         return not bad
 
     @classmethod
@@ -199,7 +201,8 @@ class Rayleigh(LossModel):
 
     def deliver(self, sender, receiver, sender_cell, receiver_cell) -> bool:
         distance = math.hypot(sender_cell[0] - receiver_cell[0], sender_cell[1] - receiver_cell[1])
-        return self.rng.exponential() >= self.threshold(distance)
+        # h ~ Exp(1) by inversion of a uniform draw: h = -ln(1 - u).
+        return -math.log1p(-self.uniform()) >= self.threshold(distance)
 
     @classmethod
     def from_level(cls, text):

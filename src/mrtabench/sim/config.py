@@ -28,6 +28,8 @@ class ShellConfig:
     max_events: int = 20_000
     max_stagnant_events: int = 2_000
     planner: PlannerCosts = field(default_factory=PlannerCosts)
+    #: Use the Numba-compiled A* (identical results to the reference planner).
+    fast_planner: bool = True
 
     def __post_init__(self):
         for name in ("turn_s", "settle_s", "motion_mean_s", "backoff_s", "idle_s", "stall_s"):

@@ -21,6 +21,7 @@ class RobotState:
         "next_cell", "active", "visited", "quarantine_until", "quarantine_level",
         "peer_live", "intent_live", "peer_seen", "protected_seen", "temp_blocked",
         "goal_blocks", "announced", "none_since", "goal_distance",
+        "version", "view_key", "view_cache",
     )
 
     def __init__(self, rid: int, cell: Cell, heading: int, targets):
@@ -46,6 +47,9 @@ class RobotState:
         self.announced: tuple[Cell, Cell | None] | None = None
         self.none_since: float | None = None
         self.goal_distance: int | None = None
+        self.version = 0  # bumped when the perception snapshot or quarantine table changes
+        self.view_key = None
+        self.view_cache = None
 
     def protected_live(self) -> set[Cell]:
         """Cells protected by the latest intents received (current cell and announced cell)."""
@@ -58,7 +62,9 @@ class RobotState:
 
     def sense(self) -> None:
         """Take the perception snapshot (a robot senses when it stops, SPEC 3.1)."""
-        self.peer_seen = dict(self.peer_live)
+        if self.peer_seen != self.peer_live:
+            self.peer_seen = dict(self.peer_live)
+            self.version += 1
         self.protected_seen = frozenset(self.protected_live())
 
     def quarantined(self, now_s: float) -> list[Cell]:

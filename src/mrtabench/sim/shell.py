@@ -20,6 +20,7 @@ from ..metrics.recorder import Recorder
 from .config import ShellConfig
 from .events import WakeQueue
 from .planner import astar
+from .planner_fast import GridMasks
 from .robot import ANNOUNCE, MOVE, PLAN, TURNING, RobotState
 
 
@@ -46,6 +47,8 @@ class Simulation:
         self.g = grid_size
         self.targets = tuple(targets)
         self.robots = [RobotState(i, c, h, self.targets) for i, (c, h) in enumerate(zip(starts, headings))]
+        self.masks = ([GridMasks(grid_size, r.visited, r.active) for r in self.robots]
+                      if config.fast_planner else None)
         self.allocators = allocators
         self.bus = bus
         self.rng = rng
@@ -61,8 +64,12 @@ class Simulation:
 
     # -- views ------------------------------------------------------------------------
     def view(self, robot: RobotState) -> RobotView:
+        """The robot's read-only view, cached until its local state or the time changes."""
         now = self.now
-        return RobotView(
+        key = (now, robot.cell, robot.heading, robot.goal, len(robot.active), robot.version)
+        if robot.view_key == key:
+            return robot.view_cache
+        view = RobotView(
             robot_id=robot.rid, n_robots=self.n, grid_size=self.g, time_s=now,
             cell=robot.cell, heading=robot.heading, start_cell=robot.start_cell,
             active_targets=tuple(sorted(robot.active)),
@@ -71,6 +78,8 @@ class Simulation:
             peer_positions=dict(sorted(robot.peer_seen.items())),
             current_goal=robot.goal,
         )
+        robot.view_key, robot.view_cache = key, view
+        return view
 
     # -- publication helpers ----------------------------------------------------------
     def publish_state(self, robot: RobotState) -> None:
@@ -90,6 +99,8 @@ class Simulation:
 
     # -- local knowledge changes ------------------------------------------------------------
     def clear_goal(self, robot: RobotState) -> None:
+        if self.tracer is not None and robot.goal is not None:
+            self.tracer.goal_cleared(self.now, robot.rid)
         robot.goal = None
         robot.goal_distance = None
         robot.cancel_pending()
@@ -97,6 +108,8 @@ class Simulation:
     def remove_target(self, robot: RobotState, cell: Cell, by_self: bool) -> None:
         """A local completion (own visit or inferred from a peer state report)."""
         robot.active.discard(cell)
+        if self.masks is not None:
+            self.masks[robot.rid].targets[cell[0] * self.g + cell[1]] = 0
         robot.quarantine_until.pop(cell, None)
         robot.quarantine_level.pop(cell, None)
         self.allocators[robot.rid].on_target_removed(cell, by_self, self.view(robot))
@@ -104,6 +117,8 @@ class Simulation:
 
     def deliver(self, receiver: int, category: str, message) -> None:
         robot = self.robots[receiver]
+        if self.tracer is not None:  # every arrival, including payloads discarded below
+            self.tracer.delivered(self.now, receiver, category, message)
         if category == STATE:
             robot.peer_live[message.sender] = message.loc
             if message.loc in robot.active:
@@ -116,8 +131,6 @@ class Simulation:
                 return
             if self.allocators[receiver].receive(message, self.view(robot)):
                 self.clear_goal(robot)
-        if self.tracer is not None:
-            self.tracer.delivered(self.now, receiver, category, message)
 
     # -- the action cycle -----------------------------------------------------------------
     def act(self, robot: RobotState) -> float:
@@ -156,7 +169,12 @@ class Simulation:
         blocked = set(robot.peer_seen.values())
         blocked |= robot.temp_blocked
         robot.temp_blocked = set()
-        path = astar(self.g, robot.cell, robot.heading, goal, blocked, robot.visited, robot.active, cfg.planner)
+        if self.masks is not None:
+            path = self.masks[robot.rid].plan(robot.cell, robot.heading, goal, blocked, cfg.planner)
+        else:
+            path = astar(self.g, robot.cell, robot.heading, goal, blocked, robot.visited, robot.active, cfg.planner)
+        if self.tracer is not None:
+            self.tracer.path_planned(now, robot.rid, goal, path)
         if not path:
             self.recorder.path_failures[robot.rid] += 1
             if self.count_goal_block(robot, goal):
@@ -221,6 +239,7 @@ class Simulation:
         level = robot.quarantine_level.get(goal, 0)
         durations = self.cfg.quarantine_s
         robot.quarantine_until[goal] = self.now + durations[min(level, len(durations) - 1)]
+        robot.version += 1
         robot.quarantine_level[goal] = level + 1
         robot.goal_blocks.pop(goal, None)
         self.recorder.quarantines[robot.rid] += 1
@@ -254,6 +273,8 @@ class Simulation:
         robot.cell = nxt
         self.positions[robot.rid] = nxt
         robot.visited.add(nxt)
+        if self.masks is not None:
+            self.masks[robot.rid].visited[nxt[0] * self.g + nxt[1]] = 1
         robot.phase = PLAN
         robot.next_cell = None
         robot.goal_blocks.clear()
@@ -281,6 +302,9 @@ class Simulation:
     def run(self) -> str:
         """Run to termination; return ``all_visited``, ``event_cap`` or ``stagnation``."""
         cfg = self.cfg
+        if self.tracer is not None:
+            self.tracer.start(self.g, [r.cell for r in self.robots], [r.heading for r in self.robots],
+                              self.targets)
         for robot in self.robots:
             self.publish_state(robot)
             self.publish_intent(robot, None)

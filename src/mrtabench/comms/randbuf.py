@@ -1,0 +1,32 @@
+"""Buffered scalar draws from a NumPy generator.
+
+Drawing one scalar at a time from ``numpy.random.Generator`` costs about a microsecond
+of call overhead; the bus and the loss models draw several per publication. A buffer
+pre-draws blocks and hands out Python floats in order, which is the same stream of
+values as one draw at a time would give for ``random()``, so results stay
+reproducible from the generator's seed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class UniformBuffer:
+    """Uniform ``[0, 1)`` floats from ``rng``, drawn in blocks of ``block``."""
+
+    __slots__ = ("_rng", "_block", "_values", "_next")
+
+    def __init__(self, rng: np.random.Generator, block: int = 1024):
+        self._rng = rng
+        self._block = block
+        self._values: list[float] = []
+        self._next = 0
+
+    def __call__(self) -> float:
+        i = self._next
+        if i >= len(self._values):
+            self._values = self._rng.random(self._block).tolist()
+            i = 0
+        self._next = i + 1
+        return self._values[i]
