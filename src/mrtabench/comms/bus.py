@@ -26,19 +26,28 @@ CATEGORIES = (STATE, INTENT, ALLOC)
 
 @dataclass(frozen=True, slots=True)
 class StateMessage:
-    """Shared-core peer state report ``{loc}``."""
+    """Shared-core peer state report ``{loc}``.
+
+    ``seq`` is the sender's publication counter for this category: delivery delays
+    jitter, so a receiver keeps the position of the newest report, not the last to arrive.
+    """
 
     sender: int
     loc: Cell
+    seq: int = 0
 
 
 @dataclass(frozen=True, slots=True)
 class IntentMessage:
-    """Collision intent ``{loc, next cell}``; ``intent is None`` when going idle."""
+    """Collision intent ``{loc, next cell}``; ``intent is None`` when going idle.
+
+    ``seq`` orders a sender's intents: receivers keep the latest *published* intent.
+    """
 
     sender: int
     loc: Cell
     intent: Cell | None
+    seq: int = 0
 
 
 class Delivery(NamedTuple):

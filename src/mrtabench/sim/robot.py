@@ -21,7 +21,7 @@ class RobotState:
         "next_cell", "active", "visited", "quarantine_until", "quarantine_level",
         "peer_live", "intent_live", "peer_seen", "protected_seen", "temp_blocked",
         "goal_blocks", "announced", "none_since", "goal_distance",
-        "version", "view_key", "view_cache",
+        "version", "view_key", "view_cache", "state_seq", "intent_seq", "peer_seq", "intent_seq_seen",
     )
 
     def __init__(self, rid: int, cell: Cell, heading: int, targets):
@@ -49,6 +49,10 @@ class RobotState:
         self.goal_distance: int | None = None
         self.version = 0  # bumped when the perception snapshot or quarantine table changes
         self.view_key = None
+        self.state_seq = 0  # own publication counters
+        self.intent_seq = 0
+        self.peer_seq: dict[int, int] = {}  # newest report / intent seen per peer
+        self.intent_seq_seen: dict[int, int] = {}
         self.view_cache = None
 
     def protected_live(self) -> set[Cell]:

@@ -83,14 +83,18 @@ class Simulation:
 
     # -- publication helpers ----------------------------------------------------------
     def publish_state(self, robot: RobotState) -> None:
-        self.bus.publish(self.now, robot.rid, STATE, StateMessage(robot.rid, robot.cell), self.positions)
+        robot.state_seq += 1
+        self.bus.publish(self.now, robot.rid, STATE, StateMessage(robot.rid, robot.cell, robot.state_seq),
+                         self.positions)
 
     def publish_intent(self, robot: RobotState, intent: Cell | None) -> None:
         key = (robot.cell, intent)
         if robot.announced == key:
             return
         robot.announced = key
-        self.bus.publish(self.now, robot.rid, INTENT, IntentMessage(robot.rid, robot.cell, intent), self.positions)
+        robot.intent_seq += 1
+        self.bus.publish(self.now, robot.rid, INTENT, IntentMessage(robot.rid, robot.cell, intent, robot.intent_seq),
+                         self.positions)
 
     def flush(self, robot: RobotState) -> None:
         messages = self.allocators[robot.rid].flush(self.view(robot))
@@ -120,11 +124,15 @@ class Simulation:
         if self.tracer is not None:  # every arrival, including payloads discarded below
             self.tracer.delivered(self.now, receiver, category, message)
         if category == STATE:
-            robot.peer_live[message.sender] = message.loc
+            if message.seq > robot.peer_seq.get(message.sender, 0):
+                robot.peer_seq[message.sender] = message.seq
+                robot.peer_live[message.sender] = message.loc
             if message.loc in robot.active:
                 self.remove_target(robot, message.loc, by_self=False)
         elif category == INTENT:
-            robot.intent_live[message.sender] = (message.loc, message.intent)
+            if message.seq > robot.intent_seq_seen.get(message.sender, 0):
+                robot.intent_seq_seen[message.sender] = message.seq
+                robot.intent_live[message.sender] = (message.loc, message.intent)
         else:
             cell = message.cell
             if cell is not None and cell not in robot.active and not message.is_release:
@@ -299,8 +307,12 @@ class Simulation:
             self.tracer.pose(self.now, robot.rid, robot.cell, robot.heading)
 
     # -- the loop ---------------------------------------------------------------------------
-    def run(self) -> str:
-        """Run to termination; return ``all_visited``, ``event_cap`` or ``stagnation``."""
+    def run(self, first_wakes_s=None) -> str:
+        """Run to termination; return ``all_visited``, ``event_cap`` or ``stagnation``.
+
+        ``first_wakes_s`` fixes the first wake times (hand-made tests); by default they
+        are spread uniformly in ``[0, first_wake_max_s]``.
+        """
         cfg = self.cfg
         if self.tracer is not None:
             self.tracer.start(self.g, [r.cell for r in self.robots], [r.heading for r in self.robots],
@@ -309,7 +321,9 @@ class Simulation:
             self.publish_state(robot)
             self.publish_intent(robot, None)
         for robot in self.robots:
-            self.queue.schedule(float(self.rng.random()) * cfg.first_wake_max_s, robot.rid)
+            first = (float(self.rng.random()) * cfg.first_wake_max_s if first_wakes_s is None
+                     else float(first_wakes_s[robot.rid]))
+            self.queue.schedule(first, robot.rid)
         recorder = self.recorder
         stagnant = 0
         last_key = (recorder.remaining, tuple(self.positions))

@@ -1,0 +1,67 @@
+import numpy as np
+import pytest
+
+from mrtabench.sim.planner import DEFAULT_COSTS, astar, path_cost
+from mrtabench.sim.planner_fast import GridMasks
+
+E, N, S, W = 1, 0, 2, 3
+
+
+def test_straight_line_no_turns():
+    path = astar(7, (0, 3), E, (4, 3))
+    assert path == [(1, 3), (2, 3), (3, 3), (4, 3)]
+    assert path_cost(7, (0, 3), E, path) == pytest.approx(4.0)
+
+
+def test_turn_cost_prefers_single_turn_route():
+    # Facing east, goal at (2, 2): east-then-north costs 4 + 0.3 (one turn); a zig-zag costs more.
+    path = astar(7, (0, 0), E, (2, 2))
+    assert path_cost(7, (0, 0), E, path) == pytest.approx(4.3)
+    assert path == [(1, 0), (2, 0), (2, 1), (2, 2)]
+
+
+def test_reversal_costs_two_turns():
+    path = astar(7, (3, 3), E, (1, 3))
+    assert path == [(2, 3), (1, 3)]
+    assert path_cost(7, (3, 3), E, path) == pytest.approx(2 + 0.6)
+
+
+def test_revisit_penalty_steers_around_own_trail():
+    visited = {(1, 3), (2, 3), (3, 3)}
+    path = astar(7, (0, 3), E, (4, 3), visited=visited)
+    assert not set(path) & visited
+    assert path_cost(7, (0, 3), E, path, visited=visited) < 4 + 3 * 4.0
+
+
+def test_active_target_reward_pulls_route_over_open_targets():
+    # Two equal-length L routes to (3, 3) from (0, 0) facing east; a target on the
+    # north-first route makes it cheaper despite the initial turn.
+    no_reward = astar(7, (0, 0), E, (3, 3))
+    assert no_reward[0] == (1, 0)
+    rewarded = astar(7, (0, 0), E, (3, 3), active_targets={(0, 1), (0, 2), (3, 3)})
+    assert rewarded[:2] == [(0, 1), (0, 2)]
+
+
+def test_blocked_cells_and_blocked_goal():
+    path = astar(5, (0, 2), E, (4, 2), blocked={(2, 2)})
+    assert (2, 2) not in path and path[-1] == (4, 2)
+    assert astar(5, (0, 2), E, (4, 2), blocked={(4, 2)}) is None
+    wall = {(2, y) for y in range(5)}
+    assert astar(5, (0, 2), E, (4, 2), blocked=wall) is None
+
+
+@pytest.mark.parametrize("seed", range(60))
+def test_fast_planner_matches_reference(seed):
+    rng = np.random.Generator(np.random.PCG64(seed))
+    g = int(rng.integers(3, 20))
+    cells = [(x, y) for x in range(g) for y in range(g)]
+    pick = lambda k: {cells[i] for i in rng.choice(len(cells), size=min(k, len(cells)), replace=False)}
+    start = cells[int(rng.integers(len(cells)))]
+    goal = cells[int(rng.integers(len(cells)))]
+    blocked = pick(int(rng.integers(0, g))) - {start}
+    visited = pick(int(rng.integers(0, 2 * g))) | {start}
+    targets = pick(int(rng.integers(0, g))) | {goal}
+    heading = int(rng.integers(4))
+    ref = astar(g, start, heading, goal, blocked, visited, targets)
+    fast = GridMasks(g, visited, targets).plan(start, heading, goal, blocked, DEFAULT_COSTS)
+    assert fast == ref
