@@ -1,0 +1,101 @@
+"""Record frames for analysis: validation, method labels, objective views, conditions.
+
+The analysis works on plain :class:`pandas.DataFrame` trial records (SPEC 9) so it can
+be used, and tested, without the campaign store. :func:`prepare_trials` is the single
+entry point that checks the columns and adds what the statistics rely on:
+
+* ``usable`` -- the trial completed without error (only such trials enter blocks);
+* ``method`` -- the algorithm name, suffixed with its parameters only when one
+  algorithm appears with several parameter sets under one record objective (e.g. a
+  depth-tuning campaign), so that records of different settings are never paired as
+  the same method.
+"""
+
+from __future__ import annotations
+
+from typing import Iterator
+
+import numpy as np
+import pandas as pd
+
+from .config import CONDITION_COLUMNS, VIEWS
+
+TRIAL_REQUIRED: tuple[str, ...] = ("scenario_id", "algorithm", "objective", "comm_model", "comm_level",
+                                   "grid_size", "n_robots", "n_targets", "completed")
+_CHANNEL_NAMES = {"ideal": "ideal", "bernoulli": "Bernoulli", "gilbert_elliott": "Gilbert-Elliott",
+                  "rayleigh": "Rayleigh"}
+
+
+def require_columns(df: pd.DataFrame, columns, what: str) -> None:
+    """Raise ValueError naming every missing column of ``df``."""
+    missing = [c for c in columns if c not in df.columns]
+    if missing:
+        raise ValueError(f"{what} records lack column(s): {', '.join(missing)}")
+
+
+def method_labels(df: pd.DataFrame) -> pd.Series:
+    """Method label per row: ``algorithm`` or ``algorithm[params]`` if the setting varies."""
+    labels = df["algorithm"].astype(str)
+    if "params" not in df.columns or df.empty:
+        return labels
+    params = df["params"].fillna("").astype(str)
+    varies = params.groupby([df["algorithm"], df["objective"]]).transform("nunique") > 1
+    return labels.where(~varies, labels + "[" + params + "]")
+
+
+def prepare_trials(df: pd.DataFrame) -> pd.DataFrame:
+    """Validated copy of trial records with ``usable`` and ``method`` columns added."""
+    require_columns(df, TRIAL_REQUIRED, "trial")
+    out = df.copy()
+    out["comm_level"] = pd.to_numeric(out["comm_level"], errors="coerce").astype(float).round(10)
+    if "severity" not in out.columns:
+        out["severity"] = np.nan
+    out["severity"] = pd.to_numeric(out["severity"], errors="coerce").astype(float)
+    usable = out["completed"].fillna(False).astype(bool)
+    if "termination" in out.columns:
+        usable &= out["termination"].astype(str) != "error"
+    out["usable"] = usable
+    out["method"] = method_labels(out)
+    return out.reset_index(drop=True)
+
+
+def objective_view(df: pd.DataFrame, view: str) -> pd.DataFrame:
+    """Records of one objective view (SPEC 7): shared settings plus the view's own."""
+    if view not in VIEWS:
+        raise ValueError(f"unknown objective view {view!r}; expected one of {', '.join(VIEWS)}")
+    return df[df["objective"].isin(VIEWS[view])]
+
+
+def iter_conditions(df: pd.DataFrame, columns=CONDITION_COLUMNS) -> Iterator[tuple[dict, pd.DataFrame]]:
+    """Yield ``(condition, records)`` per distinct condition, in sorted order."""
+    if df.empty:
+        return
+    for key, sub in df.groupby(list(columns), sort=True, dropna=False):
+        yield dict(zip(columns, key)), sub
+
+
+def channel_label(model: str, level: float) -> str:
+    """Readable channel, e.g. ``Bernoulli 0.25`` or ``Rayleigh -50.66 dBm``."""
+    name = _CHANNEL_NAMES.get(str(model), str(model))
+    if model == "ideal":
+        return name
+    if model == "rayleigh":
+        return f"{name} {float(level):.2f} dBm"
+    return f"{name} {float(level):g}"
+
+
+def condition_label(condition: dict) -> str:
+    """Readable condition, e.g. ``Bernoulli 0.25 | g19 N4 M10``."""
+    channel = channel_label(condition.get("comm_model", "?"), condition.get("comm_level", float("nan")))
+    scale = " ".join(f"{p}{int(condition[c])}" for p, c in (("g", "grid_size"), ("N", "n_robots"), ("M", "n_targets"))
+                     if c in condition and pd.notna(condition[c]))
+    return f"{channel} | {scale}" if scale else channel
+
+
+def condition_key(condition: dict) -> str:
+    """Machine-readable condition key, e.g. ``bernoulli:0.25|g19|N4|M10``."""
+    parts = [f"{condition['comm_model']}:{float(condition['comm_level']):g}"]
+    for prefix, column in (("g", "grid_size"), ("N", "n_robots"), ("M", "n_targets")):
+        if column in condition:
+            parts.append(f"{prefix}{int(condition[column])}")
+    return "|".join(parts)

@@ -1,0 +1,127 @@
+"""Rank tests on complete paired blocks (SPEC 10).
+
+Friedman across methods with Kendall's ``W = chi2 / (n (k - 1))``; pairwise Wilcoxon
+signed-rank tests with Holm's step-down correction inside one outcome-condition family;
+the matched-pairs rank-biserial correlation for direction and size (Kerby 2014:
+``r = (T+ - T-) / (T+ + T-)`` over the nonzero differences, the same pairs the
+Wilcoxon test with ``zero_method="wilcox"`` uses). The tests themselves are SciPy's; this module only feeds them blocks and handles degenerate inputs
+(fewer than three methods, identical values) with an explicit note instead of NaN
+surprises.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+
+@dataclass(frozen=True)
+class FriedmanResult:
+    statistic: float
+    p: float
+    kendall_w: float
+    n_blocks: int
+    n_methods: int
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class PairResult:
+    method_a: str
+    method_b: str
+    n_blocks: int
+    n_nonzero: int
+    statistic: float
+    p: float
+    rank_biserial: float
+    mean_difference: float
+    note: str = ""
+
+
+def kendall_w(chi2: float, n_blocks: int, n_methods: int) -> float:
+    """Kendall's coefficient of concordance from the Friedman statistic (SPEC 10)."""
+    if n_blocks < 1 or n_methods < 2:
+        return float("nan")
+    return float(chi2) / (n_blocks * (n_methods - 1))
+
+
+def friedman(matrix: np.ndarray) -> FriedmanResult:
+    """Friedman test over the columns of ``matrix`` (blocks x methods) and Kendall's W.
+
+    SciPy's statistic includes the tie correction, so W is the tie-corrected
+    concordance. All-tied blocks give ``chi2 = 0, p = 1, W = 0``.
+    """
+    x = np.asarray(matrix, dtype=float)
+    n, k = x.shape if x.ndim == 2 else (0, 0)
+    if k < 3:
+        return FriedmanResult(float("nan"), float("nan"), float("nan"), n, k,
+                              "Friedman needs at least three methods")
+    if n < 2:
+        return FriedmanResult(float("nan"), float("nan"), float("nan"), n, k,
+                              "Friedman needs at least two complete blocks")
+    if np.all(x == x[:, :1]):
+        return FriedmanResult(0.0, 1.0, 0.0, n, k, "all methods tied in every block")
+    chi2, p = stats.friedmanchisquare(*x.T)
+    return FriedmanResult(float(chi2), float(p), kendall_w(chi2, n, k), n, k)
+
+
+def rank_biserial(a, b) -> float:
+    """Matched-pairs rank-biserial correlation of ``a - b`` (positive: ``a`` larger).
+
+    Zero differences are dropped; ranks of ``|d|`` use average ties. 0 if all pairs tie.
+    """
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    d = d[d != 0]
+    if d.size == 0:
+        return 0.0
+    ranks = stats.rankdata(np.abs(d))
+    t_plus, t_minus = ranks[d > 0].sum(), ranks[d < 0].sum()
+    return float((t_plus - t_minus) / (t_plus + t_minus))
+
+
+def wilcoxon_pair(a, b, method_a: str = "a", method_b: str = "b") -> PairResult:
+    """Two-sided paired Wilcoxon signed-rank test of ``a`` vs ``b`` (SciPy, ``zero_method="wilcox"``)."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    if a.shape != b.shape:
+        raise ValueError(f"paired samples differ in length: {a.shape} vs {b.shape}")
+    d = a - b
+    nonzero = int(np.count_nonzero(d))
+    mean_diff = float(d.mean()) if d.size else float("nan")
+    if d.size == 0:
+        return PairResult(method_a, method_b, 0, 0, float("nan"), float("nan"), float("nan"), mean_diff,
+                          "no complete blocks")
+    if nonzero == 0:
+        return PairResult(method_a, method_b, d.size, 0, 0.0, 1.0, 0.0, mean_diff, "all pairs tied")
+    res = stats.wilcoxon(a, b, zero_method="wilcox", alternative="two-sided")
+    return PairResult(method_a, method_b, d.size, nonzero, float(res.statistic), float(res.pvalue),
+                      rank_biserial(a, b), mean_diff)
+
+
+def holm(p_values) -> np.ndarray:
+    """Holm step-down adjusted p-values; NaN entries stay NaN and are not counted.
+
+    ``p_adj(i) = max_{j <= i} min(1, (m - j + 1) p_(j))`` over the sorted p-values. This is
+    statsmodels' ``multipletests(method="holm")`` (the tests check they agree), computed
+    here because statsmodels runs ``gc.collect()`` on every Holm call, which costs tens
+    of milliseconds each with campaign-sized frames in memory and thousands of families.
+    """
+    p = np.asarray(p_values, dtype=float)
+    out = np.full(p.shape, np.nan)
+    ok = np.flatnonzero(~np.isnan(p))
+    if ok.size:
+        order = ok[np.argsort(p[ok], kind="stable")]
+        scaled = p[order] * np.arange(ok.size, 0, -1)
+        out[order] = np.minimum(1.0, np.maximum.accumulate(scaled))
+    return out
+
+
+def pairwise_wilcoxon(matrix: np.ndarray, methods) -> list[PairResult]:
+    """All ``k (k - 1) / 2`` method pairs of one family, in column order."""
+    x = np.asarray(matrix, dtype=float)
+    methods = list(methods)
+    return [wilcoxon_pair(x[:, i], x[:, j], methods[i], methods[j])
+            for i, j in itertools.combinations(range(len(methods)), 2)]
