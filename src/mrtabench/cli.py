@@ -15,6 +15,8 @@ from . import __version__
 
 COMMAND_MODULES = (
     "mrtabench.commands.core",
+    "mrtabench.commands.replay",
+    "mrtabench.commands.reference",
 )
 
 
