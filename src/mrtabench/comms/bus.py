@@ -80,7 +80,8 @@ class Bus:
         self.delay_s = delay_s
         self.jitter_s = jitter_s
         self.observer = observer
-        self._queue: list[Delivery] = []
+        self._queue: list[tuple] = []  # (arrival_s, seq, receiver, category, message)
+        self._lossless = getattr(loss_model, "lossless", False)
         self._seq = 0
         self.published = {c: 0 for c in CATEGORIES}
         self.delivered = 0
@@ -96,16 +97,19 @@ class Bus:
         sender_cell = positions[sender]
         uniform = self.uniform
         got, lost = [], []
+        check = droppable and not self._lossless
+        base, jitter, queue, push = time_s + self.delay_s, self.jitter_s, self._queue, heapq.heappush
+        seq = self._seq
         for receiver in range(self.n_robots):
             if receiver == sender:
                 continue
-            if droppable and not deliver(sender, receiver, sender_cell, positions[receiver]):
+            if check and not deliver(sender, receiver, sender_cell, positions[receiver]):
                 lost.append(receiver)
                 continue
             got.append(receiver)
-            arrival = time_s + self.delay_s + self.jitter_s * (2.0 * uniform() - 1.0)
-            self._seq += 1
-            heapq.heappush(self._queue, Delivery(arrival, self._seq, receiver, category, message))
+            seq += 1
+            push(queue, (base + jitter * (2.0 * uniform() - 1.0), seq, receiver, category, message))
+        self._seq = seq
         if droppable:
             self.dropped += len(lost)
         if self.observer is not None:
@@ -114,8 +118,8 @@ class Bus:
     def due(self, now_s: float):
         """Pop, in arrival order, every copy due by ``now_s``."""
         queue = self._queue
-        while queue and queue[0].arrival_s <= now_s:
-            delivery = heapq.heappop(queue)
+        while queue and queue[0][0] <= now_s:
+            delivery = Delivery(*heapq.heappop(queue))
             if delivery.category != INTENT:
                 self.delivered += 1
             self.delivered_by_category[delivery.category] += 1
@@ -126,4 +130,4 @@ class Bus:
         return len(self._queue)
 
     def in_flight_droppable(self) -> int:
-        return sum(1 for d in self._queue if d.category != INTENT)
+        return sum(1 for d in self._queue if d[3] != INTENT)

@@ -71,6 +71,8 @@ class Ideal(LossModel):
     """Every copy is delivered."""
 
     name = "ideal"
+    #: The bus may skip calling ``deliver`` for a lossless model (no state, no draws).
+    lossless = True
 
     def deliver(self, sender, receiver, sender_cell, receiver_cell) -> bool:
         return True

@@ -22,6 +22,7 @@ class RobotState:
         "peer_live", "intent_live", "peer_seen", "protected_seen", "temp_blocked",
         "goal_blocks", "announced", "none_since", "goal_distance",
         "version", "view_key", "view_cache", "state_seq", "intent_seq", "peer_seq", "intent_seq_seen",
+        "active_sorted", "peer_seen_sorted",
     )
 
     def __init__(self, rid: int, cell: Cell, heading: int, targets):
@@ -35,12 +36,14 @@ class RobotState:
         self.turn_step = 0
         self.next_cell: Cell | None = None
         self.active: set[Cell] = set(targets)
+        self.active_sorted: tuple[Cell, ...] = tuple(sorted(self.active))  # kept in step with active
         self.visited: set[Cell] = {cell}
         self.quarantine_until: dict[Cell, float] = {}
         self.quarantine_level: dict[Cell, int] = {}
         self.peer_live: dict[int, Cell] = {}
         self.intent_live: dict[int, tuple[Cell, Cell | None]] = {}
         self.peer_seen: dict[int, Cell] = {}
+        self.peer_seen_sorted: dict[int, Cell] = {}  # the snapshot in id order, shared by views
         self.protected_seen: frozenset[Cell] = frozenset()
         self.temp_blocked: set[Cell] = set()
         self.goal_blocks: dict[Cell, int] = {}
@@ -68,6 +71,7 @@ class RobotState:
         """Take the perception snapshot (a robot senses when it stops, SPEC 3.1)."""
         if self.peer_seen != self.peer_live:
             self.peer_seen = dict(self.peer_live)
+            self.peer_seen_sorted = dict(sorted(self.peer_seen.items()))
             self.version += 1
         self.protected_seen = frozenset(self.protected_live())
 

@@ -69,14 +69,16 @@ class Simulation:
         key = (now, robot.cell, robot.heading, robot.goal, len(robot.active), robot.version)
         if robot.view_key == key:
             return robot.view_cache
+        active = robot.active_sorted
+        if robot.quarantine_until:
+            quarantined, valid = tuple(robot.quarantined(now)), tuple(robot.valid_targets(now))
+        else:
+            quarantined, valid = (), active
         view = RobotView(
             robot_id=robot.rid, n_robots=self.n, grid_size=self.g, time_s=now,
             cell=robot.cell, heading=robot.heading, start_cell=robot.start_cell,
-            active_targets=tuple(sorted(robot.active)),
-            quarantined=tuple(robot.quarantined(now)),
-            valid_targets=tuple(robot.valid_targets(now)),
-            peer_positions=dict(sorted(robot.peer_seen.items())),
-            current_goal=robot.goal,
+            active_targets=active, quarantined=quarantined, valid_targets=valid,
+            peer_positions=robot.peer_seen_sorted, current_goal=robot.goal,
         )
         robot.view_key, robot.view_cache = key, view
         return view
@@ -112,6 +114,7 @@ class Simulation:
     def remove_target(self, robot: RobotState, cell: Cell, by_self: bool) -> None:
         """A local completion (own visit or inferred from a peer state report)."""
         robot.active.discard(cell)
+        robot.active_sorted = tuple(sorted(robot.active))
         if self.masks is not None:
             self.masks[robot.rid].targets[cell[0] * self.g + cell[1]] = 0
         robot.quarantine_until.pop(cell, None)
