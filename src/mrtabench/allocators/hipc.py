@@ -1,0 +1,264 @@
+"""HIPC: Hybrid Information and Plan Consensus (Johnson, Choi & How 2016), SPEC 5.4.
+
+A robot plans for its *planning neighbourhood*, itself plus every peer whose position
+it knows and whose plans it can still predict, with one greedy team-level assignment
+(B tasks per modeled robot), keeps only its own part and claims it. Plan consensus on
+the claims resolves what the local plans got wrong. Prediction checking compares each
+new peer bundle with the first task this robot predicted for that peer; a peer with
+three or more bad predictions is no longer planned for (its claims are respected as
+they are) until its predictions match again. Predictions keep being made for excluded
+peers, from a greedy over every known robot, so they can be re-admitted.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..geometry import Cell
+from . import register
+from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView
+from .cbaa import outbids
+from .prediction import PredictionTracker
+from .routes import NO_WINNER, ClaimTable, appended_bids, first_broken, validate_depth
+
+#: Bad predictions after which a peer leaves the planning neighbourhood (SPEC 5.4).
+BAD_PREDICTION_LIMIT = 3
+
+
+@dataclass(frozen=True, slots=True)
+class HipcRecord(AllocatorMessage):
+    """One own bundle cell ``(x, y, winner, bid, timestamp, order)`` plus the full bundle.
+
+    With ``release`` set it is a removal record (sent when the bundle became empty):
+    the sender no longer claims ``cell``.
+    """
+
+    winner: int = NO_WINNER
+    bid: float = 0.0
+    timestamp: int = 0
+    order: int = -1
+    bundle: tuple[Cell, ...] = ()
+    release: bool = False
+
+    @property
+    def is_release(self) -> bool:
+        return self.release
+
+
+def greedy_team_assignment(ends: dict[int, Cell], cells: list[Cell], depth: int,
+                           beaten) -> dict[int, list[Cell]]:
+    """Greedy team-level assignment: repeatedly the best ``(robot, cell)`` pair.
+
+    The score of a pair is ``REWARD - d1(robot's current route end, cell)``; each robot
+    takes at most ``depth`` cells; ``beaten(robot, cell, score)`` skips pairs a known
+    stronger claim beats. Ties go to the smaller ``(robot id, cell)``.
+
+    Each robot's best remaining pair is cached; an assignment only changes the chosen
+    robot's route end, so only that robot and the robots whose best cell was taken are
+    re-scanned.
+
+    Args:
+        ends: each modeled robot's route start (its position), by id.
+        cells: the assignable cells, sorted.
+        depth: B, the per-robot task limit.
+        beaten: predicate on ``(robot, cell, score)``.
+    """
+    remaining = list(cells)
+    plans: dict[int, list[Cell]] = {r: [] for r in ends}
+    ends = dict(ends)
+
+    def best_of(robot: int):
+        ex, ey = ends[robot]
+        best = None
+        best_score = 0.0
+        for cell in remaining:
+            score = REWARD - (abs(ex - cell[0]) + abs(ey - cell[1]))
+            if (best is None or score > best_score + EPS) and not beaten(robot, cell, score):
+                best, best_score = cell, score
+        return best, best_score
+
+    best = {r: best_of(r) for r in sorted(ends)}
+    while best:
+        robot = None
+        top = 0.0
+        for r in sorted(best):
+            cell, score = best[r]
+            if cell is not None and (robot is None or score > top + EPS):
+                robot, top = r, score
+        if robot is None:
+            break
+        cell = best[robot][0]
+        plans[robot].append(cell)
+        ends[robot] = cell
+        remaining.remove(cell)
+        if len(plans[robot]) >= depth:
+            del best[robot]
+        else:
+            best[robot] = best_of(robot)
+        for r in [r for r, (c, _) in best.items() if c == cell]:
+            best[r] = best_of(r)
+    return plans
+
+
+@register
+class HIPC(Allocator):
+    """Greedy planning over self and predictable peers, with plan consensus on claims."""
+
+    name = "hipc"
+    objective_specific = True
+    default_params = {"minmax": {"depth": 2}, "minsum": {"depth": 8}}
+
+    def __init__(self, **params):
+        super().__init__(**params)
+        self.depth = validate_depth(self.params, self.name)
+
+    def setup(self, robot_id, n_robots, objective, rng):
+        super().setup(robot_id, n_robots, objective, rng)
+        self.table = ClaimTable()
+        self.path: list[Cell] = []
+        self.clock = 0
+        self.tracker = PredictionTracker(BAD_PREDICTION_LIMIT)
+        self.removed: set[Cell] = set()
+        self.pending_releases: dict[Cell, None] = {}
+        self.last_signature: tuple = ()
+
+    # -- claims -----------------------------------------------------------------------------
+    def _release(self, cell: Cell) -> None:
+        if self.table.winner(cell) == self.robot_id:
+            self.clock += 1
+            self.table.set(cell, NO_WINNER, 0.0, self.clock)
+            self.pending_releases[cell] = None
+
+    def release_suffix(self, index: int) -> None:
+        for cell in self.path[index:]:
+            self._release(cell)
+        del self.path[index:]
+
+    def _held(self, cell: Cell) -> bool:
+        return self.table.winner(cell) == self.robot_id
+
+    # -- planning ---------------------------------------------------------------------------
+    def neighbourhood(self, view: RobotView, everyone: bool = False) -> dict[int, Cell]:
+        """Route starts of the modeled robots: self plus known (predictable) peers."""
+        ends = {self.robot_id: view.cell}
+        for peer, cell in view.peer_positions.items():
+            if peer != self.robot_id and (everyone or self.tracker.predictable(peer)):
+                ends[peer] = cell
+        return ends
+
+    def team_plan(self, view: RobotView, ends: dict[int, Cell]) -> dict[int, list[Cell]]:
+        """Greedy assignment over ``ends``, respecting claims by robots outside it."""
+        entries, me = self.table.entries, self.robot_id
+        cells = []
+        for cell in view.valid_targets:
+            entry = entries.get(cell)
+            if entry is not None and entry.winner >= 0 and entry.winner != me and entry.winner not in ends:
+                continue  # won by a robot this robot does not plan for
+            cells.append(cell)
+
+        def beaten(robot: int, cell: Cell, score: float) -> bool:
+            entry = entries.get(cell)
+            if entry is None or entry.winner < 0 or entry.winner == me or entry.winner == robot:
+                return False
+            return outbids(entry.bid, entry.winner, score, robot)
+
+        return greedy_team_assignment(ends, cells, self.depth, beaten)
+
+    def plan(self, view: RobotView) -> Cell | None:
+        me = self.robot_id
+        valid = set(view.valid_targets)
+        self.release_suffix(first_broken(self.path, lambda c: c in valid and self._held(c)))
+        ends = self.neighbourhood(view)
+        plans = self.team_plan(view, ends)
+        own = plans[me]
+        if own != self.path:
+            self.release_suffix(0)
+            for cell, bid in zip(own, appended_bids(view.cell, own)):
+                self.clock += 1
+                self.table.set(cell, me, bid, self.clock)
+                self.pending_releases.pop(cell, None)
+            self.path = list(own)
+        for peer in ends:
+            if peer != me:
+                self.tracker.predict(peer, plans[peer][0] if plans[peer] else None)
+        excluded = [p for p in view.peer_positions if p != me and p not in ends]
+        if excluded:
+            everyone = self.team_plan(view, self.neighbourhood(view, everyone=True))
+            for peer in excluded:
+                self.tracker.predict(peer, everyone[peer][0] if everyone[peer] else None)
+        return self.path[0] if self.path else None
+
+    # -- consensus --------------------------------------------------------------------------
+    def receive(self, message: AllocatorMessage, view: RobotView) -> bool:
+        if not isinstance(message, HipcRecord) or message.sender == self.robot_id:
+            return False
+        sender, cell, table, me = message.sender, message.cell, self.table, self.robot_id
+        self.tracker.observe(sender, message.bundle)
+        table.drop_stale(sender, message.bundle)
+        if not message.release and cell is not None and cell not in self.removed:
+            local = table.get(cell)
+            owner = local.winner
+            if ((owner == sender and message.timestamp >= local.stamp)
+                    or owner < 0
+                    or message.bid > local.bid + EPS
+                    or (abs(message.bid - local.bid) <= EPS and sender < owner)):
+                table.set(cell, sender, message.bid, message.timestamp)
+        had_path = bool(self.path)
+        self.release_suffix(first_broken(self.path, self._held))
+        return had_path and not self.path
+
+    def flush(self, view: RobotView):
+        """Bundle records when the bundle signature changed, else removal records.
+
+        A bundle still holding a just-completed task is not announced: the planning
+        event due at the next wake repairs it first (SPEC 3.1: any local completion
+        clears the goal).
+        """
+        entries, me = self.table.entries, self.robot_id
+        if any(c not in entries for c in self.path):
+            return ()
+        signature = tuple((c, entries[c].bid, entries[c].stamp) for c in self.path)
+        out = []
+        if signature != self.last_signature:
+            self.last_signature = signature
+            if self.path:
+                bundle = tuple(self.path)
+                out = [HipcRecord(me, cell, me, entries[cell].bid, entries[cell].stamp, order, bundle)
+                       for order, cell in enumerate(bundle)]
+            else:
+                out = [HipcRecord(me, cell, NO_WINNER, 0.0, entries[cell].stamp, release=True)
+                       for cell in self.pending_releases if cell in entries]
+        self.pending_releases.clear()
+        return out
+
+    def on_target_removed(self, cell, by_self, view):
+        self.removed.add(cell)
+        self.table.pop(cell)
+        self.pending_releases.pop(cell, None)
+
+    def on_collision_event(self, view):
+        """Release the whole bundle on a collision-avoidance event (SPEC 5.4)."""
+        self.release_suffix(0)
+        return True
+
+    def recover(self, view):
+        """Stall recovery: release the bundle, forget claims, stop planning for peers.
+
+        A stall (120 s of no goal with targets left) means this robot's plans left
+        every remaining target to peers that never claimed it: its predictions of
+        those peers failed, even though no new peer bundle arrived to check them.
+        The prediction history is reset and every known peer starts at the
+        bad-prediction limit, so the robot plans for itself alone until a peer's
+        predictions match again (docs/allocators_consensus.md).
+        """
+        self.release_suffix(0)
+        for cell in list(self.table.entries):
+            if cell not in self.pending_releases:
+                self.table.pop(cell)
+        self.tracker.reset()
+        for peer in view.peer_positions:
+            if peer != self.robot_id:
+                self.tracker.bad[peer] = self.tracker.limit
+
+    def current_route(self):
+        return tuple(self.path)

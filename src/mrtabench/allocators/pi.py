@@ -1,0 +1,200 @@
+"""PI: the Performance Impact algorithm (Zhao, Wang & Wang 2016), SPEC 5.3.
+
+Each robot keeps an ordered path of at most ``depth`` = B tasks and, per cell, the
+believed owner, that owner's *removal significance* (route cost with the task minus
+without it) and a timestamp. A cell is includable when its *inclusion impact* (the
+cheapest insertion increase of the own route) undercuts the owner's significance.
+Unowned cells are preferred (lowest impact first), otherwise the cell with the largest
+``significance - impact``. After every change of the path the significances are
+recomputed and a changed significance bumps that task's timestamp.
+
+Unlike the bundle methods, a lost task is removed alone: PI's significance already
+measures each task against the rest of the route, so the surviving suffix stays valid
+once it is rescored (no suffix truncation). Records are snapshots of the own path sent
+when its signature changes; PI does not relay other robots' records.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..geometry import Cell
+from . import register
+from .base import EPS, Allocator, AllocatorMessage, RobotView
+from .routes import NO_WINNER, ClaimTable, insertion_cost, removal_significances, validate_depth
+
+
+@dataclass(frozen=True, slots=True)
+class PiRecord(AllocatorMessage):
+    """One own path cell ``(x, y, owner, significance, timestamp, order)`` plus the full path.
+
+    A clear-path record (``cell is None``, empty ``path``) tells receivers the sender
+    holds nothing any more; it counts as a release.
+    """
+
+    owner: int = NO_WINNER
+    significance: float = 0.0
+    timestamp: int = 0
+    order: int = -1
+    path: tuple[Cell, ...] = ()
+
+    @property
+    def is_release(self) -> bool:
+        return self.cell is None
+
+
+def includable(me: int, impact: float, owner: int, significance: float) -> bool:
+    """PI's inclusion test: unowned, own, or an impact below the owner's significance.
+
+    Equal values (within eps) go to the lower robot id (SPEC 5 tie-break).
+    """
+    if owner < 0 or owner == me:
+        return True
+    return impact < significance - EPS or (abs(impact - significance) <= EPS and me < owner)
+
+
+@register
+class PI(Allocator):
+    """Performance-impact task exchange with removal-significance rescoring."""
+
+    name = "pi"
+    objective_specific = True
+    default_params = {"minmax": {"depth": 2}, "minsum": {"depth": 5}}
+
+    def __init__(self, **params):
+        super().__init__(**params)
+        self.depth = validate_depth(self.params, self.name)
+
+    def setup(self, robot_id, n_robots, objective, rng):
+        super().setup(robot_id, n_robots, objective, rng)
+        self.table = ClaimTable()
+        self.path: list[Cell] = []
+        self.clock = 0
+        self.removed: set[Cell] = set()
+        self.last_signature: tuple = ()
+
+    # -- path maintenance ------------------------------------------------------------------
+    def rescore(self, start: Cell) -> None:
+        """Recompute every own task's removal significance; bump changed timestamps."""
+        table, me = self.table, self.robot_id
+        for cell, significance in zip(self.path, removal_significances(start, self.path)):
+            entry = table.get(cell)
+            if entry.winner != me or abs(entry.bid - significance) > EPS:
+                self.clock += 1
+                table.set(cell, me, float(significance), self.clock)
+
+    def remove_tasks(self, keep) -> bool:
+        """Drop the path tasks for which ``keep`` is false (only those); True if any."""
+        kept = [c for c in self.path if keep(c)]
+        if len(kept) == len(self.path):
+            return False
+        me = self.robot_id
+        for cell in self.path:
+            if cell not in kept and self.table.winner(cell) == me:
+                self.table.unown(cell)
+        self.path[:] = kept
+        return True
+
+    def release_path(self) -> None:
+        for cell in self.path:
+            if self.table.winner(cell) == self.robot_id:
+                self.table.unown(cell)
+        self.path.clear()
+
+    def fill(self, view: RobotView) -> None:
+        """Insert includable tasks up to ``depth`` (unowned first, then largest gain)."""
+        me, path, entries = self.robot_id, self.path, self.table.entries
+        start = view.cell
+        in_path = set(path)
+        candidates = [c for c in view.valid_targets if c not in in_path]
+        while len(path) < self.depth and candidates:
+            free = taken = None
+            free_impact = free_index = taken_index = 0
+            taken_gain = 0.0
+            for cell in candidates:  # sorted: ties go to the smaller cell
+                impact, index = insertion_cost(start, path, cell)
+                entry = entries.get(cell)
+                if entry is None or entry.winner < 0 or entry.winner == me:
+                    if free is None or impact < free_impact:
+                        free, free_impact, free_index = cell, impact, index
+                elif free is None and includable(me, impact, entry.winner, entry.bid):
+                    gain = entry.bid - impact
+                    if taken is None or gain > taken_gain + EPS:
+                        taken, taken_gain, taken_index = cell, gain, index
+            if free is not None:
+                cell, index = free, free_index
+            elif taken is not None:
+                cell, index = taken, taken_index
+            else:
+                break
+            path.insert(index, cell)
+            candidates.remove(cell)
+            self.rescore(start)
+
+    # -- protocol ---------------------------------------------------------------------------
+    def plan(self, view: RobotView) -> Cell | None:
+        valid = set(view.valid_targets)
+        me = self.robot_id
+        self.remove_tasks(lambda c: c in valid and self.table.winner(c) == me)
+        self.rescore(view.cell)
+        self.fill(view)
+        return self.path[0] if self.path else None
+
+    def receive(self, message: AllocatorMessage, view: RobotView) -> bool:
+        if not isinstance(message, PiRecord) or message.sender == self.robot_id:
+            return False
+        sender, cell, table, me = message.sender, message.cell, self.table, self.robot_id
+        table.drop_stale(sender, message.path)
+        if cell is not None and cell not in self.removed:
+            local = table.get(cell)
+            owner = local.winner
+            if ((owner == sender and message.timestamp >= local.stamp) or owner < 0
+                    or message.significance < local.bid - EPS
+                    or (abs(message.significance - local.bid) <= EPS and sender < owner)):
+                table.set(cell, sender, message.significance, message.timestamp)
+        goal = self.path[0] if self.path else None
+        if self.remove_tasks(lambda c: table.winner(c) == me):
+            self.rescore(view.cell)
+        return goal is not None and (not self.path or self.path[0] != goal)
+
+    def flush(self, view: RobotView):
+        """Snapshot records of the own path when its signature changed.
+
+        A path still holding a just-completed task is not announced: the planning
+        event due at the next wake settles it first.
+        """
+        entries = self.table.entries
+        if any(c not in entries for c in self.path):
+            return ()
+        signature = tuple((c, entries[c].bid) for c in self.path)
+        if signature == self.last_signature:
+            return ()
+        self.last_signature = signature
+        me = self.robot_id
+        if not self.path:
+            return [PiRecord(me, None)]
+        path = tuple(self.path)
+        return [PiRecord(me, cell, me, entries[cell].bid, entries[cell].stamp, order, path)
+                for order, cell in enumerate(path)]
+
+    def on_target_removed(self, cell, by_self, view):
+        """Forget a completed cell; a path task is removed at the next planning event.
+
+        The shell clears the goal on every local completion, so that planning event
+        follows at the robot's next wake (SPEC 3.1).
+        """
+        self.removed.add(cell)
+        self.table.pop(cell)
+
+    def on_collision_event(self, view):
+        """Release the whole path on a collision-avoidance event (SPEC 5.3)."""
+        self.release_path()
+        return True
+
+    def recover(self, view):
+        """Stall recovery: release the path and forget every other robot's claim."""
+        self.release_path()
+        self.table.clear()
+
+    def current_route(self):
+        return tuple(self.path)

@@ -1,0 +1,215 @@
+"""Route-insertion, marginal-cost and bundle helpers shared by ACBBA, PI and HIPC.
+
+All three multi-task allocators reason about one robot's *open* route (no return to
+the start, SPEC 1) measured in Manhattan distance from the robot's current cell
+(SPEC 5 conventions). The helpers here are the only implementation of those costs:
+
+* :func:`insertion_cost`: the cheapest increase of the route length when one cell is
+  inserted, over every insertion position (ACBBA's marginal bid, PI's inclusion
+  impact; Johnson et al. 2010, Zhao et al. 2016).
+* :func:`removal_significances`: route length with a task minus without it, for every
+  task (PI's removal significance, Zhao et al. 2016).
+* :func:`appended_bids`: ``REWARD`` minus the appended leg to each task in order (the
+  HIPC claim bids, Johnson et al. 2016).
+* :func:`first_broken`: where a bundle stops being held, the start of the suffix that
+  bundle methods release (CBBA/ACBBA "release the dependent suffix").
+* :class:`ClaimTable`: a per-cell ``(winner, bid, timestamp)`` table with an index of
+  each robot's claims, so "drop the sender's claims not in its list" costs only the
+  sender's claims.
+
+Distances are integers, so costs stay exact; bids are floats compared with ``EPS``.
+"""
+
+from __future__ import annotations
+
+import operator
+from typing import Callable, Iterable, NamedTuple, Sequence
+
+from ..geometry import Cell
+from .base import REWARD
+
+#: Winner value of an unowned cell (no robot holds it).
+NO_WINNER = -1
+
+
+def _d1(a: Cell, b: Cell) -> int:
+    return abs(a[0] - b[0]) + abs(a[1] - b[1])
+
+
+def route_length(start: Cell, route: Sequence[Cell]) -> int:
+    """Open Manhattan route length from ``start`` through ``route`` (0 when empty)."""
+    total = 0
+    here = start
+    for cell in route:
+        total += abs(here[0] - cell[0]) + abs(here[1] - cell[1])
+        here = cell
+    return total
+
+
+def insertion_cost(start: Cell, route: Sequence[Cell], cell: Cell) -> tuple[int, int]:
+    """Cheapest insertion of ``cell`` into the open route ``start -> route``.
+
+    Every position ``0..len(route)`` is tried; inserting before ``route[k]`` replaces
+    the leg ``prev -> route[k]`` by ``prev -> cell -> route[k]``, appending adds the
+    leg ``route[-1] -> cell``. Ties go to the earlier index (SPEC 5.2).
+
+    Returns:
+        ``(increase, index)``: the route-length increase and the insertion index.
+    """
+    cx, cy = cell
+    px, py = start
+    best_increase = -1
+    best_index = 0
+    for index, (nx, ny) in enumerate(route):
+        increase = (abs(px - cx) + abs(py - cy) + abs(cx - nx) + abs(cy - ny)
+                    - abs(px - nx) - abs(py - ny))
+        if best_increase < 0 or increase < best_increase:
+            best_increase, best_index = increase, index
+        px, py = nx, ny
+    append = abs(px - cx) + abs(py - cy)
+    if best_increase < 0 or append < best_increase:
+        best_increase, best_index = append, len(route)
+    return best_increase, best_index
+
+
+def removal_significances(start: Cell, route: Sequence[Cell]) -> list[int]:
+    """PI's removal significance of every task: ``L(route) - L(route without it)``.
+
+    Removing ``route[k]`` joins its neighbours directly (the last task just loses its
+    incoming leg), so each value is local: ``d(prev, t) + d(t, next) - d(prev, next)``
+    (Zhao, Wang & Wang 2016, the "significance" of an owned task).
+    """
+    out = []
+    n = len(route)
+    prev = start
+    for k, cell in enumerate(route):
+        if k + 1 < n:
+            nxt = route[k + 1]
+            out.append(_d1(prev, cell) + _d1(cell, nxt) - _d1(prev, nxt))
+        else:
+            out.append(_d1(prev, cell))
+        prev = cell
+    return out
+
+
+def appended_bids(start: Cell, route: Sequence[Cell]) -> list[float]:
+    """Bids ``REWARD - d1(previous route end, task)`` of a route claimed in order (HIPC)."""
+    out = []
+    prev = start
+    for cell in route:
+        out.append(REWARD - _d1(prev, cell))
+        prev = cell
+    return out
+
+
+def first_broken(route: Sequence[Cell], held: Callable[[Cell], bool]) -> int:
+    """Index of the first task of ``route`` that is no longer ``held`` (``len`` if none).
+
+    A bundle method releases ``route[index:]``: the later tasks' bids were computed on
+    top of the broken one, so they are no longer meaningful (Choi et al. 2009;
+    Johnson et al. 2010, "release the dependent suffix").
+    """
+    for index, cell in enumerate(route):
+        if not held(cell):
+            return index
+    return len(route)
+
+
+class Claim(NamedTuple):
+    """One table entry: who holds a cell, with which bid (or significance), and when."""
+
+    winner: int
+    bid: float
+    stamp: int
+
+
+UNOWNED = Claim(NO_WINNER, 0.0, 0)
+
+
+class ClaimTable:
+    """Per-cell claims plus, per robot, the set of cells it is believed to hold.
+
+    The index keeps "drop every claim of robot k that is not in k's bundle list"
+    proportional to k's claims rather than to the whole table (a hot path: every
+    delivered bundle record triggers it).
+    """
+
+    __slots__ = ("entries", "by_robot")
+
+    def __init__(self) -> None:
+        self.entries: dict[Cell, Claim] = {}
+        self.by_robot: dict[int, set[Cell]] = {}
+
+    def get(self, cell: Cell) -> Claim:
+        return self.entries.get(cell, UNOWNED)
+
+    def winner(self, cell: Cell) -> int:
+        entry = self.entries.get(cell)
+        return NO_WINNER if entry is None else entry.winner
+
+    def set(self, cell: Cell, winner: int, bid: float, stamp: int) -> None:
+        old = self.entries.get(cell)
+        if old is not None and old.winner != winner and old.winner >= 0:
+            self.by_robot[old.winner].discard(cell)
+        self.entries[cell] = Claim(winner, bid, stamp)
+        if winner >= 0:
+            cells = self.by_robot.get(winner)
+            if cells is None:
+                self.by_robot[winner] = {cell}
+            else:
+                cells.add(cell)
+
+    def unown(self, cell: Cell, stamp: int | None = None) -> None:
+        """Mark ``cell`` unowned, keeping its timestamp unless a new one is given."""
+        old = self.entries.get(cell)
+        if old is None:
+            return
+        self.set(cell, NO_WINNER, 0.0, old.stamp if stamp is None else stamp)
+
+    def pop(self, cell: Cell) -> None:
+        old = self.entries.pop(cell, None)
+        if old is not None and old.winner >= 0:
+            self.by_robot[old.winner].discard(cell)
+
+    def claims_of(self, robot: int) -> list[Cell]:
+        """Cells held by ``robot``, sorted (a deterministic order for any output)."""
+        return sorted(self.by_robot.get(robot, ()))
+
+    def drop_stale(self, robot: int, bundle: Iterable[Cell]) -> list[Cell]:
+        """Unown ``robot``'s claims that are not in its announced ``bundle``; return them."""
+        cells = self.by_robot.get(robot)
+        if not cells:
+            return []
+        stale = sorted(cells.difference(bundle))
+        for cell in stale:
+            self.unown(cell)
+        return stale
+
+    def clear(self) -> None:
+        self.entries.clear()
+        self.by_robot.clear()
+
+    def __contains__(self, cell: Cell) -> bool:
+        return cell in self.entries
+
+    def __len__(self) -> int:
+        return len(self.entries)
+
+
+def validate_depth(params: dict, name: str) -> int:
+    """Check the ``depth`` parameter (B) of a bundle method; return it as an int.
+
+    Raises:
+        ValueError: missing, non-integer or non-positive depth, or an unknown parameter.
+    """
+    unknown = sorted(set(params) - {"depth"})
+    if unknown:
+        raise ValueError(f"allocator {name!r} has no parameter(s) {', '.join(unknown)} (parameters: depth)")
+    depth = params.get("depth", 2)
+    try:
+        value = operator.index(depth)
+    except TypeError:
+        value = None
+    if value is None or isinstance(depth, bool) or value < 1:
+        raise ValueError(f"allocator {name!r}: depth must be a positive integer, got {depth!r}")
+    return int(value)
