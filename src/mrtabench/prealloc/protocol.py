@@ -1,0 +1,166 @@
+"""The round-based synchronous pre-allocation protocol (SPEC 8).
+
+All targets and robot starts are known at time zero, allocator state starts empty,
+robots stay fixed and depth limits are non-binding. Each round: every robot updates
+from what it had at the round's start and emits its native messages; the outbound
+batch is frozen; every directed copy is evaluated by the loss model; the surviving
+copies are processed; a read-only observer composes the team allocation from the
+robots' local routes. The trial stops when the allocation is stable or at round 500.
+
+``c_term_s`` sums the wall time of the allocators' own work only (updates, message
+generation, processing of delivered messages), not the scheduler, observer or I/O.
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..allocators import AllocatorSetting, get_allocator, resolve_setting
+from ..allocators.base import RobotView
+from ..comms.models import parse_channel
+from ..geometry import EAST, open_route_length
+from ..scenarios.layout import Scenario
+from .adapters import adapter_for
+from .observer import StabilityObserver
+
+PREALLOC_COLUMNS: tuple[str, ...] = (
+    "campaign", "trial_id", "algorithm", "objective", "treatment", "comm_model", "comm_level",
+    "n_targets", "scenario_id", "viable", "stable", "first_viable_round", "stable_round", "rounds",
+    "c_term_s", "messages_sent", "messages_delivered", "messages_dropped", "j_max", "j_sum",
+    "seed", "params", "routes", "error",
+)
+_CHANNEL_STREAM, _ROBOT_STREAMS = 0, 1
+
+
+@dataclass(frozen=True)
+class PreallocSpec:
+    """One pre-allocation trial.
+
+    Attributes:
+        scenario: layout (starts and targets); its seed seeds the channel and allocators.
+        setting: allocator setting; depth-like limits are lifted by :func:`non_binding`.
+        channel: ``MODEL[:LEVEL]``; loss applies to allocator messages only.
+        treatment: label stored in the record (e.g. ``ideal``, ``bernoulli_0.25``).
+        max_rounds, confirm, validate: stopping and stability rule (500, 3, 10).
+    """
+
+    scenario: Scenario
+    setting: AllocatorSetting
+    channel: str = "ideal"
+    treatment: str = "ideal"
+    campaign: str = "prealloc"
+    trial_id: str = ""
+    max_rounds: int = 500
+    confirm: int = 3
+    validate: int = 10
+
+    def __post_init__(self):
+        if self.max_rounds < 1:
+            raise ValueError(f"max_rounds must be positive, got {self.max_rounds}")
+
+
+#: Parameters lifted to the number of targets so that limits are non-binding (SPEC 8).
+NON_BINDING_PARAMS = ("depth", "commit", "commit_length", "commitment")
+
+
+def non_binding(setting: AllocatorSetting, n_targets: int) -> AllocatorSetting:
+    """The same setting with its depth/commitment limits raised to ``n_targets``."""
+    lifted = {k: n_targets for k in NON_BINDING_PARAMS if k in setting.params}
+    if not lifted:
+        return setting
+    return resolve_setting(setting.name, setting.objective, **{**dict(setting.params), **lifted})
+
+
+def _views(scenario: Scenario, round_no: int) -> list[RobotView]:
+    targets = tuple(sorted(scenario.targets))
+    starts = scenario.starts
+    return [RobotView(robot_id=i, n_robots=len(starts), grid_size=scenario.grid_size, time_s=float(round_no),
+                      cell=starts[i], heading=EAST, start_cell=starts[i], active_targets=targets,
+                      quarantined=(), valid_targets=targets,
+                      peer_positions={j: starts[j] for j in range(len(starts)) if j != i})
+            for i in range(len(starts))]
+
+
+def run_prealloc(spec: PreallocSpec, clock=time.perf_counter) -> dict:
+    """Run one pre-allocation trial and return its record (never raises for trial errors)."""
+    scenario, setting = spec.scenario, spec.setting
+    record = dict.fromkeys(PREALLOC_COLUMNS)
+    model = spec.channel.split(":", 1)[0].strip().lower()
+    record.update(campaign=spec.campaign, algorithm=setting.name, objective=setting.record_objective,
+                  treatment=spec.treatment, comm_model=model, n_targets=scenario.n_targets,
+                  scenario_id=scenario.scenario_id, seed=int(scenario.seed), error="",
+                  trial_id=spec.trial_id or f"{setting.name}/{setting.record_objective}/{spec.treatment}/"
+                                            f"{scenario.n_targets}/{scenario.scenario_id}")
+    try:
+        _run(spec, record, clock)
+    except Exception as exc:  # recorded, never a crash of the campaign
+        record.update(viable=False, stable=False, error=f"{type(exc).__name__}: {exc} | "
+                      f"{traceback.format_exc(limit=-3).strip()}"[:2000])
+    return record
+
+
+def _run(spec: PreallocSpec, record: dict, clock) -> None:
+    scenario = spec.scenario
+    n = scenario.n_robots
+    setting = non_binding(spec.setting, scenario.n_targets)
+    record["params"] = setting.params_text()
+    loss = parse_channel(spec.channel)
+    record["comm_level"] = float(loss.level)
+    streams = [np.random.Generator(np.random.PCG64(c))
+               for c in np.random.SeedSequence(int(scenario.seed)).spawn(_ROBOT_STREAMS + n)]
+    loss.bind(n, streams[_CHANNEL_STREAM])
+    adapter_cls = adapter_for(setting.name)
+    adapters = []
+    for rid in range(n):
+        allocator = get_allocator(setting.name)(**dict(setting.params))
+        allocator.setup(rid, n, setting.objective, streams[_ROBOT_STREAMS + rid])
+        adapters.append(adapter_cls(allocator, rid, n))
+    observer = StabilityObserver(scenario.targets, spec.confirm, spec.validate)
+    starts = scenario.starts
+    c_term = 0.0
+    sent = delivered = dropped = 0
+    rounds = 0
+    for round_no in range(1, spec.max_rounds + 1):
+        rounds = round_no
+        views = _views(scenario, round_no)
+        batch = []
+        for rid, adapter in enumerate(adapters):
+            t0 = clock()
+            adapter.update(views[rid])
+            out = adapter.outgoing(views[rid])
+            c_term += clock() - t0
+            batch.extend((rid, message) for message in out)
+        sent += len(batch)
+        inboxes: list[list] = [[] for _ in range(n)]
+        for sender, message in batch:  # frozen batch: every directed copy evaluated
+            for receiver in range(n):
+                if receiver == sender:
+                    continue
+                if loss.deliver(sender, receiver, starts[sender], starts[receiver]):
+                    inboxes[receiver].append(message)
+                    delivered += 1
+                else:
+                    dropped += 1
+        for rid, adapter in enumerate(adapters):
+            if inboxes[rid]:
+                t0 = clock()
+                for message in inboxes[rid]:
+                    adapter.incoming(message, views[rid])
+                c_term += clock() - t0
+        routes = tuple(adapter.route() for adapter in adapters)
+        if observer.check(round_no, routes):
+            break
+    final = observer.last or tuple(() for _ in range(n))
+    viable = observer.last_viable
+    record.update(
+        viable=bool(viable), stable=observer.stable, first_viable_round=observer.first_viable_round,
+        stable_round=observer.stable_round, rounds=rounds, c_term_s=c_term,
+        messages_sent=sent, messages_delivered=delivered, messages_dropped=dropped,
+        j_max=max(open_route_length(starts[i], final[i]) for i in range(n)) if viable else None,
+        j_sum=sum(open_route_length(starts[i], final[i]) for i in range(n)) if viable else None,
+        routes=";".join("|".join(f"{x},{y}" for x, y in route) for route in final),
+    )
