@@ -342,7 +342,7 @@
       return ['', s];
     }
     if (kind === 'pose') return ['', t + 'turns to ' + 'NESW'[e[5]]];
-    if (kind === 'call') return ['', t + 'allocator call \u2192 ' + cellText(e[3]) +
+    if (kind === 'call') return [e[3] ? '' : 'idle', t + 'allocator call \u2192 ' + (e[3] ? cellText(e[3]) : 'none') +
       (e[4].length > 1 ? '  route ' + e[4].map(cellText).join(' ') : '')];
     if (kind === 'clear') return ['', t + 'goal cleared'];
     if (kind === 'coll') return ['safety', t + 'collision prevented at ' + cellText([e[3], e[4]])];
@@ -374,7 +374,7 @@
       var d = describe(e);
       if (d) lines.push('<span class="' + d[0] + '">' + d[1].replace(/</g, '&lt;') + '</span>');
     }
-    document.getElementById('log').innerHTML = lines.join('\n');
+    document.getElementById('log').innerHTML = lines.join('');
   }
 
   // ---- timeline strip ------------------------------------------------------------------------

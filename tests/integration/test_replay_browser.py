@@ -1,0 +1,117 @@
+"""The replay page in headless Chromium: play, scrub to the end, counters equal the record.
+
+Chromium is Debian's ``chromium`` package, installed here with apt-get when missing;
+the test is skipped (with the reason) only when it cannot be installed. The browser is
+driven over the DevTools pipe (see ``_cdp.py``). Set ``MRTABENCH_SCREENSHOT_DIR`` to
+keep the screenshots.
+"""
+
+import os
+import shutil
+import struct
+
+import pytest
+
+from mrtabench.allocators import ALLOCATORS, resolve_setting
+from mrtabench.replay import render_html, traced_trial
+from mrtabench.scenarios import nominal_scenarios
+from mrtabench.sim.engine import TrialSpec
+
+from ._cdp import Browser, ensure_chromium
+
+pytestmark = pytest.mark.browser
+
+COUNTERS = ("s_sum", "s_max", "duplicate_visits", "m_sum", "m_state", "m_intent", "m_alloc",
+            "copies_delivered", "copies_dropped", "alloc_calls", "collision_preventions",
+            "quarantines", "stall_recoveries")
+ERROR_EVENTS = ("Runtime.exceptionThrown",)
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    binary, reason = ensure_chromium()
+    if binary is None:
+        pytest.skip(f"headless Chromium unavailable: {reason}")
+    browser = Browser(binary, str(tmp_path_factory.mktemp("chromium-profile")))
+    for domain in ("Runtime.enable", "Page.enable", "Log.enable", "Network.enable"):
+        browser.call(domain)
+    yield browser
+    browser.close()
+
+
+def _problems(events):
+    """Console errors, uncaught exceptions and any request that left the file."""
+    out = []
+    for e in events:
+        method, params = e["method"], e.get("params", {})
+        if method in ERROR_EVENTS:
+            out.append(f"exception: {params.get('exceptionDetails', {}).get('text')}")
+        elif method == "Runtime.consoleAPICalled" and params.get("type") in ("error", "assert"):
+            out.append(f"console.{params['type']}: {params.get('args')}")
+        elif method == "Log.entryAdded" and params.get("entry", {}).get("level") == "error":
+            out.append(f"log error: {params['entry'].get('text')}")
+        elif method == "Network.requestWillBeSent":
+            url = params.get("request", {}).get("url", "")
+            if not url.startswith("file://"):
+                out.append(f"network request: {url}")
+    return out
+
+
+def _png_size(path):
+    with open(path, "rb") as fh:
+        head = fh.read(24)
+    assert head[:8] == b"\x89PNG\r\n\x1a\n"
+    return struct.unpack(">II", head[16:24])
+
+
+def _check_page(browser, html_path, record, shot_path):
+    browser.events.clear()
+    browser.call("Page.navigate", {"url": html_path.as_uri()})
+    browser.wait_event("Page.loadEventFired")
+    assert browser.evaluate("document.body.dataset.playing") == "false"
+    assert browser.evaluate("window.mrtabenchReplay.state.t") == 0
+
+    browser.click("#play")  # press play: time advances on its own
+    browser.pump(0.8)
+    assert browser.evaluate("document.body.dataset.playing") == "true"
+    assert browser.evaluate("window.mrtabenchReplay.state.t") > 0
+
+    browser.evaluate("document.getElementById('slider').focus()")
+    browser.press_key("End", "End", 35)  # advance the slider to its end with the keyboard
+    browser.pump(0.4)
+    slider = browser.evaluate("(() => { const s = document.getElementById('slider'); return [s.value, s.max]; })()")
+    assert slider[0] == slider[1]
+    assert browser.evaluate("document.body.dataset.atEnd") == "true"
+    assert browser.evaluate("document.body.dataset.playing") == "false"  # playback stops at the end
+
+    browser.screenshot(shot_path)
+    assert _png_size(shot_path) == (1440, 900)
+    ink = browser.evaluate("""(() => { const c = document.getElementById('grid');
+        const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; let n = 0;
+        for (let i = 0; i < d.length; i += 4) if (d[i] < 200 || d[i + 1] < 200 || d[i + 2] < 200) n++;
+        return n / (d.length / 4); })()""")
+    assert ink > 0.02, "the grid canvas looks blank"
+
+    shown = browser.evaluate("Object.fromEntries(Array.from(document.querySelectorAll('[data-counter]'))"
+                             ".map(e => [e.dataset.counter, e.textContent]))")
+    for name in COUNTERS:
+        assert shown[name] == str(record[name]), (name, shown[name], record[name])
+    if record["completed"]:
+        assert shown["completions"] == str(record["n_targets"])
+    assert browser.evaluate("document.body.dataset.agrees") == "true"
+    assert "agrees with record" in browser.evaluate("document.getElementById('agreement').textContent")
+    problems = _problems(browser.events)
+    assert not problems, problems
+
+
+@pytest.mark.parametrize("algorithm", ALLOCATORS.names())
+def test_replay_page_plays_to_the_record(browser, tmp_path, algorithm):
+    spec = TrialSpec(nominal_scenarios(4).by_id(3), resolve_setting(algorithm, "minmax"), "bernoulli:0.25")
+    result, trace = traced_trial(spec)
+    html_path = render_html(trace, tmp_path / f"{algorithm}.html")
+    shot = tmp_path / f"{algorithm}.png"
+    _check_page(browser, html_path, result.record, shot)
+    keep = os.environ.get("MRTABENCH_SCREENSHOT_DIR")
+    if keep:
+        os.makedirs(keep, exist_ok=True)
+        shutil.copy(shot, os.path.join(keep, shot.name))
