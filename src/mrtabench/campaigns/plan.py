@@ -1,0 +1,233 @@
+"""Deterministic, paired campaign plans (SPEC 2, 6, 7).
+
+A plan is the full product, per part, of scenario sets x allocator settings x
+conditions. Each product element is a *cell*; its trials are the set's scenarios in id
+order (``--limit K`` keeps the first K), and it is cut into *shards* of
+``shard_size`` trials. The scenario (layout and simulator seed) comes unchanged from
+the scenario set, so a scenario id means the same layout and seed for every algorithm
+and condition. Trial ids are ``{cell key}/{scenario id}``: unique within the campaign
+and stable across runs, worker counts, backends and execution orders.
+
+Shared methods (one implementation for both objectives, SPEC 6) are run once per
+parameter combination and serve both objective views; objective-specific methods run
+once per objective. If a shared method resolves to *different* parameters under the
+two objectives (e.g. a tuned depth that differs), each becomes its own setting whose
+records carry the run objective instead of ``shared``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+from ..allocators import ALLOCATORS, resolve_setting
+from ..scenarios import ScenarioSet
+from .config import AlgorithmEntry, CampaignConfig, Condition, ConfigError, ScenarioSource
+from .costs import CostModel, cost_model
+from .kinds import get_trial_kind
+from .tasks import PlannedTrial, Setting, ShardTask, TrialContext
+
+# SPEC 6: which of the six published methods share one implementation for both objectives.
+# Used only to *count* a plan naming published methods that are not registered yet.
+PUBLISHED_SHARED = {"cbaa": True, "acbba": True, "dmchba": True, "hipc": False, "pi": False, "dga": False}
+
+
+@dataclass(frozen=True)
+class Cell:
+    key: str
+    index: int
+    part: str
+    scenario_set: ScenarioSource
+    setting: Setting
+    condition: Condition
+    scenario_ids: tuple[int, ...]
+    timing: bool
+
+
+@dataclass(frozen=True)
+class Shard:
+    shard_id: str
+    cell: Cell
+    scenario_ids: tuple[int, ...]
+    cost_s: float
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The cells and shards of a campaign, with an identity hash for resume checks."""
+
+    config: CampaignConfig
+    cells: tuple[Cell, ...]
+    shards: tuple[Shard, ...]
+    limit: int | None
+    only: tuple[str, ...]
+    unregistered: tuple[str, ...]
+    plan_hash: str
+    scenario_sets: dict[str, ScenarioSet] = field(repr=False, compare=False, default_factory=dict)
+
+    @property
+    def n_trials(self) -> int:
+        return sum(len(c.scenario_ids) for c in self.cells)
+
+    def counts_by_setting(self) -> dict[str, int]:
+        out: dict[str, int] = {}
+        for cell in self.cells:
+            out[cell.setting.key] = out.get(cell.setting.key, 0) + len(cell.scenario_ids)
+        return out
+
+    def views(self) -> dict[str, list[str]]:
+        """Objective view -> setting keys whose records belong to it (for the analysis)."""
+        out: dict[str, list[str]] = {}
+        for cell in self.cells:
+            for view in cell.setting.views:
+                keys = out.setdefault(view, [])
+                if cell.setting.key not in keys:
+                    keys.append(cell.setting.key)
+        return out
+
+    def estimated_cpu_s(self) -> float:
+        return sum(s.cost_s for s in self.shards)
+
+    def estimated_wall_s(self, workers: int) -> float:
+        """CPU estimate over ``workers``, but never below the longest shard (critical path)."""
+        longest = max((s.cost_s for s in self.shards), default=0.0)
+        return max(self.estimated_cpu_s() / max(1, workers), longest)
+
+    def task(self, shard: Shard) -> ShardTask:
+        """The picklable task of one shard (payloads built by the trial kind)."""
+        if self.unregistered:
+            raise ConfigError(f"{self.config.source}: cannot run: allocators not registered: "
+                              f"{', '.join(self.unregistered)}")
+        kind = get_trial_kind(self.config.kind)
+        cell = shard.cell
+        scenario_set = self.scenario_sets[cell.scenario_set.set_id]
+        extras = (("part", cell.part), ("scenario_set", cell.scenario_set.set_id),
+                  ("run_objective", cell.setting.objective), ("views", ",".join(cell.setting.views)),
+                  ("cells_per_robot", float("nan") if cell.scenario_set.cells_per_robot is None
+                   else float(cell.scenario_set.cells_per_robot)))
+        trials = []
+        for sid in shard.scenario_ids:
+            trial_id = f"{cell.key}/{sid}"
+            ctx = TrialContext(self.config.name, cell.part, trial_id, scenario_set.by_id(sid), cell.setting,
+                               cell.condition, cell.scenario_set, cell.timing)
+            trials.append(PlannedTrial(trial_id, extras, kind.plan_fn(ctx)))
+        return ShardTask(shard.shard_id, self.config.kind, self.config.plugins, tuple(trials))
+
+
+def _entry_settings(config: CampaignConfig, entry: AlgorithmEntry, strict: bool) -> list[Setting]:
+    names = ALLOCATORS.names() if entry.name == "*" else [entry.name]
+    out: list[Setting] = []
+    for name in names:
+        registered = name in ALLOCATORS
+        if not registered and (strict or name not in PUBLISHED_SHARED):
+            import difflib
+            close = difflib.get_close_matches(name, list(ALLOCATORS.names()) + list(PUBLISHED_SHARED), n=2,
+                                              cutoff=0.5)
+            hint = f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
+            raise ConfigError(f"{config.source}: {entry.where}.name: unknown allocator {name!r}{hint} "
+                              f"(registered: {', '.join(ALLOCATORS.names()) or 'none'})")
+        keys = [k for k, _ in entry.sweep]
+        combos = [dict(zip(keys, values)) for values in itertools.product(*(v for _, v in entry.sweep))]
+        for combo in combos:
+            resolved = []
+            for objective in entry.objectives:
+                params = {**config.overrides_for(name, objective), **dict(entry.params), **combo}
+                explicit = tuple(sorted(params))
+                if registered:
+                    try:
+                        s = resolve_setting(name, objective, **params)
+                    except ValueError as exc:
+                        raise ConfigError(f"{config.source}: {entry.where}: {exc}") from None
+                    resolved.append((objective, s.record_objective, tuple(sorted(s.params.items())), explicit))
+                else:
+                    rec = "shared" if PUBLISHED_SHARED[name] else objective
+                    resolved.append((objective, rec, tuple(sorted(params.items())), explicit))
+            shared = [r for r in resolved if r[1] == "shared"]
+            if shared and len({r[2] for r in shared}) == 1:
+                views = entry.views or tuple(sorted({"minmax", "minsum"}))
+                out.append(Setting(name, shared[0][0], "shared", shared[0][2], views, registered,
+                                   tuple(sorted({k for r in shared for k in r[3]}))))
+            else:  # a shared method with objective-dependent params records its run objective
+                for objective, _, params, keys in shared:
+                    out.append(Setting(name, objective, objective, params, entry.views or (objective,),
+                                       registered, keys))
+            for objective, rec, params, keys in resolved:
+                if rec != "shared":
+                    out.append(Setting(name, objective, rec, params, entry.views or (objective,), registered, keys))
+    return out
+
+
+def _layout_digest(scenario_set: ScenarioSet) -> str:
+    h = hashlib.sha256()
+    for s in scenario_set.scenarios:
+        h.update(repr((s.scenario_id, s.grid_size, s.starts, s.targets, s.seed)).encode())
+    return h.hexdigest()
+
+
+def build_plan(config: CampaignConfig, limit: int | None = None, strict: bool = True,
+               only: Sequence[str] | None = None, costs: dict[str, CostModel] | None = None) -> Plan:
+    """Expand a config into cells and shards.
+
+    Args:
+        limit: keep only the first ``limit`` scenario ids of every cell.
+        strict: require every allocator to be registered (needed to run). With
+            ``strict=False`` the six published names may be unregistered; they are counted
+            with the SPEC 6 shared/objective-specific split (for ``mrtabench plan``).
+        only: keep only these algorithm names.
+        costs: cost table for estimates and shard ordering (default :data:`.costs.COSTS`).
+
+    Raises:
+        ConfigError: unknown allocator or parameter, unknown trial kind, bad limit.
+    """
+    if limit is not None and limit < 1:
+        raise ConfigError(f"--limit must be a positive integer, got {limit}")
+    try:
+        kind = get_trial_kind(config.kind)
+    except KeyError as exc:
+        raise ConfigError(f"{config.source}: campaign.kind: {exc}") from None
+    only_set = tuple(sorted(set(only))) if only else ()
+    cells: list[Cell] = []
+    sets: dict[str, ScenarioSet] = {}
+    digest = hashlib.sha256()
+    unregistered: set[str] = set()
+    for part in config.parts:
+        settings: list[Setting] = []
+        for entry in part.algorithms:
+            settings.extend(_entry_settings(config, entry, strict))
+        if only_set:
+            settings = [s for s in settings if s.algorithm in only_set]
+        keys = [s.key for s in settings]
+        for key in keys:
+            if keys.count(key) > 1:
+                raise ConfigError(f"{config.source}: algorithms: setting {key!r} is listed twice")
+        unregistered.update(s.algorithm for s in settings if not s.registered)
+        for source in part.scenarios:
+            if source.set_id not in sets:
+                sets[source.set_id] = source.load()
+                digest.update(f"{source.set_id}:{_layout_digest(sets[source.set_id])}\n".encode())
+            ids = tuple(s.scenario_id for s in sets[source.set_id].scenarios)[:limit]
+            for setting in settings:
+                for condition in part.conditions:
+                    prefix = f"{part.name}/" if config.named_parts else ""
+                    key = f"{prefix}{source.set_id}/{setting.key}/{condition.channel}"
+                    cells.append(Cell(key, len(cells), part.name, source, setting, condition, ids, part.timing))
+    if only_set and not cells:
+        raise ConfigError(f"--only {','.join(only_set)}: no such algorithm in campaign {config.name!r}")
+    if len({c.key for c in cells}) != len(cells):
+        raise ConfigError(f"{config.source}: two cells share a key; give scenario sets distinct names")
+    shards = []
+    for cell in cells:
+        s = cell.scenario_set
+        per_trial = cost_model(cell.setting.algorithm, costs).trial_s(s.grid_size, s.n_robots, s.n_targets)
+        per_trial *= kind.cost_factor
+        for k in range(0, len(cell.scenario_ids), config.shard_size):
+            ids = cell.scenario_ids[k:k + config.shard_size]
+            shards.append(Shard(f"c{cell.index:05d}-{k // config.shard_size:04d}", cell, ids, per_trial * len(ids)))
+    identity: list[Any] = [config.kind, config.shard_size, limit, list(only_set), digest.hexdigest()]
+    identity += [[c.key, c.setting.objective, list(map(list, c.setting.params)), list(c.setting.views),
+                  c.condition.channel, c.condition.severity, c.timing, list(c.scenario_ids)] for c in cells]
+    plan_hash = hashlib.sha256(json.dumps(identity, default=str).encode()).hexdigest()
+    return Plan(config, tuple(cells), tuple(shards), limit, only_set, tuple(sorted(unregistered)), plan_hash, sets)

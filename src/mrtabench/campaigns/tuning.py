@@ -1,0 +1,119 @@
+"""Planning-depth selection from a tuning campaign (SPEC 6).
+
+``B* = argmin_B mean_i [Y_i^ideal(B) + Y_i^Bern0.25(B)] / 2`` per algorithm and
+objective, with ``Y = S_sum`` (MinSum) or ``S_max`` (MinMax) and ties (within 1e-9) to
+the smaller ``B``. The mean runs over the scenarios completed under every candidate
+``B`` and both conditions (complete paired blocks), so every ``B`` is scored on the
+same trials; the number of blocks is reported beside each score.
+
+The JSON output has the ``{algorithm: {objective: {param: value}}}`` form of a
+config's ``[overrides]`` table: pass it back with ``mrtabench run CONFIG --params-file
+DIR/depth_selection.json`` (it becomes part of the config and of its hash).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Sequence
+
+import pandas as pd
+
+from .config import OBJECTIVES
+from .store import load_manifest, load_results
+
+SCORE_COLUMN = {"minmax": "s_max", "minsum": "s_sum"}
+TIE_EPS = 1e-9
+
+
+def _param(text: str, name: str):
+    for part in str(text or "").split(";"):
+        key, _, value = part.partition("=")
+        if key == name:
+            try:
+                number = float(value)
+            except ValueError:
+                return value
+            return int(number) if number.is_integer() else number
+    return None
+
+
+def _in_view(records: pd.DataFrame, view: str) -> pd.Series:
+    if "views" in records:
+        return records["views"].astype(str).str.split(",").apply(lambda vs: view in vs)
+    return records["objective"].isin([view, "shared"])
+
+
+def select_depth(records: pd.DataFrame, parameter: str = "depth",
+                 conditions: Sequence[str] = ("ideal", "bernoulli:0.25")) -> pd.DataFrame:
+    """Score every candidate value per algorithm and objective view; flag the selected one.
+
+    Returns:
+        One row per (algorithm, objective, value) with ``score``, ``n_blocks`` and
+        ``selected``. Algorithms without the parameter are skipped.
+    """
+    conditions = list(conditions)
+    columns = ["algorithm", "objective", parameter, "score", "n_blocks", "selected"]
+    df = records[records["channel"].isin(conditions)].copy()
+    df["_value"] = df["params"].map(lambda t: _param(t, parameter))
+    df = df[df["_value"].notna()]
+    set_col = df["scenario_set"] if "scenario_set" in df else pd.Series("", index=df.index)
+    df["_block"] = set_col.astype(str) + "#" + df["scenario_id"].astype(str)
+    rows = []
+    for view in OBJECTIVES:
+        view_df = df[_in_view(df, view)]
+        for algorithm, group in view_df.groupby("algorithm", sort=True):
+            values = sorted(group["_value"].unique())
+            ok = group[group["termination"] == "all_visited"]
+            need = len(values) * len(conditions)
+            counts = ok.groupby("_block").apply(lambda g: len(set(zip(g["_value"], g["channel"]))),
+                                                include_groups=False)
+            blocks = set(counts[counts == need].index)
+            used = ok[ok["_block"].isin(blocks)]
+            scores = {}
+            for value in values:
+                sub = used[used["_value"] == value]
+                per_block = sub.groupby("_block")[SCORE_COLUMN[view]].mean()
+                scores[value] = float(per_block.mean()) if len(per_block) else float("nan")
+            finite = [v for v in values if scores[v] == scores[v]]
+            best = None
+            for value in finite:  # ascending: a later value must be strictly better
+                if best is None or scores[value] < scores[best] - TIE_EPS:
+                    best = value
+            for value in values:
+                rows.append({"algorithm": algorithm, "objective": view, parameter: value,
+                             "score": scores[value], "n_blocks": len(blocks), "selected": value == best})
+    return pd.DataFrame(rows, columns=columns)
+
+
+def selection_overrides(selection: pd.DataFrame, parameter: str = "depth") -> dict:
+    """``{algorithm: {objective: {parameter: B*}}}`` from :func:`select_depth` output."""
+    out: dict = {}
+    for row in selection[selection["selected"]].itertuples(index=False):
+        value = getattr(row, parameter)
+        out.setdefault(row.algorithm, {})[row.objective] = {parameter: value.item() if hasattr(value, "item")
+                                                            else value}
+    return out
+
+
+def tune_directory(root: str | Path, parameter: str | None = None,
+                   conditions: Sequence[str] | None = None) -> tuple[pd.DataFrame, list[Path]]:
+    """Select ``B*`` from a results directory; write ``depth_selection.csv`` and ``.json`` into it.
+
+    Parameter and conditions default to the campaign's ``[tuning]`` table (else
+    ``depth`` and ideal + Bernoulli 0.25).
+    """
+    root = Path(root)
+    tuning = load_manifest(root).get("config", {}).get("tuning", {})
+    parameter = parameter or tuning.get("parameter", "depth")
+    conditions = list(conditions or tuning.get("conditions", ["ideal", "bernoulli:0.25"]))
+    records = load_results(root)
+    if records.empty:
+        raise ValueError(f"{str(root)!r} has no records yet")
+    selection = select_depth(records, parameter, conditions)
+    if selection.empty:
+        raise ValueError(f"no records with parameter {parameter!r} under {', '.join(conditions)} in {str(root)!r}")
+    csv_path, json_path = root / "depth_selection.csv", root / "depth_selection.json"
+    selection.to_csv(csv_path, index=False)
+    json_path.write_text(json.dumps(selection_overrides(selection, parameter), indent=1, sort_keys=True) + "\n")
+    return selection, [csv_path, json_path]

@@ -1,0 +1,158 @@
+"""Campaign commands: ``campaigns``, ``plan``, ``run``, ``status`` and ``tune``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..campaigns import build_plan, load_config, load_overrides_file, shipped_campaigns
+from ..campaigns.costs import cost_model, load_costs
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise ValueError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise ValueError(f"expected a positive integer, got {value}")
+    return value
+
+
+def _only(text: str | None):
+    return [t.strip().lower() for t in text.split(",") if t.strip()] if text else None
+
+
+def _config(args):
+    extra = load_overrides_file(args.params_file) if getattr(args, "params_file", None) else None
+    return load_config(args.config, extra)
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.1f} min"
+    return f"{seconds / 3600:.2f} h"
+
+
+def cmd_campaigns(args) -> int:
+    print(f"{'campaign':<15} {'sims':>8}  description")
+    for name in shipped_campaigns():
+        config = load_config(name)
+        plan = build_plan(config, strict=False)
+        print(f"{name:<15} {plan.n_trials:>8,}  {config.description}")
+    return 0
+
+
+def cmd_plan(args) -> int:
+    config = _config(args)
+    costs = load_costs(args.costs) if args.costs else None
+    plan = build_plan(config, limit=args.limit, strict=False, only=_only(args.only), costs=costs)
+    workers = config.workers or args.workers
+    print(f"campaign {config.name} ({config.source}, kind {config.kind}): {config.description}")
+    print(f"config hash {config.config_hash[:16]}  plan hash {plan.plan_hash[:16]}"
+          + (f"  limit {plan.limit}" if plan.limit else ""))
+    for part in config.parts:
+        sets = ", ".join(f"{s.set_id} ({s.trials})" for s in part.scenarios)
+        timing = " [timed]" if part.timing else ""
+        print(f"part {part.name}{timing}: scenario sets {sets}; {len(part.conditions)} conditions: "
+              + ", ".join(c.channel for c in part.conditions))
+    print(f"\n{'setting':<34} {'sims':>8} {'est/sim':>9} {'est CPU':>10}  cost source")
+    cpu_by_setting: dict[str, float] = {}
+    for shard in plan.shards:
+        key = shard.cell.setting.key
+        cpu_by_setting[key] = cpu_by_setting.get(key, 0.0) + shard.cost_s
+    for key, count in plan.counts_by_setting().items():
+        algorithm = key.split("/")[0]
+        print(f"{key:<34} {count:>8,} {cpu_by_setting[key] / count * 1000:>7.1f}ms "
+              f"{_duration(cpu_by_setting[key]):>10}  {cost_model(algorithm, costs).source}")
+    print(f"\ntotal: {plan.n_trials:,} simulations in {len(plan.cells)} cells, {len(plan.shards)} shards "
+          f"of <= {config.shard_size}")
+    print(f"estimated time: {_duration(plan.estimated_cpu_s())} CPU, about "
+          f"{_duration(plan.estimated_wall_s(workers))} with {workers} worker(s)")
+    if plan.unregistered:
+        print(f"note: not registered yet: {', '.join(plan.unregistered)} (counted with the SPEC 6 "
+              f"shared/objective-specific split); 'mrtabench run' needs them registered")
+    return 0
+
+
+def cmd_run(args) -> int:
+    from ..campaigns.runner import run_campaign
+    config = _config(args)
+    costs = load_costs(args.costs) if args.costs else None
+    summary = run_campaign(config, args.out, workers=args.workers, backend=args.backend, scheduler=args.scheduler,
+                           limit=args.limit, only=_only(args.only), progress=not args.no_progress, costs=costs)
+    for line in summary.lines():
+        print(line)
+    return 1 if summary.errors else 0
+
+
+def cmd_status(args) -> int:
+    from ..campaigns.store import load_manifest
+    m = load_manifest(args.dir)
+    s = m.get("summary", {})
+    print(f"campaign {m['campaign']} (kind {m['kind']}, config hash {m['config_hash'][:16]}, mrtabench "
+          f"{m['version']}): {m['status']}")
+    print(f"simulations {s.get('done_trials', 0):,}/{m['n_trials']:,}; shards {s.get('done_shards', 0)}/"
+          f"{s.get('shards', 0)}; failed trials {s.get('errors', 0)}; incomplete {s.get('incomplete', 0)}")
+    for run in m.get("runs", []):
+        print(f"  run {run.get('started_utc')}: {run.get('status')}, {run.get('trials_run', 0)} sims, "
+              f"{run.get('workers')} worker(s) {run.get('backend')}, {run.get('wall_s', 0)} s")
+    return 0
+
+
+def cmd_tune(args) -> int:
+    from ..campaigns.tuning import tune_directory
+    conditions = [c.strip() for c in args.conditions.split(",")] if args.conditions else None
+    selection, paths = tune_directory(args.dir, args.parameter, conditions)
+    chosen = selection[selection["selected"]]
+    param = selection.columns[2]
+    print(f"{'algorithm':<10} {'objective':<8} {param + '*':>7}  scores by {param} (blocks)")
+    for (algorithm, objective), group in selection.groupby(["algorithm", "objective"], sort=True):
+        best = chosen[(chosen.algorithm == algorithm) & (chosen.objective == objective)][param]
+        scores = ", ".join(f"{v}: {s:.3f}" for v, s in zip(group[param], group["score"]))
+        print(f"{algorithm:<10} {objective:<8} {best.iloc[0] if len(best) else '-':>7}  {scores} "
+              f"({group['n_blocks'].iloc[0]})")
+    for path in paths:
+        print(f"wrote {path}")
+    return 0
+
+
+def _add_plan_flags(p) -> None:
+    p.add_argument("config", help="shipped campaign name (see 'mrtabench campaigns') or a .toml path")
+    p.add_argument("--limit", type=_positive, default=None,
+                   help="keep the first K scenario ids of every cell (a balanced quick look)")
+    p.add_argument("--only", default=None, help="comma-separated algorithm names to keep")
+    p.add_argument("--params-file", type=Path, default=None,
+                   help="JSON {algorithm: {objective: {param: value}}} merged into [overrides] "
+                        "(e.g. depth_selection.json from 'mrtabench tune')")
+    p.add_argument("--costs", type=Path, default=None, help="cost estimates JSON written by bench/bench_campaign.py")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("campaigns", help="list the shipped campaign configs")
+    p.set_defaults(func=cmd_campaigns)
+
+    p = sub.add_parser("plan", help="print a campaign's simulation counts and estimated time")
+    _add_plan_flags(p)
+    p.add_argument("--workers", type=_positive, default=2, help="workers assumed for the time estimate")
+    p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("run", help="run or resume a campaign into a results directory")
+    _add_plan_flags(p)
+    p.add_argument("--out", type=Path, required=True, help="results directory (rerun to resume)")
+    p.add_argument("--workers", type=_positive, default=None, help="worker processes (default: CPU count)")
+    p.add_argument("--backend", choices=("local", "dask"), default="local")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://10.0.0.5:8786")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("status", help="summarise a results directory from its manifest")
+    p.add_argument("dir", type=Path)
+    p.set_defaults(func=cmd_status)
+
+    p = sub.add_parser("tune", help="select the planning depth B* from a depth-tuning results directory")
+    p.add_argument("dir", type=Path)
+    p.add_argument("--parameter", default=None, help="swept parameter (default: the config's [tuning], else depth)")
+    p.add_argument("--conditions", default=None, help="comma-separated channels (default: ideal,bernoulli:0.25)")
+    p.set_defaults(func=cmd_tune)
