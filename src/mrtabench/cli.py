@@ -15,6 +15,7 @@ from . import __version__
 
 COMMAND_MODULES = (
     "mrtabench.commands.core",
+    "mrtabench.commands.campaigns",
     "mrtabench.commands.replay",
     "mrtabench.commands.reference",
 )
