@@ -41,3 +41,53 @@ ADAPTERS: dict[str, type] = {}
 def adapter_for(name: str) -> type:
     """The adapter class for allocator ``name`` (native unless a method registers one)."""
     return ADAPTERS.get(name, NativeAdapter)
+
+
+class DgaFrameAdapter(NativeAdapter):
+    """DGA with versioned, fragmented complete-plan frames instead of prefix deltas.
+
+    The update is DGA's own planning event (a GA run when triggered); the frame carries
+    ``export_plan()``; a completely received frame goes to ``offer_plan`` (validation,
+    local fitness, pool, adoption). DGA's native prefix deltas are drained and not sent.
+    """
+
+    fragment_entries = 8
+
+    def __init__(self, allocator, robot_id, n_robots):
+        super().__init__(allocator, robot_id, n_robots)
+        from .frames import FrameAssembler
+        self.version = 0
+        self.sent_routes = None
+        self.assemblers = {peer: FrameAssembler() for peer in range(n_robots) if peer != robot_id}
+
+    def outgoing(self, view):
+        from .frames import fragment
+        self.allocator.flush(view)  # native deltas are replaced by frames here
+        plan = self.allocator.export_plan()
+        if plan is None:
+            return []
+        if plan.routes != self.sent_routes:
+            self.version += 1
+            self.sent_routes = plan.routes
+        return fragment(self.robot_id, self.version, plan, self.fragment_entries)
+
+    def incoming(self, message, view):
+        from .frames import PlanFragment
+        if not isinstance(message, PlanFragment) or message.sender not in self.assemblers:
+            return
+        plan = self.assemblers[message.sender].add(message)
+        if plan is not None:
+            self.allocator.offer_plan(plan, view)
+
+
+ADAPTERS["dga"] = DgaFrameAdapter
+
+
+class DmchbaAdapter(NativeAdapter):
+    """DMCHBA exposes its full clone matching (not only the three committed targets)."""
+
+    def route(self) -> tuple:
+        return tuple(self.allocator.assigned_route())
+
+
+ADAPTERS["dmchba"] = DmchbaAdapter

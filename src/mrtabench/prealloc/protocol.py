@@ -64,7 +64,7 @@ class PreallocSpec:
 
 
 #: Parameters lifted to the number of targets so that limits are non-binding (SPEC 8).
-NON_BINDING_PARAMS = ("depth", "commit", "commit_length", "commitment")
+NON_BINDING_PARAMS = ("depth", "commit_depth")
 
 
 def non_binding(setting: AllocatorSetting, n_targets: int) -> AllocatorSetting:
