@@ -18,6 +18,7 @@ COMMAND_MODULES = (
     "mrtabench.commands.campaigns",
     "mrtabench.commands.replay",
     "mrtabench.commands.reference",
+    "mrtabench.commands.analysis",
 )
 
 

@@ -92,7 +92,7 @@ def complete_blocks(df: pd.DataFrame, outcome: str, methods=None, key: str = "sc
     values = sub.pivot(index=key, columns="method", values=outcome).reindex(index=scenarios, columns=list(methods))
     values = values.apply(pd.to_numeric, errors="coerce").astype(float)
     missing = present.isna()
-    incomplete = ~missing & ~present.fillna(False).astype(bool)
+    incomplete = ~missing & ~present.eq(True)
     nan_value = ~missing & ~incomplete & values.isna()
     rows = []
     for reason, mask in zip(DROP_REASONS, (missing, incomplete, nan_value)):

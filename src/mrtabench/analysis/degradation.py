@@ -121,7 +121,7 @@ def trajectories(df: pd.DataFrame, outcome: str, family: str, methods=None,
                                                                                       columns=cols)
     vals = vals.apply(pd.to_numeric, errors="coerce").astype(float)
     missing = usable.isna().any(axis=1)
-    incomplete = ~missing & ~usable.fillna(True).astype(bool).all(axis=1)
+    incomplete = ~missing & usable.eq(False).any(axis=1)
     nan_value = ~missing & ~incomplete & vals.isna().any(axis=1)
     rows = []
     for reason, mask in (("missing severity or algorithm", missing), ("incomplete trial", incomplete),

@@ -22,6 +22,7 @@ from .config import CONDITION_COLUMNS, VIEWS
 
 TRIAL_REQUIRED: tuple[str, ...] = ("scenario_id", "algorithm", "objective", "comm_model", "comm_level",
                                    "grid_size", "n_robots", "n_targets", "completed")
+_MODEL_ORDER = ("ideal", "bernoulli", "gilbert_elliott", "rayleigh")
 _CHANNEL_NAMES = {"ideal": "ideal", "bernoulli": "Bernoulli", "gilbert_elliott": "Gilbert-Elliott",
                   "rayleigh": "Rayleigh"}
 
@@ -72,6 +73,15 @@ def iter_conditions(df: pd.DataFrame, columns=CONDITION_COLUMNS) -> Iterator[tup
         return
     for key, sub in df.groupby(list(columns), sort=True, dropna=False):
         yield dict(zip(columns, key)), sub
+
+
+def condition_sort_key(condition: dict) -> tuple:
+    """Order conditions as a reader expects: ideal first, then families by severity, then scale."""
+    model = str(condition.get("comm_model", ""))
+    rank = _MODEL_ORDER.index(model) if model in _MODEL_ORDER else len(_MODEL_ORDER)
+    level = float(condition.get("comm_level", 0.0))
+    severity = -level if model == "rayleigh" else level  # a lower receiver threshold is a milder channel
+    return (rank, model, severity) + tuple(int(condition.get(c, 0)) for c in ("grid_size", "n_robots", "n_targets"))
 
 
 def channel_label(model: str, level: float) -> str:

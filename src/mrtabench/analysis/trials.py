@@ -19,7 +19,7 @@ from .blocks import complete_blocks
 from .bootstrap import paired_bootstrap, resample_counts, stream
 from .config import CHANNEL_FAMILIES, SEVERITIES, VIEWS, AnalysisConfig, get_outcome
 from .degradation import degradation_summary, trajectories
-from .frames import condition_key, iter_conditions, objective_view
+from .frames import condition_key, condition_sort_key, iter_conditions, objective_view
 from .paired import friedman, holm, pairwise_wilcoxon
 
 SCALE_COLUMNS = ("grid_size", "n_robots", "n_targets")
@@ -157,7 +157,8 @@ def analyse_trials(trials: pd.DataFrame, config: AnalysisConfig = AnalysisConfig
         if view_records.empty:
             continue
         methods = tuple(sorted(view_records["method"].unique()))
-        for condition, records in iter_conditions(view_records):
+        groups = sorted(iter_conditions(view_records), key=lambda item: condition_sort_key(item[0]))
+        for condition, records in groups:
             s, t, d = analyse_condition(records, condition, view, methods, config)
             summary += s
             tests += t
