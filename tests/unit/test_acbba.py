@@ -1,0 +1,243 @@
+"""ACBBA (Johnson et al. 2010): decision-table rows, bundle building, suffix release."""
+
+import pytest
+
+from mrtabench.allocators.acbba import LEAVE, REFRESH, RESET, UPDATE, AcbbaRecord, decide
+from mrtabench.allocators.routes import NO_WINNER
+
+from ._consensus_helpers import make, view
+
+ME, K, M, N = 0, 1, 2, 3
+NONE = NO_WINNER
+
+# (received winner, received bid, received stamp, local winner, local bid, local stamp) -> expected
+ROWS = [
+    # sender k thinks k wins
+    ((K, 4.0, 5, ME, 3.0, 9), (UPDATE, True)),     # k outbids me
+    ((K, 3.0, 5, ME, 3.0, 9), (REFRESH, True)),    # equal bid: my lower id keeps it, refresh my stamp
+    ((K, 2.0, 5, ME, 3.0, 1), (REFRESH, True)),    # weaker: keep, refresh timestamp, rebroadcast
+    ((K, 2.0, 7, K, 2.0, 5), (UPDATE, True)),      # newer info about k's own claim
+    ((K, 2.0, 5, K, 2.0, 5), (LEAVE, False)),      # same information
+    ((K, 2.0, 4, K, 2.0, 5), (LEAVE, False)),      # older information
+    ((K, 4.0, 1, M, 3.0, 9), (UPDATE, True)),      # k outbids m (even if older)
+    ((K, 2.0, 9, M, 3.0, 1), (UPDATE, True)),      # weaker but newer: believe k
+    ((K, 2.0, 1, M, 3.0, 9), (LEAVE, True)),       # weaker and older: keep m, tell k
+    ((K, 3.0, 1, M, 3.0, 9), (UPDATE, True)),      # equal bid, k has the lower id
+    ((K, 2.0, 1, NONE, 0.0, 9), (UPDATE, True)),
+    # sender k thinks I win
+    ((ME, 3.0, 2, ME, 3.0, 2), (LEAVE, False)),
+    ((ME, 3.0, 2, K, 4.0, 8), (RESET, True)),
+    ((ME, 3.0, 2, M, 4.0, 8), (LEAVE, True)),
+    ((ME, 3.0, 2, NONE, 0.0, 8), (LEAVE, True)),
+    # sender k thinks a third party m wins
+    ((M, 4.0, 5, ME, 3.0, 9), (UPDATE, True)),
+    ((M, 2.0, 5, ME, 3.0, 1), (REFRESH, True)),
+    ((M, 2.0, 5, K, 3.0, 9), (UPDATE, True)),
+    ((M, 2.0, 7, M, 2.0, 5), (UPDATE, True)),
+    ((M, 2.0, 5, M, 2.0, 5), (LEAVE, False)),
+    ((M, 2.0, 4, M, 2.0, 5), (LEAVE, False)),
+    ((M, 4.0, 1, N, 3.0, 9), (UPDATE, True)),
+    ((M, 2.0, 9, N, 3.0, 1), (UPDATE, True)),
+    ((M, 2.0, 1, N, 3.0, 9), (LEAVE, True)),
+    ((M, 3.0, 1, N, 3.0, 9), (UPDATE, True)),      # equal bid, m = 2 < n = 3
+    ((M, 2.0, 1, NONE, 0.0, 9), (UPDATE, True)),
+    # sender k thinks nobody wins
+    ((NONE, 0.0, 5, ME, 3.0, 2), (LEAVE, True)),
+    ((NONE, 0.0, 5, K, 3.0, 9), (UPDATE, True)),
+    ((NONE, 0.0, 9, M, 3.0, 5), (UPDATE, True)),
+    ((NONE, 0.0, 5, M, 3.0, 5), (LEAVE, False)),
+    ((NONE, 0.0, 5, NONE, 0.0, 2), (LEAVE, False)),
+]
+
+
+@pytest.mark.parametrize("row,expected", ROWS, ids=[f"row{i}" for i in range(len(ROWS))])
+def test_decision_table_row(row, expected):
+    rw, rb, rt, lw, lb, lt = row
+    assert decide(ME, K, rw, rb, rt, lw, lb, lt) == expected
+
+
+TARGETS = [(1, 0), (2, 0), (3, 0), (9, 9)]
+
+
+def _robot(depth=3, robot_id=0, cell=(0, 0), targets=TARGETS):
+    a = make("acbba", robot_id, depth=depth)
+    v = view(robot_id, cell, targets)
+    return a, v
+
+
+def test_bundle_built_by_marginal_insertion_with_fixed_bids():
+    a, v = _robot(depth=3)
+    assert a.plan(v) == (1, 0)
+    assert a.path == [(1, 0), (2, 0), (3, 0)]
+    assert [a.table.get(c).bid for c in a.path] == [4.0, 4.0, 4.0]   # 5 - marginal increase 1
+    stamps = [a.table.get(c).stamp for c in a.path]
+    assert stamps == sorted(stamps) and len(set(stamps)) == 3
+    out = a.flush(v)
+    assert [m.cell for m in out] == [(1, 0), (2, 0), (3, 0)]
+    assert all(m.bundle == ((1, 0), (2, 0), (3, 0)) and m.winner == 0 for m in out)
+    assert [m.order for m in out] == [0, 1, 2]
+    assert a.flush(v) == ()  # nothing changed, nothing sent
+
+
+def test_insertion_tries_every_position():
+    a = make("acbba", 0, depth=2)
+    v = view(0, (0, 0), [(4, 0), (2, 1)])
+    a.plan(v)
+    # (2, 1) bids 5 - 3 = 2 first; then (4, 0) is cheapest after it (+3 vs +4 before it)
+    assert a.path == [(2, 1), (4, 0)]
+    b = make("acbba", 0, depth=2)
+    b.plan(view(0, (0, 0), [(4, 0), (1, 0)]))
+    assert b.path == [(1, 0), (4, 0)]
+
+
+def test_received_winner_sender_outbids_me_releases_dependent_suffix():
+    a, v = _robot(depth=3)
+    a.plan(v)
+    a.flush(v)
+    lost_goal = a.receive(AcbbaRecord(1, (2, 0), 1, 4.5, 3, 0, ((2, 0),)), v)
+    assert lost_goal is False                       # the goal (1, 0) is still held
+    assert a.path == [(1, 0)]                       # (2, 0) lost, (3, 0) released with it
+    assert a.table.get((2, 0)).winner == 1
+    assert a.table.get((3, 0)).winner == NONE
+    out = {m.cell: m for m in a.flush(v)}
+    assert out[(2, 0)].winner == 1 and out[(2, 0)].bundle is None      # update & rebroadcast
+    assert out[(3, 0)].is_release and out[(3, 0)].winner == NONE       # suffix release
+    assert a.receive(AcbbaRecord(1, (1, 0), 1, 4.5, 4, 0, ((1, 0), (2, 0))), v) is True
+    assert a.path == []
+
+
+def test_received_weaker_claim_refreshes_my_timestamp_past_it():
+    a, v = _robot(depth=1)
+    a.plan(v)
+    a.flush(v)
+    old = a.table.get((1, 0))
+    assert a.receive(AcbbaRecord(1, (1, 0), 1, 2.0, 40, 0, ((1, 0),)), v) is False
+    new = a.table.get((1, 0))
+    assert new.winner == 0 and new.bid == old.bid and new.stamp > 40   # Lamport refresh
+    (record,) = a.flush(v)
+    assert record.winner == 0 and record.timestamp == new.stamp and record.bundle == ((1, 0),)
+
+
+def test_received_winner_me_while_local_sender_resets():
+    a, v = _robot(depth=1)
+    a.receive(AcbbaRecord(1, (9, 9), 1, 1.0, 3, 0, ((9, 9),)), v)
+    assert a.table.get((9, 9)).winner == 1
+    a.flush(v)
+    a.receive(AcbbaRecord(1, (9, 9), 0, 1.0, 3), v)   # k says I hold it, I think k does
+    entry = a.table.get((9, 9))
+    assert entry.winner == NONE and entry.stamp > 3
+    (record,) = a.flush(v)
+    assert record.is_release
+
+
+def test_received_third_party_claim_is_relayed_and_release_from_owner_clears_it():
+    a, v = _robot(depth=1)
+    a.receive(AcbbaRecord(1, (9, 9), 2, 1.0, 3), v)   # k relays m's claim
+    assert a.table.get((9, 9)) == (2, 1.0, 3)
+    (relay,) = a.flush(v)
+    assert (relay.sender, relay.winner, relay.bid, relay.timestamp) == (0, 2, 1.0, 3)
+    a.receive(AcbbaRecord(2, (9, 9), NONE, 0.0, 6), v)   # m itself releases it
+    assert a.table.get((9, 9)).winner == NONE
+    assert a.flush(v)[0].is_release
+
+
+def test_received_none_does_not_override_my_claim():
+    a, v = _robot(depth=1)
+    a.plan(v)
+    a.flush(v)
+    a.receive(AcbbaRecord(1, (1, 0), NONE, 0.0, 99), v)
+    assert a.table.get((1, 0)).winner == 0 and a.path == [(1, 0)]
+    (record,) = a.flush(v)                                # leave & rebroadcast my claim
+    assert record.winner == 0
+
+
+def test_bundle_list_drops_senders_stale_claims():
+    a, v = _robot(depth=1)
+    a.receive(AcbbaRecord(1, (9, 9), 1, 1.0, 3, 0, ((9, 9),)), v)
+    a.receive(AcbbaRecord(1, (3, 0), 1, 2.0, 4, 0, ((3, 0),)), v)
+    assert a.table.get((9, 9)).winner == NONE
+    assert a.table.get((3, 0)).winner == 1
+
+
+def test_outbid_peer_claim_is_not_claimable_until_a_marginal_bid_beats_it():
+    a, v = _robot(depth=1)
+    a.receive(AcbbaRecord(1, (1, 0), 1, 4.5, 1, 0, ((1, 0),)), v)
+    assert a.plan(v) == (2, 0)                           # 5 - 1 = 4 does not beat 4.5
+    c, w = _robot(depth=2)
+    c.receive(AcbbaRecord(1, (1, 0), 1, 4.5, 1, 0, ((1, 0),)), w)
+    c.plan(w)
+    assert c.path == [(1, 0), (2, 0)]                    # on the way to (2, 0): marginal bid 5
+    b, w = _robot(depth=2)
+    b.receive(AcbbaRecord(1, (1, 0), 1, 3.0, 1, 0, ((1, 0),)), w)
+    b.plan(w)
+    assert b.path[0] == (1, 0)                           # my 4.0 beats 3.0
+
+
+def test_equal_bid_conflict_resolves_to_lower_id_on_both_sides():
+    targets = [(5, 5)]
+    r0, r1 = make("acbba", 0, depth=1), make("acbba", 1, depth=1)
+    v0, v1 = view(0, (5, 3), targets), view(1, (5, 7), targets)
+    assert r0.plan(v0) == (5, 5) and r1.plan(v1) == (5, 5)
+    m0, m1 = r0.flush(v0), r1.flush(v1)
+    assert r1.receive(m0[0], v1) is True       # 1 loses to the lower id
+    assert r0.receive(m1[0], v0) is False
+    assert r0.path == [(5, 5)] and r1.path == []
+    assert r0.table.get((5, 5)).winner == 0 and r1.table.get((5, 5)).winner == 0
+
+
+def test_equal_bids_prefer_the_smaller_cell():
+    a = make("acbba", 0, depth=1)
+    assert a.plan(view(0, (5, 5), [(5, 6), (4, 5), (6, 5), (5, 4)])) == (4, 5)
+
+
+def test_planning_releases_invalid_first_task_and_rebuilds():
+    a, v = _robot(depth=2)
+    a.plan(v)
+    a.flush(v)
+    q = view(0, (0, 0), TARGETS, quarantined=[(1, 0)])
+    assert a.plan(q) == (2, 0)
+    assert (1, 0) not in a.path
+    out = {m.cell: m for m in a.flush(q)}
+    assert out[(1, 0)].is_release
+
+
+def test_collision_event_releases_the_bundle():
+    a, v = _robot(depth=3)
+    a.plan(v)
+    a.flush(v)
+    assert a.on_collision_event(v) is True
+    assert a.path == [] and a.current_route() == ()
+    assert all(m.is_release for m in a.flush(v))
+
+
+def test_large_depth_holds_every_target():
+    targets = [(x, y) for x in range(2, 12, 3) for y in range(1, 19, 4)]
+    a = make("acbba", 0, depth=len(targets))
+    a.plan(view(0, (0, 0), targets))
+    assert sorted(a.current_route()) == sorted(targets)
+
+
+def test_completed_cells_are_forgotten_and_their_releases_ignored():
+    a, v = _robot(depth=2)
+    a.plan(v)
+    a.on_target_removed((1, 0), True, v)
+    assert (1, 0) not in a.table
+    assert a.receive(AcbbaRecord(1, (1, 0), NONE, 0.0, 5), v) is False
+    assert (1, 0) not in a.table
+
+
+def test_recover_releases_and_forgets_peer_claims():
+    a, v = _robot(depth=2)
+    a.receive(AcbbaRecord(1, (9, 9), 1, 1.0, 3, 0, ((9, 9),)), v)
+    a.plan(v)
+    a.flush(v)
+    a.recover(v)
+    assert a.path == [] and a.table.get((9, 9)).winner == NONE
+    assert {m.cell for m in a.flush(v)} == {(1, 0), (2, 0)}
+
+
+def test_depth_is_validated():
+    with pytest.raises(ValueError, match="depth"):
+        make("acbba", 0, depth=0)
+    with pytest.raises(ValueError, match="no parameter"):
+        make("acbba", 0, depth=2, horizon=3)
