@@ -1,0 +1,220 @@
+"""DGA: the Decentralized Genetic Algorithm (Patel et al. 2020), SPEC 5.6.
+
+Every robot evolves complete team plans (an ordered route per team robot covering all
+its current candidates) and follows the first ``commit_depth`` (3) targets of its own
+route. The team is the robot itself plus every peer with a known position and fewer
+than 3 bad predictions (the prediction check shared with HIPC). An update (25
+generations) runs only when triggered: a collision-avoidance event, a better received
+solution, or an empty own route (so an idle robot re-runs at each idle wake).
+
+After an update the robot sends, for each owner, only the changed slots of that
+owner's committed prefix (:class:`~.dga_plans.DgaPrefixDelta`). Receivers rebuild the
+sender's prefix plan, keep up to 30 received plans in a pool that seeds the next
+update, and adopt a plan whose locally recomputed fitness beats the local best, which
+clears the goal so the robot re-runs at its next wake.
+
+For protocols that exchange complete plans (SPEC 8), :meth:`DGA.export_plan` returns
+the best complete team plan and :meth:`DGA.offer_plan` validates a received complete
+plan, recomputes its fitness locally, pools it and adopts it when better.
+"""
+
+from __future__ import annotations
+
+from ..geometry import Cell, manhattan
+from . import register
+from .base import Allocator, AllocatorMessage, RobotView
+from .dga_ops import KEY_SCALE, MINMAX, MINSUM
+from .dga_plans import DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas
+from .dga_search import BACKENDS, DgaConfig, Population, search
+from .prediction import PredictionTracker
+
+_DEFAULTS = {"generations": 25, "population": 30, "elites": 2, "tournament": 3, "crossover": 0.70,
+             "mutation": 0.30, "commit_depth": 3, "pool_size": 30, "prediction_limit": 3}
+
+
+@register
+class DGA(Allocator):
+    name = "dga"
+    objective_specific = True
+    default_params = {"minmax": dict(_DEFAULTS), "minsum": dict(_DEFAULTS)}
+
+    def setup(self, robot_id, n_robots, objective, rng):
+        super().setup(robot_id, n_robots, objective, rng)
+        self.config = DgaConfig.from_params(self.params)
+        if objective not in ("minmax", "minsum"):
+            raise ValueError(f"DGA objective must be minmax or minsum, got {objective!r}")
+        self.objective_code = MINMAX if objective == "minmax" else MINSUM
+        self.tracker = PredictionTracker(self.config.prediction_limit)
+        self.last_sent: dict[int, tuple[Cell, ...]] = {}
+        self.outbox: list[DgaPrefixDelta] = []
+        self.timestamp = 0
+        self.solution_id = 0
+        self.generation = 0
+        self.updates = 0
+        self._reset_search()
+
+    def _reset_search(self) -> None:
+        self.population: Population | None = None
+        self.population_context: PlanningContext | None = None
+        self.best: TeamPlan | None = None
+        self.committed: list[Cell] = []
+        self.rerun = True
+        self.pool: dict[tuple[int, int], TeamPlan] = {}
+        self.mirrors: dict[int, PeerPlanMirror] = {}
+        self._context_key = None
+        self._context: PlanningContext | None = None
+
+    # -- the planning snapshot ------------------------------------------------------------
+    def team(self, view: RobotView) -> tuple[tuple[int, Cell], ...]:
+        """Self plus the peers with a known position that are still predictable."""
+        members = [(pid, cell) for pid, cell in view.peer_positions.items() if self.tracker.predictable(pid)]
+        members.append((self.robot_id, view.cell))
+        return tuple(sorted(members))
+
+    def context(self, view: RobotView) -> PlanningContext:
+        team = self.team(view)
+        key = (view.valid_targets, team)
+        if key != self._context_key:
+            self._context = PlanningContext(view.valid_targets, team, self.robot_id, self.objective_code,
+                                            view.grid_size)
+            self._context_key = key
+        return self._context
+
+    def _evaluate(self, plans, ctx: PlanningContext) -> Population:
+        """Repair plans to the snapshot (drop stale cells and non-team owners, add missing)."""
+        raw, lens = ctx.raw_seeds(plans)
+        return BACKENDS[self.config.backend].repair(ctx.problem, raw, lens)
+
+    # -- the protocol -------------------------------------------------------------------------
+    def plan(self, view: RobotView) -> Cell | None:
+        self.committed = [cell for cell in self.committed if view.is_valid(cell)]
+        if self.rerun or not self.committed:
+            self.improve(view)
+        return self.committed[0] if self.committed else None
+
+    def improve(self, view: RobotView) -> None:
+        """Run one GA update on the current snapshot and commit the own route's prefix."""
+        self.rerun = False
+        ctx = self.context(view)
+        if not ctx.candidates:
+            self.best, self.committed = TeamPlan(()), []
+            return
+        seeds = list(self.pool.values())
+        if self.best is not None:
+            seeds.append(self.best)
+        raw_seeds = ctx.raw_seeds(seeds, self.population, self.population_context)
+        forced = [ctx.index[cell] for cell in self.committed if cell in ctx.index]
+        population = search(ctx.problem, self.config, self.rng, forced, raw_seeds)
+        self.population, self.population_context = population, ctx
+        self.generation += self.config.generations
+        self.updates += 1
+        self.best = ctx.team_plan(population, 0, self.robot_id, self.solution_id)
+        self.committed = list(self.best.route_of(self.robot_id)[:self.config.commit_depth])
+        self._predict(view, ctx)
+        self._queue_deltas(ctx)
+
+    def _predict(self, view: RobotView, ctx: PlanningContext) -> None:
+        """Remember each peer's predicted first task (excluded peers: their nearest candidate)."""
+        for pid, cell in view.peer_positions.items():
+            if pid in ctx.slot:
+                route = self.best.route_of(pid)
+                self.tracker.predict(pid, route[0] if route else None)
+            else:
+                nearest = min(ctx.candidates, key=lambda c: (manhattan(cell, c), c))
+                self.tracker.predict(pid, nearest)
+
+    def _queue_deltas(self, ctx: PlanningContext) -> None:
+        depth = self.config.commit_depth
+        new = {rid: self.best.route_of(rid)[:depth] for rid in ctx.team}
+        new = {rid: prefix for rid, prefix in new.items() if prefix}
+        changes = prefix_deltas(self.last_sent, new)
+        if not changes:
+            return
+        self.solution_id += 1
+        fitness = self.best.fitness
+        for owner, order, cell, removed, size in changes:
+            self.timestamp += 1
+            self.outbox.append(DgaPrefixDelta(self.robot_id, cell, self.solution_id, self.generation, fitness,
+                                              owner, order, size, self.timestamp, removed))
+        self.last_sent = new
+
+    def flush(self, view: RobotView):
+        out, self.outbox = self.outbox, []
+        return out
+
+    def receive(self, message: AllocatorMessage, view: RobotView) -> bool:
+        if not isinstance(message, DgaPrefixDelta) or message.sender == self.robot_id:
+            return False
+        sender = message.sender
+        mirror = self.mirrors.setdefault(sender, PeerPlanMirror())
+        if not mirror.apply(message):
+            return False
+        if message.owner == sender:
+            self.tracker.observe(sender, mirror.prefix(sender))
+        plan = mirror.plan(sender, message.solution_id, message.fitness)
+        self._pool_add(plan)
+        return self._consider(plan, view)
+
+    def _pool_add(self, plan: TeamPlan) -> None:
+        key = (plan.source, plan.solution_id)
+        self.pool.pop(key, None)
+        self.pool[key] = plan
+        while len(self.pool) > self.config.pool_size:
+            del self.pool[next(iter(self.pool))]
+
+    def _consider(self, plan: TeamPlan, view: RobotView) -> bool:
+        """Adopt ``plan`` (repaired to the snapshot) if its local fitness beats the local best."""
+        ctx = self.context(view)
+        if not ctx.candidates:
+            return False
+        plans = [plan] if self.best is None else [plan, self.best]
+        evaluated = self._evaluate(plans, ctx)
+        if len(evaluated) == 2 and evaluated.keys[0] >= evaluated.keys[1]:
+            return False
+        self.best = ctx.team_plan(evaluated, 0, plan.source, plan.solution_id)
+        self.rerun = True
+        return True
+
+    def on_target_removed(self, cell: Cell, by_self: bool, view: RobotView) -> None:
+        if cell in self.committed:
+            self.committed.remove(cell)
+        if self.best is not None:
+            self.best = self.best.without(cell)
+
+    def on_collision_event(self, view: RobotView) -> bool:
+        self.rerun = True
+        return True
+
+    def recover(self, view: RobotView) -> None:
+        self.tracker.reset()
+        self._reset_search()
+
+    def current_route(self) -> tuple[Cell, ...]:
+        """The committed prefix, then the rest of the own route in the best plan."""
+        rest = self.best.route_of(self.robot_id) if self.best is not None else ()
+        return tuple(self.committed) + tuple(c for c in rest if c not in self.committed)
+
+    # -- complete-plan exchange (SPEC 8 pre-allocation) -------------------------------------
+    def export_plan(self) -> TeamPlan | None:
+        """The robot's best complete team plan (``None`` before its first update)."""
+        return self.best
+
+    def offer_plan(self, plan: TeamPlan, view: RobotView) -> bool:
+        """Offer a received complete plan: validate, recompute fitness, pool, adopt if better.
+
+        The plan is rejected (False, not pooled) unless it covers every local candidate
+        exactly once and every owner is in the local team. Returns True when adopted
+        (the next :meth:`plan` call then re-runs the GA).
+        """
+        ctx = self.context(view)
+        if not plan.covers_exactly(ctx.candidates) or any(owner not in ctx.slot for owner in plan.owners):
+            return False
+        self._pool_add(plan)
+        return self._consider(plan, view)
+
+    @property
+    def best_fitness(self) -> float:
+        return self.best.fitness if self.best is not None else float("nan")
+
+
+__all__ = ["DGA", "DgaPrefixDelta", "TeamPlan", "KEY_SCALE"]

@@ -1,0 +1,495 @@
+"""Numba fast path of DGA's GA operators: the same computation as :mod:`.dga_ops` on arrays.
+
+A population is three arrays: ``routes[n, R, C]`` (candidate indices, padded with -1),
+``lens[n, R]`` and ``keys[n]`` (the integer fitness key). Raw (unrepaired) plans use
+``raw[n, R, W]`` with ``raw_lens[n, R]``. Every kernel mirrors a reference function
+line for line (same loops, same tie-breaks, same draws), so for the same inputs and the
+same uniform draws the results are identical; the equivalence tests check it. The
+whole generational loop runs in one compiled call with preallocated buffers (no copies
+of Python objects in the inner loop). Compiled functions are cached on disk
+(``cache=True``), so only the very first import on a machine pays compilation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .dga_ops import KEY_SCALE, MINMAX, MUTATION_DRAWS, N_OPERATORS
+
+_MOVE, _SWAP, _REINSERT, _REVERSE = 0, 1, 2, 3
+
+
+@njit(cache=True, inline="always")
+def _pick(u, n):
+    k = int(u * n)
+    return n - 1 if k >= n else k
+
+
+@njit(cache=True, inline="always")
+def _combine(j_max, j_sum, objective):
+    if objective == MINMAX:
+        return KEY_SCALE * j_max + j_sum
+    return KEY_SCALE * j_sum + j_max
+
+
+@njit(cache=True)
+def _route_length(route, n, start_row, dist):
+    if n == 0:
+        return 0
+    total = start_row[route[0]]
+    for k in range(n - 1):
+        total += dist[route[k], route[k + 1]]
+    return total
+
+
+@njit(cache=True)
+def _repair_into(raw, raw_len, start, dist, objective, seen, lengths, out_routes, out_lens):
+    """:func:`.dga_ops.repair` of one raw plan into ``out_routes``/``out_lens``; returns the key."""
+    n_slots, n_cand = raw.shape[0], dist.shape[0]
+    for c in range(n_cand):
+        seen[c] = False
+    for r in range(n_slots):
+        n = 0
+        for k in range(raw_len[r]):
+            c = raw[r, k]
+            if 0 <= c < n_cand and not seen[c]:
+                seen[c] = True
+                out_routes[r, n] = c
+                n += 1
+        out_lens[r] = n
+        for k in range(n, n_cand):
+            out_routes[r, k] = -1
+    j_max, j_sum = 0, 0
+    for r in range(n_slots):
+        length = _route_length(out_routes[r], out_lens[r], start[r], dist)
+        lengths[r] = length
+        j_sum += length
+        if length > j_max:
+            j_max = length
+    for c in range(n_cand):
+        if seen[c]:
+            continue
+        best_r, best_key, best_d = -1, 0, 0
+        for r in range(n_slots):
+            n = out_lens[r]
+            d = start[r, c] if n == 0 else dist[out_routes[r, n - 1], c]
+            new_len = lengths[r] + d
+            key = _combine(j_max if j_max > new_len else new_len, j_sum + d, objective)
+            if best_r < 0 or key < best_key or (key == best_key and d < best_d):
+                best_r, best_key, best_d = r, key, d
+        out_routes[best_r, out_lens[best_r]] = c
+        out_lens[best_r] += 1
+        lengths[best_r] += best_d
+        j_sum += best_d
+        if lengths[best_r] > j_max:
+            j_max = lengths[best_r]
+    return _combine(j_max, j_sum, objective)
+
+
+@njit(cache=True)
+def repair_batch(raw, raw_lens, start, dist, objective):
+    """Repair ``n`` raw plans; return ``(routes, lens, keys)``."""
+    n_plans, n_slots, n_cand = raw.shape[0], raw.shape[1], dist.shape[0]
+    routes = np.empty((n_plans, n_slots, n_cand), np.int64)
+    lens = np.empty((n_plans, n_slots), np.int64)
+    keys = np.empty(n_plans, np.int64)
+    seen = np.zeros(n_cand, np.bool_)
+    lengths = np.zeros(n_slots, np.int64)
+    for i in range(n_plans):
+        keys[i] = _repair_into(raw[i], raw_lens[i], start, dist, objective, seen, lengths, routes[i], lens[i])
+    return routes, lens, keys
+
+
+@njit(cache=True)
+def _nn_order(route, n, keep, start_row, dist):
+    """:func:`.dga_ops.nearest_neighbour_order` in place (selection of the nearest, ties lower index)."""
+    for k in range(keep, n):
+        best_m, best_c, best_d = -1, -1, 0
+        for m in range(k, n):
+            c = route[m]
+            d = start_row[c] if k == 0 else dist[route[k - 1], c]
+            if best_m < 0 or d < best_d or (d == best_d and c < best_c):
+                best_m, best_c, best_d = m, c, d
+        route[best_m] = route[k]
+        route[k] = best_c
+
+
+@njit(cache=True)
+def greedy_seed(start, dist, objective, own_slot, forced):
+    """:func:`.dga_ops.greedy_seed`; returns ``(routes[1], lens[1], keys[1])``."""
+    n_slots, n_cand = start.shape[0], dist.shape[0]
+    routes = np.full((1, n_slots, n_cand), -1, np.int64)
+    lens = np.zeros((1, n_slots), np.int64)
+    taken = np.zeros(n_cand, np.bool_)
+    own = routes[0, own_slot]
+    for c in forced:
+        if 0 <= c < n_cand and not taken[c]:
+            taken[c] = True
+            own[lens[0, own_slot]] = c
+            lens[0, own_slot] += 1
+    kept = lens[0, own_slot]
+    lengths = np.zeros(n_slots, np.int64)
+    j_max, j_sum = 0, 0
+    for r in range(n_slots):
+        lengths[r] = _route_length(routes[0, r], lens[0, r], start[r], dist)
+        j_sum += lengths[r]
+        if lengths[r] > j_max:
+            j_max = lengths[r]
+    for _ in range(n_cand - kept):
+        best_key, best_d, best_c, best_r = 0, 0, -1, -1
+        for c in range(n_cand):
+            if taken[c]:
+                continue
+            for r in range(n_slots):
+                n = lens[0, r]
+                d = start[r, c] if n == 0 else dist[routes[0, r, n - 1], c]
+                new_len = lengths[r] + d
+                key = _combine(j_max if j_max > new_len else new_len, j_sum + d, objective)
+                if best_c < 0 or key < best_key or (key == best_key and d < best_d):
+                    best_key, best_d, best_c, best_r = key, d, c, r
+        taken[best_c] = True
+        routes[0, best_r, lens[0, best_r]] = best_c
+        lens[0, best_r] += 1
+        lengths[best_r] += best_d
+        j_sum += best_d
+        if lengths[best_r] > j_max:
+            j_max = lengths[best_r]
+    for r in range(n_slots):
+        _nn_order(routes[0, r], lens[0, r], kept if r == own_slot else 0, start[r], dist)
+    keys = np.empty(1, np.int64)
+    j_max, j_sum = 0, 0
+    for r in range(n_slots):
+        length = _route_length(routes[0, r], lens[0, r], start[r], dist)
+        j_sum += length
+        if length > j_max:
+            j_max = length
+    keys[0] = _combine(j_max, j_sum, objective)
+    return routes, lens, keys
+
+
+@njit(cache=True)
+def _plan_key(routes, lens, start, dist, objective):
+    j_max, j_sum = 0, 0
+    for r in range(routes.shape[0]):
+        length = _route_length(routes[r], lens[r], start[r], dist)
+        j_sum += length
+        if length > j_max:
+            j_max = length
+    return _combine(j_max, j_sum, objective)
+
+
+@njit(cache=True)
+def random_seeds(start, dist, objective, n_seeds, draws):
+    """``n_seeds`` × :func:`.dga_ops.random_balanced_seed`, seed ``i`` using ``draws[i*C:]``."""
+    n_slots, n_cand = start.shape[0], dist.shape[0]
+    routes = np.full((n_seeds, n_slots, n_cand), -1, np.int64)
+    lens = np.zeros((n_seeds, n_slots), np.int64)
+    keys = np.empty(n_seeds, np.int64)
+    perm = np.empty(n_cand, np.int64)
+    base, extra = n_cand // n_slots, n_cand % n_slots
+    for s in range(n_seeds):
+        for c in range(n_cand):
+            perm[c] = c
+        offset = s * n_cand
+        step = 0
+        for i in range(n_cand - 1, 0, -1):
+            j = _pick(draws[offset + step], i + 1)
+            perm[i], perm[j] = perm[j], perm[i]
+            step += 1
+        pos = 0
+        for r in range(n_slots):
+            size = base + (1 if r < extra else 0)
+            for k in range(size):
+                routes[s, r, k] = perm[pos + k]
+            lens[s, r] = size
+            pos += size
+        keys[s] = _plan_key(routes[s], lens[s], start, dist, objective)
+    return routes, lens, keys
+
+
+@njit(cache=True)
+def _less(i, j, routes, lens, keys):
+    """Plan ``i`` ranks before plan ``j``: lower key, then lower signature."""
+    if keys[i] != keys[j]:
+        return keys[i] < keys[j]
+    for r in range(lens.shape[1]):
+        if lens[i, r] != lens[j, r]:
+            return lens[i, r] < lens[j, r]
+    for r in range(lens.shape[1]):
+        for k in range(lens[i, r]):
+            if routes[i, r, k] != routes[j, r, k]:
+                return routes[i, r, k] < routes[j, r, k]
+    return False
+
+
+@njit(cache=True)
+def rank_order(routes, lens, keys):
+    """Stable insertion sort of the plan indices by ``(key, signature)``."""
+    n = keys.shape[0]
+    order = np.arange(n)
+    for a in range(1, n):
+        item = order[a]
+        b = a - 1
+        while b >= 0 and _less(item, order[b], routes, lens, keys):
+            order[b + 1] = order[b]
+            b -= 1
+        order[b + 1] = item
+    return order
+
+
+@njit(cache=True)
+def _crossover(routes_a, lens_a, routes_b, lens_b, draws, base, p_cross, raw, raw_len, mark):
+    """:func:`.dga_ops.crossover` into ``raw``/``raw_len``."""
+    for r in range(routes_a.shape[0]):
+        la = lens_a[r]
+        if draws[base + 3 * r] < p_cross:
+            i, j = _pick(draws[base + 3 * r + 1], la + 1), _pick(draws[base + 3 * r + 2], la + 1)
+            lo, hi = (i, j) if i <= j else (j, i)
+            n = 0
+            for k in range(lo, hi):
+                c = routes_a[r, k]
+                raw[r, n] = c
+                mark[c] = True
+                n += 1
+            for k in range(lens_b[r]):
+                c = routes_b[r, k]
+                if not mark[c]:
+                    raw[r, n] = c
+                    n += 1
+            for k in range(lo, hi):
+                mark[routes_a[r, k]] = False
+            raw_len[r] = n
+        else:
+            for k in range(la):
+                raw[r, k] = routes_a[r, k]
+            raw_len[r] = la
+
+
+@njit(cache=True)
+def _pop_at(raw, raw_len, r, pos):
+    cell = raw[r, pos]
+    for k in range(pos, raw_len[r] - 1):
+        raw[r, k] = raw[r, k + 1]
+    raw_len[r] -= 1
+    return cell
+
+
+@njit(cache=True)
+def _insert_at(raw, raw_len, r, pos, cell):
+    for k in range(raw_len[r], pos, -1):
+        raw[r, k] = raw[r, k - 1]
+    raw[r, pos] = cell
+    raw_len[r] += 1
+
+
+@njit(cache=True)
+def _nth_slot(raw_len, nth, min_len, skip):
+    """The ``nth`` slot (0-based) with at least ``min_len`` cells, skipping slot ``skip``."""
+    seen = 0
+    for r in range(raw_len.shape[0]):
+        if r != skip and raw_len[r] >= min_len:
+            if seen == nth:
+                return r
+            seen += 1
+    return -1
+
+
+@njit(cache=True)
+def _count_slots(raw_len, min_len):
+    n = 0
+    for r in range(raw_len.shape[0]):
+        if raw_len[r] >= min_len:
+            n += 1
+    return n
+
+
+@njit(cache=True)
+def _mutate(raw, raw_len, draws, base, p_mut, n_cand):
+    """:func:`.dga_ops.mutate` on ``raw``/``raw_len`` (draws ``base .. base+5``)."""
+    if draws[base] >= p_mut:
+        return
+    op = _pick(draws[base + 1], N_OPERATORS)
+    n_slots = raw_len.shape[0]
+    u2, u3, u4, u5 = draws[base + 2], draws[base + 3], draws[base + 4], draws[base + 5]
+    if op == _MOVE:
+        n_nonempty = _count_slots(raw_len, 1)
+        if n_slots < 2 or n_nonempty == 0:
+            return
+        src = _nth_slot(raw_len, _pick(u2, n_nonempty), 1, -1)
+        cell = _pop_at(raw, raw_len, src, _pick(u3, raw_len[src]))
+        k = _pick(u4, n_slots - 1)
+        dst = k if k < src else k + 1
+        _insert_at(raw, raw_len, dst, _pick(u5, raw_len[dst] + 1), cell)
+    elif op == _SWAP:
+        n_nonempty = _count_slots(raw_len, 1)
+        if n_nonempty < 2:
+            return
+        a = _nth_slot(raw_len, _pick(u2, n_nonempty), 1, -1)
+        b = _nth_slot(raw_len, _pick(u4, n_nonempty - 1), 1, a)
+        pa, pb = _pick(u3, raw_len[a]), _pick(u5, raw_len[b])
+        raw[a, pa], raw[b, pb] = raw[b, pb], raw[a, pa]
+    elif op == _REINSERT or op == _REVERSE:
+        n_eligible = _count_slots(raw_len, 2)
+        if n_eligible == 0:
+            return
+        r = _nth_slot(raw_len, _pick(u2, n_eligible), 2, -1)
+        if op == _REINSERT:
+            cell = _pop_at(raw, raw_len, r, _pick(u3, raw_len[r]))
+            _insert_at(raw, raw_len, r, _pick(u4, raw_len[r] + 1), cell)
+        else:
+            i, j = _pick(u3, raw_len[r]), _pick(u4, raw_len[r])
+            lo, hi = (i, j) if i <= j else (j, i)
+            while lo < hi:
+                raw[r, lo], raw[r, hi] = raw[r, hi], raw[r, lo]
+                lo += 1
+                hi -= 1
+    else:
+        for r in range(n_slots):
+            n = 0
+            for k in range(raw_len[r]):
+                c = raw[r, k]
+                if 0 <= c < n_cand:
+                    raw[r, n] = c
+                    n += 1
+            raw_len[r] = n
+
+
+@njit(cache=True)
+def evolve(routes, lens, keys, start, dist, objective, generations, elites, tournament, p_cross, p_mut,
+           draws):
+    """:func:`.dga_ops.evolve` on arrays; returns the final ranked ``(routes, lens, keys)``."""
+    n_pop, n_slots, n_cand = routes.shape[0], routes.shape[1], routes.shape[2]
+    n_elite = min(elites, n_pop)
+    order = rank_order(routes, lens, keys)
+    cur_r, cur_l, cur_k = routes[order].copy(), lens[order].copy(), keys[order].copy()
+    nxt_r, nxt_l, nxt_k = np.empty_like(cur_r), np.empty_like(cur_l), np.empty_like(cur_k)
+    raw = np.empty((n_slots, 2 * n_cand + 1), np.int64)
+    raw_len = np.empty(n_slots, np.int64)
+    mark = np.zeros(n_cand, np.bool_)
+    seen = np.zeros(n_cand, np.bool_)
+    lengths = np.zeros(n_slots, np.int64)
+    stride = 2 * tournament + 3 * n_slots + MUTATION_DRAWS
+    pos = 0
+    for _ in range(generations):
+        for e in range(n_elite):
+            nxt_r[e] = cur_r[e]
+            nxt_l[e] = cur_l[e]
+            nxt_k[e] = cur_k[e]
+        for child in range(n_elite, n_pop):
+            a, b = n_pop, n_pop
+            for k in range(tournament):
+                a = min(a, _pick(draws[pos + k], n_pop))
+                b = min(b, _pick(draws[pos + tournament + k], n_pop))
+            base = pos + 2 * tournament
+            _crossover(cur_r[a], cur_l[a], cur_r[b], cur_l[b], draws, base, p_cross, raw, raw_len, mark)
+            _mutate(raw, raw_len, draws, base + 3 * n_slots, p_mut, n_cand)
+            nxt_k[child] = _repair_into(raw, raw_len, start, dist, objective, seen, lengths,
+                                        nxt_r[child], nxt_l[child])
+            pos += stride
+        order = rank_order(nxt_r, nxt_l, nxt_k)
+        for i in range(n_pop):
+            k = order[i]
+            cur_r[i] = nxt_r[k]
+            cur_l[i] = nxt_l[k]
+            cur_k[i] = nxt_k[k]
+    return cur_r, cur_l, cur_k
+
+
+@njit(cache=True)
+def encode_genes(genes, plan_start, slot_lookup, cell_lookup, grid_size, raw, lens):
+    """Index-encode team plans given as gene tables into ``raw[i]``/``lens[i]`` (zeroed lens).
+
+    ``genes`` stacks ``(owner, x, y)`` rows (see :meth:`.dga_plans.TeamPlan.genes`), plan
+    ``i`` in rows ``plan_start[i] .. plan_start[i+1]-1``, each owner's route contiguous
+    and in order. Owners outside the team (``slot_lookup`` -1) are dropped; cells that are
+    not candidates become -1. ``raw`` must be wide enough for the longest route.
+    """
+    for i in range(plan_start.shape[0] - 1):
+        for row in range(plan_start[i], plan_start[i + 1]):
+            owner = genes[row, 0]
+            slot = slot_lookup[owner] if 0 <= owner < slot_lookup.shape[0] else -1
+            if slot < 0:
+                continue
+            x, y = genes[row, 1], genes[row, 2]
+            cell = cell_lookup[x * grid_size + y] if 0 <= x < grid_size and 0 <= y < grid_size else -1
+            raw[i, slot, lens[i, slot]] = cell
+            lens[i, slot] += 1
+
+
+@njit(cache=True)
+def remap_population(routes, lens, cell_map, slot_map, raw, raw_lens):
+    """Re-encode a population of another snapshot into ``raw``/``raw_lens`` (rows 0..n-1).
+
+    ``cell_map[c]`` is the new index of old candidate ``c`` (-1: gone) and
+    ``slot_map[s]`` the new slot of old slot ``s`` (-1: left the team).
+    """
+    for i in range(routes.shape[0]):
+        for s in range(routes.shape[1]):
+            t = slot_map[s]
+            if t < 0:
+                continue
+            for k in range(lens[i, s]):
+                raw[i, t, k] = cell_map[routes[i, s, k]]
+            raw_lens[i, t] = lens[i, s]
+
+
+@njit(cache=True)
+def _same_plan(i, j, routes, lens, keys):
+    if keys[i] != keys[j]:
+        return False
+    for r in range(lens.shape[1]):
+        if lens[i, r] != lens[j, r]:
+            return False
+        for k in range(lens[i, r]):
+            if routes[i, r, k] != routes[j, r, k]:
+                return False
+    return True
+
+
+@njit(cache=True)
+def prepare(raw, raw_lens, start, dist, objective, own_slot, forced, size):
+    """:func:`.dga_search.prepare_seeds`: repair seeds, add greedy plans, rank, dedupe, truncate."""
+    n_raw, n_slots, n_cand = raw.shape[0], start.shape[0], dist.shape[0]
+    n_all = n_raw + (2 if forced.shape[0] else 1)
+    routes = np.empty((n_all, n_slots, n_cand), np.int64)
+    lens = np.empty((n_all, n_slots), np.int64)
+    keys = np.empty(n_all, np.int64)
+    g_r, g_l, g_k = greedy_seed(start, dist, objective, own_slot, forced[:0])
+    routes[0], lens[0], keys[0] = g_r[0], g_l[0], g_k[0]
+    first = 1
+    if forced.shape[0]:
+        g_r, g_l, g_k = greedy_seed(start, dist, objective, own_slot, forced)
+        routes[1], lens[1], keys[1] = g_r[0], g_l[0], g_k[0]
+        first = 2
+    seen = np.zeros(n_cand, np.bool_)
+    lengths = np.zeros(n_slots, np.int64)
+    for i in range(n_raw):
+        keys[first + i] = _repair_into(raw[i], raw_lens[i], start, dist, objective, seen, lengths,
+                                       routes[first + i], lens[first + i])
+    order = rank_order(routes, lens, keys)
+    keep = np.empty(n_all, np.int64)
+    n_keep = 0
+    for i in range(n_all):
+        if n_keep == size:
+            break
+        if n_keep and _same_plan(order[i], keep[n_keep - 1], routes, lens, keys):
+            continue
+        keep[n_keep] = order[i]
+        n_keep += 1
+    keep = keep[:n_keep]
+    return routes[keep], lens[keep], keys[keep]
+
+
+@njit(cache=True)
+def finish(routes, lens, keys, start, dist, objective, n_random, generations, elites, tournament, p_cross,
+           p_mut, draws):
+    """:func:`.dga_search.finish_search`: fill with random balanced plans, then evolve."""
+    n_cand = dist.shape[0]
+    if n_random:
+        s_r, s_l, s_k = random_seeds(start, dist, objective, n_random, draws[:n_random * n_cand])
+        routes = np.concatenate((routes, s_r))
+        lens = np.concatenate((lens, s_l))
+        keys = np.concatenate((keys, s_k))
+    return evolve(routes, lens, keys, start, dist, objective, generations, elites, tournament, p_cross, p_mut,
+                  draws[n_random * n_cand:])

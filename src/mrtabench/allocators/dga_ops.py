@@ -1,0 +1,312 @@
+"""Reference GA operators of DGA (Patel et al. 2020), SPEC 5.6: plain, readable Python.
+
+This module is the executable definition of what DGA's search computes. The fast path
+(:mod:`mrtabench.allocators.dga_fast`) must produce bit-identical results from the same
+inputs and the same random draws; ``tests/unit/test_dga_fast_equivalence.py`` checks it.
+
+Encoding. A *plan* is a list of ``R`` routes (one per team slot, slots in robot-id
+order), each an ordered list of candidate indices ``0..C-1`` (candidates sorted by
+``(x, y)``). A valid plan covers every candidate exactly once. Distances are the
+Manhattan matrices of a :class:`GaProblem`: ``start_dist[r][c]`` from slot ``r``'s known
+position to candidate ``c`` and ``cell_dist[a][b]`` between candidates.
+
+Fitness. With ``J_max`` and ``J_sum`` over the open route lengths, MinMax fitness is
+``J_max + 0.05 J_sum`` and MinSum ``J_sum + 0.05 J_max``. Because ``0.05 = 1/20`` and all
+lengths are integers, the search compares the exact integer key ``20 * fitness``
+(no float ties). Plans are ranked by ``(key, signature)``, the signature being the
+route lengths followed by the concatenated routes (a total, deterministic order).
+
+Randomness. Every random decision consumes a uniform draw in ``[0, 1)`` from a flat
+array that the caller draws in one block from the robot's own generator. Each child
+consumes a fixed stride of draws (:func:`child_stride`) whatever operators fire, so the
+two implementations index the same draws by construction.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+MINMAX, MINSUM = 0, 1
+#: ``fitness = key / KEY_SCALE``: the secondary objective weight is ``1 / KEY_SCALE = 0.05``.
+KEY_SCALE = 20
+#: Mutation operators (Patel et al. 2020 use move/swap/reinsert/reverse; SPEC 5.6 adds drop-invalid).
+MOVE, SWAP, REINSERT, REVERSE, DROP_INVALID = range(5)
+N_OPERATORS = 5
+#: Draws per child besides the tournaments and the per-robot crossover draws.
+MUTATION_DRAWS = 6
+
+
+@dataclass(frozen=True, eq=False)
+class GaProblem:
+    """One GA update's inputs: distances from the planning snapshot and the objective.
+
+    Attributes:
+        start_dist: ``(R, C)`` int64, Manhattan distance from each team slot's known
+            position to each candidate.
+        cell_dist: ``(C, C)`` int64, Manhattan distance between candidates.
+        objective: :data:`MINMAX` or :data:`MINSUM`.
+        own_slot: the planning robot's slot in the team.
+    """
+
+    start_dist: np.ndarray
+    cell_dist: np.ndarray
+    objective: int
+    own_slot: int
+
+    @property
+    def n_slots(self) -> int:
+        return int(self.start_dist.shape[0])
+
+    @property
+    def n_candidates(self) -> int:
+        return int(self.start_dist.shape[1])
+
+    @cached_property
+    def lists(self) -> tuple[list, list]:
+        """The two matrices as nested lists (fast element access in plain Python)."""
+        return self.start_dist.tolist(), self.cell_dist.tolist()
+
+
+def pick(u: float, n: int) -> int:
+    """Map a uniform draw to ``0..n-1`` (clamped: ``u * n`` may round up to ``n``)."""
+    k = int(u * n)
+    return n - 1 if k >= n else k
+
+
+def child_stride(tournament: int, n_slots: int) -> int:
+    """Uniform draws consumed by one child: two tournaments, 3 per robot, mutation."""
+    return 2 * tournament + 3 * n_slots + MUTATION_DRAWS
+
+
+def combine(j_max: int, j_sum: int, objective: int) -> int:
+    """Integer fitness key ``20 * fitness`` (SPEC 5.6 fitness, lower is better)."""
+    return KEY_SCALE * j_max + j_sum if objective == MINMAX else KEY_SCALE * j_sum + j_max
+
+
+def route_length(slot: int, route, start_dist, cell_dist) -> int:
+    """Open Manhattan route length ``L_i`` of ``route`` from slot ``slot`` (SPEC 1)."""
+    if not route:
+        return 0
+    total = start_dist[slot][route[0]]
+    for a, b in zip(route, route[1:]):
+        total += cell_dist[a][b]
+    return int(total)
+
+
+def plan_key(routes, problem: GaProblem) -> int:
+    start, dist = problem.lists
+    lengths = [route_length(r, route, start, dist) for r, route in enumerate(routes)]
+    return combine(max(lengths), sum(lengths), problem.objective)
+
+
+def signature(routes) -> tuple[int, ...]:
+    """Deterministic tie-break of plans with equal fitness: lengths, then the routes."""
+    return tuple(len(route) for route in routes) + tuple(c for route in routes for c in route)
+
+
+def rank(population, problem: GaProblem):
+    """Sort plans by ``(fitness key, signature)`` (stable)."""
+    return sorted(population, key=lambda routes: (plan_key(routes, problem), signature(routes)))
+
+
+# -- repair and seeds ------------------------------------------------------------------------
+def repair(raw_routes, problem: GaProblem):
+    """Turn any raw plan into a valid one (SPEC 5.6 repair).
+
+    Scanning slots in order and each route in order, keep the first occurrence of each
+    current candidate (dedupe, drop invalid: indices outside ``0..C-1``); then append
+    each missing candidate, in index order, to the robot whose append gives the lowest
+    fitness key (ties: shorter append, then lower slot).
+    """
+    n_cand = problem.n_candidates
+    start, dist = problem.lists
+    seen = [False] * n_cand
+    routes = []
+    for raw in raw_routes:
+        route = []
+        for c in raw:
+            if 0 <= c < n_cand and not seen[c]:
+                seen[c] = True
+                route.append(c)
+        routes.append(route)
+    lengths = [route_length(r, route, start, dist) for r, route in enumerate(routes)]
+    j_max, j_sum = max(lengths), sum(lengths)
+    for c in range(n_cand):
+        if seen[c]:
+            continue
+        best = None
+        for r, route in enumerate(routes):
+            d = dist[route[-1]][c] if route else start[r][c]
+            key = combine(max(j_max, lengths[r] + d), j_sum + d, problem.objective)
+            if best is None or (key, d) < best[:2]:
+                best = (key, d, r)
+        _, d, r = best
+        routes[r].append(c)
+        lengths[r] += d
+        j_sum += d
+        j_max = max(j_max, lengths[r])
+    return routes
+
+
+def nearest_neighbour_order(route, keep: int, start_row, cell_dist):
+    """Keep the first ``keep`` cells, then order the rest by nearest neighbour (ties: lower index)."""
+    ordered = list(route[:keep])
+    rest = sorted(route[keep:])
+    while rest:
+        here = ordered[-1] if ordered else None
+        best = min(rest, key=lambda c: (cell_dist[here][c] if here is not None else start_row[c], c))
+        rest.remove(best)
+        ordered.append(best)
+    return ordered
+
+
+def greedy_seed(problem: GaProblem, forced=()):
+    """Greedy seed: repeatedly the cheapest append over all (candidate, robot) pairs.
+
+    ``forced`` (the own current route, as candidate indices) is placed first on the own
+    route (the current-path seed). Each route is then put in nearest-neighbour order
+    (the forced prefix stays in place). Pair ties: lower key, shorter append, lower
+    candidate index, lower slot.
+    """
+    n_cand, me = problem.n_candidates, problem.own_slot
+    start, dist = problem.lists
+    routes = [[] for _ in range(problem.n_slots)]
+    taken = [False] * n_cand
+    for c in forced:
+        if 0 <= c < n_cand and not taken[c]:
+            taken[c] = True
+            routes[me].append(c)
+    kept = len(routes[me])
+    lengths = [route_length(r, route, start, dist) for r, route in enumerate(routes)]
+    j_max, j_sum = max(lengths), sum(lengths)
+    for _ in range(n_cand - kept):
+        best = None
+        for c in range(n_cand):
+            if taken[c]:
+                continue
+            for r, route in enumerate(routes):
+                d = dist[route[-1]][c] if route else start[r][c]
+                key = combine(max(j_max, lengths[r] + d), j_sum + d, problem.objective)
+                if best is None or (key, d) < best[:2]:
+                    best = (key, d, c, r)
+        _, d, c, r = best
+        taken[c] = True
+        routes[r].append(c)
+        lengths[r] += d
+        j_sum += d
+        j_max = max(j_max, lengths[r])
+    return [nearest_neighbour_order(route, kept if r == me else 0, start[r], dist)
+            for r, route in enumerate(routes)]
+
+
+def random_balanced_seed(problem: GaProblem, u):
+    """A uniformly random permutation (Fisher-Yates on ``u[0..C-2]``) cut into near-equal routes."""
+    n_cand, n_slots = problem.n_candidates, problem.n_slots
+    perm = list(range(n_cand))
+    for step, i in enumerate(range(n_cand - 1, 0, -1)):
+        j = pick(u[step], i + 1)
+        perm[i], perm[j] = perm[j], perm[i]
+    base, extra = divmod(n_cand, n_slots)
+    routes, pos = [], 0
+    for r in range(n_slots):
+        size = base + (1 if r < extra else 0)
+        routes.append(perm[pos:pos + size])
+        pos += size
+    return routes
+
+
+# -- variation -------------------------------------------------------------------------------
+def tournament(n_pop: int, u) -> int:
+    """Tournament selection on a ranked population: the best (lowest index) of ``len(u)`` picks."""
+    return min(pick(x, n_pop) for x in u)
+
+
+def crossover(parent_a, parent_b, u, p_cross: float):
+    """Per robot, with probability ``p_cross``: a contiguous slice of A's route, then B's order.
+
+    ``u`` holds three draws per robot (do-it, slice start, slice end). The rest of B's
+    route follows the slice with the sliced cells skipped; otherwise A's route is copied.
+    The child may contain duplicates across robots and miss cells: repair fixes both.
+    """
+    child = []
+    for r, (route_a, route_b) in enumerate(zip(parent_a, parent_b)):
+        if u[3 * r] < p_cross:
+            i, j = pick(u[3 * r + 1], len(route_a) + 1), pick(u[3 * r + 2], len(route_a) + 1)
+            piece = route_a[min(i, j):max(i, j)]
+            inside = set(piece)
+            child.append(piece + [c for c in route_b if c not in inside])
+        else:
+            child.append(list(route_a))
+    return child
+
+
+def mutate(child, u, p_mut: float, n_cand: int) -> None:
+    """With probability ``p_mut`` apply one of the five operators in place (``u``: 6 draws).
+
+    ``u[1]`` picks the operator; ``u[2..5]`` its robots and positions. An operator with
+    nothing to act on (e.g. a swap with fewer than two non-empty routes) does nothing.
+    """
+    if u[0] >= p_mut:
+        return
+    op = pick(u[1], N_OPERATORS)
+    n_slots = len(child)
+    if op == MOVE:
+        nonempty = [r for r in range(n_slots) if child[r]]
+        if n_slots < 2 or not nonempty:
+            return
+        src = nonempty[pick(u[2], len(nonempty))]
+        cell = child[src].pop(pick(u[3], len(child[src])))
+        dst = [r for r in range(n_slots) if r != src][pick(u[4], n_slots - 1)]
+        child[dst].insert(pick(u[5], len(child[dst]) + 1), cell)
+    elif op == SWAP:
+        nonempty = [r for r in range(n_slots) if child[r]]
+        if len(nonempty) < 2:
+            return
+        a = nonempty[pick(u[2], len(nonempty))]
+        b = [r for r in nonempty if r != a][pick(u[4], len(nonempty) - 1)]
+        pa, pb = pick(u[3], len(child[a])), pick(u[5], len(child[b]))
+        child[a][pa], child[b][pb] = child[b][pb], child[a][pa]
+    elif op in (REINSERT, REVERSE):
+        eligible = [r for r in range(n_slots) if len(child[r]) >= 2]
+        if not eligible:
+            return
+        route = child[eligible[pick(u[2], len(eligible))]]
+        if op == REINSERT:
+            cell = route.pop(pick(u[3], len(route)))
+            route.insert(pick(u[4], len(route) + 1), cell)
+        else:
+            i, j = pick(u[3], len(route)), pick(u[4], len(route))
+            lo, hi = min(i, j), max(i, j)
+            route[lo:hi + 1] = route[lo:hi + 1][::-1]
+    else:  # DROP_INVALID
+        for route in child:
+            route[:] = [c for c in route if 0 <= c < n_cand]
+
+
+def evolve(population, problem: GaProblem, generations: int, elites: int, tournament_size: int,
+           p_cross: float, p_mut: float, draws):
+    """Run the generational loop on a population of valid plans; return it ranked.
+
+    Each generation keeps the ``elites`` best plans and breeds the rest: two tournament
+    parents, per-robot crossover, mutation, repair (Patel et al. 2020; SPEC 5.6).
+    """
+    ranked = rank(population, problem)
+    n_pop = len(ranked)
+    n_elite = min(elites, n_pop)
+    t, n_slots = tournament_size, problem.n_slots
+    stride = child_stride(t, n_slots)
+    pos = 0
+    for _ in range(generations):
+        children = []
+        for _ in range(n_pop - n_elite):
+            u = draws[pos:pos + stride]
+            pos += stride
+            a, b = tournament(n_pop, u[:t]), tournament(n_pop, u[t:2 * t])
+            child = crossover(ranked[a], ranked[b], u[2 * t:2 * t + 3 * n_slots], p_cross)
+            mutate(child, u[2 * t + 3 * n_slots:], p_mut, problem.n_candidates)
+            children.append(repair(child, problem))
+        ranked = rank(ranked[:n_elite] + children, problem)
+    return ranked

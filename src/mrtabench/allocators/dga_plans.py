@@ -1,0 +1,197 @@
+"""DGA team plans, their prefix-delta messages and the planning snapshot (SPEC 5.6).
+
+* :class:`TeamPlan` is a complete (or, when rebuilt from a peer's prefixes, partial)
+  team plan in cells and robot ids: what a robot exports, pools and adopts.
+* :class:`DgaPrefixDelta` is one changed slot of one owner's committed prefix;
+  :func:`prefix_deltas` computes them, :class:`PeerPlanMirror` rebuilds a sender's
+  prefix plan from the deltas that arrived (Patel et al. 2020 share the best solution;
+  SPEC 5.6 sends only the changed committed-prefix slots).
+* :class:`PlanningContext` maps cells and robots to the index encoding of the GA
+  (:mod:`.dga_ops`) for one snapshot of candidates and team positions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from ..geometry import Cell
+from .base import AllocatorMessage
+from .dga_ops import KEY_SCALE, GaProblem
+from .dga_fast import encode_genes, remap_population
+from .dga_search import Population
+
+
+@dataclass(frozen=True)
+class TeamPlan:
+    """A team plan: ``routes`` = ``((robot id, (cell, ...)), ...)`` in robot-id order.
+
+    ``fitness`` is the fitness computed by the robot that holds the plan (its own
+    snapshot); ``source`` the robot that produced it and ``solution_id`` its counter.
+    """
+
+    routes: tuple[tuple[int, tuple[Cell, ...]], ...]
+    fitness: float = float("nan")
+    source: int = -1
+    solution_id: int = 0
+
+    def route_of(self, robot: int) -> tuple[Cell, ...]:
+        for owner, route in self.routes:
+            if owner == robot:
+                return route
+        return ()
+
+    @property
+    def owners(self) -> tuple[int, ...]:
+        return tuple(owner for owner, _ in self.routes)
+
+    def cells(self) -> list[Cell]:
+        return [cell for _, route in self.routes for cell in route]
+
+    def covers_exactly(self, candidates) -> bool:
+        """Every candidate appears exactly once and nothing else appears (SPEC 8 validation)."""
+        cells = self.cells()
+        return len(cells) == len(set(cells)) and set(cells) == set(candidates)
+
+    @cached_property
+    def genes(self) -> np.ndarray:
+        """``(owner, x, y)`` rows, routes in owner order (the GA's fast encoding input)."""
+        rows = [(owner, cell[0], cell[1]) for owner, route in self.routes for cell in route]
+        return np.asarray(rows, np.int64).reshape(-1, 3)
+
+    def without(self, cell: Cell) -> "TeamPlan":
+        routes = tuple((owner, tuple(c for c in route if c != cell)) for owner, route in self.routes)
+        return TeamPlan(routes, self.fitness, self.source, self.solution_id)
+
+
+@dataclass(frozen=True, slots=True)
+class DgaPrefixDelta(AllocatorMessage):
+    """One changed slot of ``owner``'s committed prefix in the sender's best plan.
+
+    Fields follow SPEC 5.6: ``solution_id``, ``generation`` (the sender's cumulative
+    generation count), ``fitness``, ``owner``, ``order`` (slot index), ``prefix_size``
+    (the owner's new prefix length), ``timestamp`` (per-sender message counter: a
+    receiver ignores a slot update older than the one it holds), ``x, y`` (``cell``:
+    the new cell, or the removed one) and ``removed`` (the slot no longer exists).
+    """
+
+    solution_id: int = 0
+    generation: int = 0
+    fitness: float = 0.0
+    owner: int = -1
+    order: int = 0
+    prefix_size: int = 0
+    timestamp: int = 0
+    removed: bool = False
+
+    @property
+    def is_release(self) -> bool:
+        return self.removed
+
+
+def prefix_deltas(old: dict[int, tuple[Cell, ...]], new: dict[int, tuple[Cell, ...]]):
+    """Changed prefix slots as ``(owner, order, cell, removed, prefix_size)``, owners in id order."""
+    out = []
+    for owner in sorted(set(old) | set(new)):
+        before, after = old.get(owner, ()), new.get(owner, ())
+        if before == after:
+            continue
+        for order in range(max(len(before), len(after))):
+            if order < len(after):
+                if order < len(before) and before[order] == after[order]:
+                    continue
+                out.append((owner, order, after[order], False, len(after)))
+            else:
+                out.append((owner, order, before[order], True, len(after)))
+    return out
+
+
+class PeerPlanMirror:
+    """A receiver's copy of one sender's committed-prefix plan, rebuilt from deltas."""
+
+    __slots__ = ("slots", "sizes")
+
+    def __init__(self):
+        self.slots: dict[tuple[int, int], tuple[int, Cell | None]] = {}
+        self.sizes: dict[int, tuple[int, int]] = {}
+
+    def apply(self, msg: DgaPrefixDelta) -> bool:
+        """Apply one delta unless an newer update of the same slot arrived; True if anything changed."""
+        changed = False
+        size = self.sizes.get(msg.owner)
+        if size is None or msg.timestamp >= size[0]:
+            changed = size is None or size[1] != msg.prefix_size
+            self.sizes[msg.owner] = (msg.timestamp, msg.prefix_size)
+        key = (msg.owner, msg.order)
+        slot = self.slots.get(key)
+        if slot is None or msg.timestamp >= slot[0]:
+            value = None if msg.removed else msg.cell
+            changed = changed or slot is None or slot[1] != value
+            self.slots[key] = (msg.timestamp, value)
+        return changed
+
+    def prefix(self, owner: int) -> tuple[Cell, ...]:
+        size = self.sizes.get(owner, (0, 0))[1]
+        cells = (self.slots.get((owner, k), (0, None))[1] for k in range(size))
+        return tuple(c for c in cells if c is not None)
+
+    def plan(self, source: int, solution_id: int, fitness: float) -> TeamPlan:
+        routes = tuple((owner, self.prefix(owner)) for owner in sorted(self.sizes))
+        return TeamPlan(tuple(r for r in routes if r[1]), fitness, source, solution_id)
+
+
+class PlanningContext:
+    """One snapshot: candidates (sorted cells), the team (robot ids) and the GA problem."""
+
+    __slots__ = ("candidates", "index", "team", "slot", "problem", "grid_size", "slot_lookup", "cell_lookup")
+
+    def __init__(self, candidates: tuple[Cell, ...], team: tuple[tuple[int, Cell], ...], own_id: int,
+                 objective: int, grid_size: int):
+        self.candidates = candidates
+        self.index = {cell: i for i, cell in enumerate(candidates)}
+        self.team = tuple(rid for rid, _ in team)
+        self.slot = {rid: i for i, rid in enumerate(self.team)}
+        self.grid_size = g = int(grid_size)
+        self.slot_lookup = np.full(max(self.team) + 1, -1, np.int64)
+        self.slot_lookup[list(self.team)] = np.arange(len(self.team))
+        cand = np.asarray(candidates, np.int64).reshape(-1, 2)
+        self.cell_lookup = np.full(g * g, -1, np.int64)
+        self.cell_lookup[cand[:, 0] * g + cand[:, 1]] = np.arange(len(candidates))
+        pos = np.asarray([cell for _, cell in team], np.int64).reshape(-1, 2)
+        start = np.abs(pos[:, None, :] - cand[None, :, :]).sum(axis=2)
+        dist = np.abs(cand[:, None, :] - cand[None, :, :]).sum(axis=2)
+        self.problem = GaProblem(start, dist, objective, self.slot[own_id])
+
+    def raw_seeds(self, plans, population: Population | None = None, old: "PlanningContext | None" = None):
+        """Index-encode seed plans for this snapshot: ``(raw[n, R, W], raw_lens[n, R])``.
+
+        Team plans come first (cells that are not candidates become -1, owners outside
+        the team are dropped), then ``population`` re-encoded from its snapshot ``old``.
+        Repair (in the GA) then drops the invalid cells and appends the missing ones.
+        """
+        tables = [plan.genes for plan in plans]
+        n_pop = 0 if population is None else len(population)
+        width = max([1] + [len(t) for t in tables] + ([population.routes.shape[2]] if n_pop else []))
+        raw = np.full((len(tables) + n_pop, len(self.team), width), -1, np.int64)
+        lens = np.zeros((len(tables) + n_pop, len(self.team)), np.int64)
+        if tables:
+            starts = np.zeros(len(tables) + 1, np.int64)
+            np.cumsum([len(t) for t in tables], out=starts[1:])
+            encode_genes(np.concatenate(tables), starts, self.slot_lookup, self.cell_lookup, self.grid_size,
+                         raw, lens)
+        if n_pop:
+            g = self.grid_size
+            cell_map = self.cell_lookup[[x * g + y for x, y in old.candidates]]
+            slot_map = np.asarray([self.slot.get(rid, -1) for rid in old.team], np.int64)
+            remap_population(population.routes, population.lens, cell_map, slot_map,
+                             raw[len(tables):], lens[len(tables):])
+        return raw, lens
+
+    def team_plan(self, population: Population, i: int, source: int, solution_id: int) -> TeamPlan:
+        candidates = self.candidates
+        routes = tuple(
+            (rid, tuple(candidates[c] for c in population.routes[i, s, :population.lens[i, s]].tolist()))
+            for s, rid in enumerate(self.team))
+        return TeamPlan(routes, float(population.keys[i]) / KEY_SCALE, source, solution_id)

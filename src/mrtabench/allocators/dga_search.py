@@ -1,0 +1,235 @@
+"""One DGA update (Patel et al. 2020, SPEC 5.6): configuration, backends and the search.
+
+:func:`search` seeds a population (greedy, current-path, repaired previous and received
+plans, random balanced fill) and runs the generational loop. The operators come from a
+*backend*: ``"fast"`` (:mod:`.dga_fast`, Numba on arrays) or ``"reference"``
+(:mod:`.dga_ops`, plain Python). Both exchange populations as :class:`Population`
+arrays and consume the same uniform draws, so a search gives identical results with
+either; the allocator uses the fast one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from . import dga_fast, dga_ops
+from .dga_ops import GaProblem, child_stride
+
+
+@dataclass(frozen=True)
+class DgaConfig:
+    """Validated DGA parameters (SPEC 5.6 defaults).
+
+    Attributes:
+        generations: generations per triggered update (25; the iteration-sensitivity
+            campaign varies it).
+        population: plans kept (30).
+        elites: best plans copied unchanged into each generation (2).
+        tournament: tournament size (3).
+        crossover: per-robot crossover probability (0.70).
+        mutation: per-child mutation probability (0.30).
+        commit_depth: own-route targets committed after an update (3).
+        pool_size: received plans kept for seeding (30).
+        prediction_limit: bad predictions that exclude a peer from the team (3).
+        backend: ``"fast"`` or ``"reference"`` (identical results; not a setting).
+    """
+
+    generations: int = 25
+    population: int = 30
+    elites: int = 2
+    tournament: int = 3
+    crossover: float = 0.70
+    mutation: float = 0.30
+    commit_depth: int = 3
+    pool_size: int = 30
+    prediction_limit: int = 3
+    backend: str = "fast"
+
+    def __post_init__(self):
+        for name in ("generations", "population", "elites", "tournament", "commit_depth", "pool_size",
+                     "prediction_limit"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise ValueError(f"DGA parameter {name} must be an integer, got {value!r}")
+        if self.generations < 0:
+            raise ValueError(f"DGA generations must be >= 0, got {self.generations}")
+        if self.population < 2:
+            raise ValueError(f"DGA population must be >= 2, got {self.population}")
+        if not 0 <= self.elites < self.population:
+            raise ValueError(f"DGA elites must be in 0..population-1, got {self.elites}")
+        if self.tournament < 1:
+            raise ValueError(f"DGA tournament size must be >= 1, got {self.tournament}")
+        if self.commit_depth < 1 or self.pool_size < 0 or self.prediction_limit < 1:
+            raise ValueError("DGA commit_depth and prediction_limit must be >= 1 and pool_size >= 0")
+        for name in ("crossover", "mutation"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
+                raise ValueError(f"DGA {name} probability must be in [0, 1], got {value!r}")
+        if self.backend not in BACKENDS:
+            raise ValueError(f"DGA backend must be one of {sorted(BACKENDS)}, got {self.backend!r}")
+
+    @classmethod
+    def from_params(cls, params) -> "DgaConfig":
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(params) - known)
+        if unknown:
+            raise ValueError(f"unknown DGA parameter(s) {unknown}; known: {sorted(known)}")
+        return cls(**params)
+
+    def draws_needed(self, n_slots: int, n_candidates: int, n_random: int) -> int:
+        children = self.population - min(self.elites, self.population)
+        return n_random * n_candidates + self.generations * children * child_stride(self.tournament, n_slots)
+
+
+@dataclass(frozen=True, eq=False)
+class Population:
+    """Plans as arrays: ``routes[n, R, C]`` (-1 padded), ``lens[n, R]``, integer ``keys[n]``."""
+
+    routes: np.ndarray
+    lens: np.ndarray
+    keys: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.keys.shape[0])
+
+    def take(self, index) -> "Population":
+        return Population(self.routes[index], self.lens[index], self.keys[index])
+
+    def plan_lists(self, i: int) -> list[list[int]]:
+        return [self.routes[i, r, :self.lens[i, r]].tolist() for r in range(self.lens.shape[1])]
+
+    @staticmethod
+    def concat(parts) -> "Population":
+        parts = [p for p in parts if p is not None]
+        return Population(np.concatenate([p.routes for p in parts]), np.concatenate([p.lens for p in parts]),
+                          np.concatenate([p.keys for p in parts]))
+
+    @staticmethod
+    def from_lists(plans, problem: GaProblem) -> "Population":
+        n, n_slots, n_cand = len(plans), problem.n_slots, problem.n_candidates
+        routes = np.full((n, n_slots, n_cand), -1, np.int64)
+        lens = np.zeros((n, n_slots), np.int64)
+        keys = np.empty(n, np.int64)
+        for i, plan in enumerate(plans):
+            for r, route in enumerate(plan):
+                routes[i, r, :len(route)] = route
+                lens[i, r] = len(route)
+            keys[i] = dga_ops.plan_key(plan, problem)
+        return Population(routes, lens, keys)
+
+
+def _raw_lists(raw: np.ndarray, raw_lens: np.ndarray, i: int) -> list[list[int]]:
+    return [raw[i, r, :raw_lens[i, r]].tolist() for r in range(raw_lens.shape[1])]
+
+
+class ReferenceBackend:
+    """The operators of :mod:`.dga_ops` behind the array interface (readable, slow)."""
+
+    name = "reference"
+
+    def repair(self, problem, raw, raw_lens) -> Population:
+        plans = [dga_ops.repair(_raw_lists(raw, raw_lens, i), problem) for i in range(raw.shape[0])]
+        return Population.from_lists(plans, problem)
+
+    def greedy(self, problem, forced) -> Population:
+        return Population.from_lists([dga_ops.greedy_seed(problem, [int(c) for c in forced])], problem)
+
+    def random_seeds(self, problem, n_seeds, draws) -> Population:
+        c = problem.n_candidates
+        return Population.from_lists(
+            [dga_ops.random_balanced_seed(problem, draws[i * c:(i + 1) * c]) for i in range(n_seeds)], problem)
+
+    def rank(self, problem, population: Population) -> Population:
+        plans = [population.plan_lists(i) for i in range(len(population))]
+        return Population.from_lists(dga_ops.rank(plans, problem), problem)
+
+    def evolve(self, problem, population: Population, config: DgaConfig, draws) -> Population:
+        plans = [population.plan_lists(i) for i in range(len(population))]
+        ranked = dga_ops.evolve(plans, problem, config.generations, config.elites, config.tournament,
+                                config.crossover, config.mutation, draws.tolist())
+        return Population.from_lists(ranked, problem)
+
+    def prepare(self, problem, raw, raw_lens, forced, size: int) -> Population:
+        plans = [dga_ops.greedy_seed(problem)]
+        if len(forced):
+            plans.append(dga_ops.greedy_seed(problem, [int(c) for c in forced]))
+        plans += [dga_ops.repair(_raw_lists(raw, raw_lens, i), problem) for i in range(raw.shape[0])]
+        kept: list = []
+        for plan in dga_ops.rank(plans, problem):
+            if len(kept) == size:
+                break
+            if not kept or plan != kept[-1]:
+                kept.append(plan)
+        return Population.from_lists(kept, problem)
+
+    def finish(self, problem, pool: Population, n_random: int, config: DgaConfig, draws) -> Population:
+        n_cand = problem.n_candidates
+        if n_random:
+            pool = Population.concat([pool, self.random_seeds(problem, n_random, draws[:n_random * n_cand])])
+        return self.evolve(problem, pool, config, draws[n_random * n_cand:])
+
+
+class FastBackend:
+    """The Numba kernels of :mod:`.dga_fast`."""
+
+    name = "fast"
+
+    def repair(self, problem, raw, raw_lens) -> Population:
+        return Population(*dga_fast.repair_batch(raw, raw_lens, problem.start_dist, problem.cell_dist,
+                                                 problem.objective))
+
+    def greedy(self, problem, forced) -> Population:
+        return Population(*dga_fast.greedy_seed(problem.start_dist, problem.cell_dist, problem.objective,
+                                                problem.own_slot, np.asarray(forced, np.int64)))
+
+    def random_seeds(self, problem, n_seeds, draws) -> Population:
+        return Population(*dga_fast.random_seeds(problem.start_dist, problem.cell_dist, problem.objective,
+                                                 n_seeds, draws))
+
+    def rank(self, problem, population: Population) -> Population:
+        return population.take(dga_fast.rank_order(population.routes, population.lens, population.keys))
+
+    def evolve(self, problem, population: Population, config: DgaConfig, draws) -> Population:
+        return Population(*dga_fast.evolve(
+            population.routes, population.lens, population.keys, problem.start_dist, problem.cell_dist,
+            problem.objective, config.generations, config.elites, config.tournament,
+            float(config.crossover), float(config.mutation), draws))
+
+    def prepare(self, problem, raw, raw_lens, forced, size: int) -> Population:
+        return Population(*dga_fast.prepare(raw, raw_lens, problem.start_dist, problem.cell_dist,
+                                            problem.objective, problem.own_slot, np.asarray(forced, np.int64),
+                                            size))
+
+    def finish(self, problem, pool: Population, n_random: int, config: DgaConfig, draws) -> Population:
+        return Population(*dga_fast.finish(
+            pool.routes, pool.lens, pool.keys, problem.start_dist, problem.cell_dist, problem.objective,
+            n_random, config.generations, config.elites, config.tournament, float(config.crossover),
+            float(config.mutation), draws))
+
+
+BACKENDS = {"fast": FastBackend(), "reference": ReferenceBackend()}
+
+
+def empty_seeds(n_slots: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.full((0, n_slots, 1), -1, np.int64), np.zeros((0, n_slots), np.int64)
+
+
+def search(problem: GaProblem, config: DgaConfig, rng: np.random.Generator, forced=(),
+           raw_seeds: tuple[np.ndarray, np.ndarray] | None = None) -> Population:
+    """One GA update; returns the final population, ranked (best first).
+
+    Seeds (SPEC 5.6): the greedy plan, the current-path plan (greedy with ``forced``,
+    the own current route as candidate indices, first on the own route), and the
+    ``raw_seeds`` (previous population, received pool, local best; repaired here).
+    The seeds are ranked, repeated plans dropped and the best ``population`` kept;
+    random balanced plans fill the rest. All draws come from ``rng`` in one block,
+    drawn after the seeding (its size depends on how many random plans are needed).
+    """
+    backend = BACKENDS[config.backend]
+    raw, raw_lens = raw_seeds if raw_seeds is not None else empty_seeds(problem.n_slots)
+    pool = backend.prepare(problem, raw, raw_lens, np.asarray(forced, np.int64), config.population)
+    n_random = config.population - len(pool)
+    draws = rng.random(config.draws_needed(problem.n_slots, problem.n_candidates, n_random))
+    return backend.finish(problem, pool, n_random, config, draws)
