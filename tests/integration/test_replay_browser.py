@@ -115,3 +115,16 @@ def test_replay_page_plays_to_the_record(browser, tmp_path, algorithm):
     if keep:
         os.makedirs(keep, exist_ok=True)
         shutil.copy(shot, os.path.join(keep, shot.name))
+
+
+def test_replay_page_of_an_incomplete_trial(browser, tmp_path):
+    from dataclasses import replace
+
+    from mrtabench.sim.config import ShellConfig
+    spec = TrialSpec(nominal_scenarios(2).by_id(1), resolve_setting("cbaa"), "bernoulli:0.25",
+                     shell=replace(ShellConfig(), max_events=150))
+    result, trace = traced_trial(spec)
+    assert result.record["termination"] == "event_cap"
+    html_path = render_html(trace, tmp_path / "capped.html")
+    _check_page(browser, html_path, result.record, tmp_path / "capped.png")
+    assert "event_cap" in browser.evaluate("document.getElementById('meta').textContent")

@@ -203,3 +203,28 @@ def test_timeline_glides_between_cells_during_the_motion_interval():
     d_done = abs(during.x - before.x) + abs(during.y - before.y)
     assert d_total == pytest.approx(1.0) and 0.3 < d_done < 0.7
     assert (after.x, after.y) == (move[3], move[4])
+
+
+def test_an_incomplete_trial_is_traced_to_its_cap():
+    from dataclasses import replace as dc_replace
+
+    from mrtabench.sim.config import ShellConfig
+    spec = dc_replace(_spec("cbaa", "bernoulli:0.25", nominal_scenarios(2).by_id(1)),
+                      shell=ShellConfig(max_events=150))
+    result, trace = traced_trial(spec)
+    assert result.record["termination"] == "event_cap" and not result.record["completed"]
+    assert trace.totals()["completed"] is False
+    _assert_agrees(result, trace)
+    assert trace.header["record"]["termination"] == "event_cap"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algorithm", ALLOCATORS.names())
+def test_trace_agrees_over_a_wider_sweep(algorithm):
+    scenarios = nominal_scenarios(12).scenarios + generate_scenarios(8, 6, 12, 4, 11).scenarios
+    for scenario in scenarios:
+        for channel in CHANNELS + ("gilbert_elliott:0.7", "bernoulli:1.0"):
+            for objective in ("minmax", "minsum"):
+                spec = TrialSpec(scenario, resolve_setting(algorithm, objective), channel)
+                result, trace = traced_trial(spec)
+                assert trace.disagreements(result.record) == {}, (scenario.scenario_id, channel, objective)

@@ -14,7 +14,9 @@ from pathlib import Path
 import numpy as np
 from matplotlib.animation import PillowWriter
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Polygon, Rectangle
 
 from .timeline import Snapshot, Timeline
@@ -45,48 +47,58 @@ def frame_times(end_s: float, fps: float, speed: float, hold_s: float = 1.5) -> 
     return np.concatenate([times, np.full(hold, end_s)])
 
 
-def draw_snapshot(ax, timeline: Timeline, snap: Snapshot, show_intents: bool = False) -> None:
-    """Draw one snapshot on a cleared axes (grid coordinates, north up)."""
-    g = int(timeline.trace.header["grid_size"])
-    ax.clear()
+def setup_axes(ax, grid_size: int) -> None:
+    """The static part of every frame: limits, ticks and the cell grid (north up)."""
+    g = grid_size
     ax.set_xlim(-0.5, g - 0.5)
     ax.set_ylim(-0.5, g - 0.5)
     ax.set_aspect("equal")
     ax.set_xticks(range(0, g, 3 if g > 12 else 1))
     ax.set_yticks(range(0, g, 3 if g > 12 else 1))
     ax.tick_params(labelsize=7, colors="#6b7482", length=0)
-    ax.set_xticks(np.arange(-0.5, g, 1.0), minor=True)
-    ax.set_yticks(np.arange(-0.5, g, 1.0), minor=True)
-    ax.grid(which="minor", color="#e6e9ef", linewidth=0.6)
-    ax.tick_params(which="minor", length=0)
+    ax.set_autoscale_on(False)
+    edges = np.arange(-0.5, g, 1.0)
+    lines = [[(e, -0.5), (e, g - 0.5)] for e in edges] + [[(-0.5, e), (g - 0.5, e)] for e in edges]
+    ax.add_collection(LineCollection(lines, colors="#e6e9ef", linewidths=0.6, zorder=0))
     for spine in ax.spines.values():
         spine.set_color("#c5cad3")
+
+
+def draw_snapshot(ax, timeline: Timeline, snap: Snapshot, show_intents: bool = False) -> list:
+    """Add one snapshot's artists to axes prepared by :func:`setup_axes`; return them."""
+    artists: list = []
+
+    def patch(shape):
+        artists.append(ax.add_patch(shape))
+
+    def plot(xs, ys, **style):  # a bare Line2D: no autoscaling or property cycling per frame
+        artists.append(ax.add_line(Line2D(xs, ys, **style)))
+
     for r, x, y in snap.quarantined:
-        ax.add_patch(Rectangle((x - 0.48, y - 0.48), 0.96, 0.96, fill=False, ls="--", lw=1.0,
-                               ec=_colour(r)))
+        patch(Rectangle((x - 0.48, y - 0.48), 0.96, 0.96, fill=False, ls="--", lw=1.0, ec=_colour(r)))
     for r, rs in enumerate(snap.robots):
         c = _colour(r)
         trail = list(rs.trail[:-1]) + [(rs.x, rs.y)]
         if len(trail) > 1:
             xs, ys = zip(*trail)
-            ax.plot(xs, ys, color=c, alpha=0.28, lw=4, solid_capstyle="round", zorder=1)
+            plot(xs, ys, color=c, alpha=0.28, lw=4, solid_capstyle="round", zorder=1)
         if rs.path:
             xs, ys = zip(*([(rs.x, rs.y)] + list(rs.path)))
-            ax.plot(xs, ys, color=c, alpha=0.75, lw=1.4, zorder=2)
+            plot(xs, ys, color=c, alpha=0.75, lw=1.4, zorder=2)
         if rs.goal is not None:
-            ax.add_patch(Circle(rs.goal, 0.44, fill=False, ec=c, lw=1.4, zorder=3))
+            patch(Circle(rs.goal, 0.44, fill=False, ec=c, lw=1.4, zorder=3))
     for k, (cell, state) in enumerate(zip(timeline.targets, snap.target_state)):
         x, y = cell
         if state == "open":
-            ax.add_patch(Polygon([(x, y + 0.36), (x + 0.36, y), (x, y - 0.36), (x - 0.36, y)],
-                                 fc="#ffd166", ec="#b7791f", lw=1.0, zorder=4))
+            patch(Polygon([(x, y + 0.36), (x + 0.36, y), (x, y - 0.36), (x - 0.36, y)],
+                          fc="#ffd166", ec="#b7791f", lw=1.0, zorder=4))
             continue
         c = _colour(snap.target_robot[k])
-        ax.add_patch(Rectangle((x - 0.3, y - 0.3), 0.6, 0.6, fc=c, alpha=0.25, ec="none", zorder=4))
-        ax.add_patch(Rectangle((x - 0.3, y - 0.3), 0.6, 0.6, fill=False, ec=c, lw=1.0, zorder=4))
-        ax.plot([x - 0.17, x - 0.03, x + 0.18], [y, y - 0.15, y + 0.15], color="#1f9d55", lw=1.5, zorder=5)
+        patch(Rectangle((x - 0.3, y - 0.3), 0.6, 0.6, fc=c, alpha=0.25, ec="none", zorder=4))
+        patch(Rectangle((x - 0.3, y - 0.3), 0.6, 0.6, fill=False, ec=c, lw=1.0, zorder=4))
+        plot([x - 0.17, x - 0.03, x + 0.18], [y, y - 0.15, y + 0.15], color="#1f9d55", lw=1.5, zorder=5)
         if state == "dup":
-            ax.add_patch(Rectangle((x - 0.4, y - 0.4), 0.8, 0.8, fill=False, ec="#d64545", lw=1.5, zorder=5))
+            patch(Rectangle((x - 0.4, y - 0.4), 0.8, 0.8, fill=False, ec="#d64545", lw=1.5, zorder=5))
     for age, sender, category, delivered, dropped in snap.flashes:
         if category == "intent" and not show_intents:
             continue
@@ -94,12 +106,12 @@ def draw_snapshot(ax, timeline: Timeline, snap: Snapshot, show_intents: bool = F
         s = snap.robots[sender]
         for rc in delivered:
             q = snap.robots[rc]
-            ax.plot([s.x, q.x], [s.y, q.y], color=CATEGORY_COLOURS[category], alpha=0.75 * a, lw=1.2, zorder=6)
+            plot([s.x, q.x], [s.y, q.y], color=CATEGORY_COLOURS[category], alpha=0.75 * a, lw=1.2, zorder=6)
         for rc in dropped:
             q = snap.robots[rc]
             mx, my = s.x + 0.8 * (q.x - s.x), s.y + 0.8 * (q.y - s.y)
-            ax.plot([s.x, mx], [s.y, my], color="#d64545", alpha=0.85 * a, lw=1.2, ls="--", zorder=6)
-            ax.plot([mx], [my], marker="x", color="#d64545", alpha=a, ms=6, mew=1.8, zorder=6)
+            plot([s.x, mx], [s.y, my], color="#d64545", alpha=0.85 * a, lw=1.2, ls="--", zorder=6)
+            plot([mx], [my], marker="x", color="#d64545", alpha=a, ms=6, mew=1.8, zorder=6)
     for r, rs in enumerate(snap.robots):
         c = _colour(r)
         ang = rs.heading * math.pi / 2
@@ -107,10 +119,11 @@ def draw_snapshot(ax, timeline: Timeline, snap: Snapshot, show_intents: bool = F
         tip = (rs.x + 0.62 * dx, rs.y + 0.62 * dy)
         left = (rs.x + 0.2 * dx - 0.22 * dy, rs.y + 0.2 * dy + 0.22 * dx)
         right = (rs.x + 0.2 * dx + 0.22 * dy, rs.y + 0.2 * dy - 0.22 * dx)
-        ax.add_patch(Polygon([tip, left, right], fc=c, ec="white", lw=0.8, zorder=7))
-        ax.add_patch(Circle((rs.x, rs.y), 0.33, fc=c, ec="white", lw=1.2, zorder=8))
-        ax.text(rs.x, rs.y, str(r), color="white", ha="center", va="center", fontsize=7,
-                fontweight="bold", zorder=9)
+        patch(Polygon([tip, left, right], fc=c, ec="white", lw=0.8, zorder=7))
+        patch(Circle((rs.x, rs.y), 0.33, fc=c, ec="white", lw=1.2, zorder=8))
+        artists.append(ax.text(rs.x, rs.y, str(r), color="white", ha="center", va="center",
+                               fontsize=7, fontweight="bold", zorder=9))
+    return artists
 
 
 def _caption(timeline: Timeline, snap: Snapshot) -> str:
@@ -144,11 +157,18 @@ def render_gif(trace: Trace, path: str | Path, fps: float = 10.0, speed: float =
                      fontweight="bold", color="#1d2430")
     caption = fig.text(0.07, 0.045, "", fontsize=7.5, family="monospace", color="#1d2430", va="center")
     del title
+    setup_axes(ax, int(trace.header["grid_size"]))
     writer = PillowWriter(fps=fps)
+    artists: list = []
+    drawn_t = None
     with writer.saving(fig, str(path), dpi):
         for t in frame_times(timeline.end_s, fps, speed):
-            snap = timeline.snapshot(float(t))
-            draw_snapshot(ax, timeline, snap)
-            caption.set_text(_caption(timeline, snap))
+            if t != drawn_t:  # the held final frames are grabbed again, not redrawn
+                for artist in artists:
+                    artist.remove()
+                snap = timeline.snapshot(float(t))
+                artists = draw_snapshot(ax, timeline, snap)
+                caption.set_text(_caption(timeline, snap))
+                drawn_t = t
             writer.grab_frame()
     return path

@@ -54,9 +54,9 @@ def _jsonable(value: Any) -> Any:
     if isinstance(value, int):
         return int(value)
     if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if hasattr(value, "item") and not hasattr(value, "__len__"):  # NumPy scalar
-        return _jsonable(value.item())
+        return float(value) if math.isfinite(value) else None
+    if hasattr(value, "tolist"):  # NumPy scalar or array
+        return _jsonable(value.tolist())
     if isinstance(value, dict):
         return {str(k): _jsonable(v) for k, v in sorted(value.items(), key=lambda kv: str(kv[0]))}
     if isinstance(value, (tuple, list, frozenset, set)):
