@@ -58,9 +58,14 @@ def run_async(trial: AsyncTrial) -> dict[str, list[dict]]:
 
 
 def fail_async(trial: AsyncTrial, message: str) -> dict[str, list[dict]]:
-    """An error record with the same columns and types as ``run_trial``'s error records."""
+    """An error record with the same columns and types as ``run_trial``'s error records.
+
+    Required count columns are 0, measured floats NaN, unknown extra columns empty
+    (``None``), exactly as ``run_trial`` fills a trial that raised.
+    """
     scenario = trial.scenario
-    record: dict[str, Any] = dict.fromkeys(RECORD_COLUMNS + EXTRA_COLUMNS, 0)
+    record: dict[str, Any] = dict.fromkeys(RECORD_COLUMNS, 0)
+    record.update(dict.fromkeys(EXTRA_COLUMNS))
     record.update(
         campaign=trial.campaign, trial_id=trial.trial_id, scenario_id=scenario.scenario_id,
         algorithm=trial.algorithm, objective=trial.record_objective, comm_model=trial.model,
