@@ -180,7 +180,10 @@ def plot_scale_heatmap(ax: Axes, summary: pd.DataFrame, view: str, method: str, 
     """Grid size x team density (cells per robot ``g^2/N``) heatmap of one method's mean outcome."""
     s = summary[(summary["view"] == view) & (summary["outcome"] == outcome) & (summary["method"] == method)
                 & (summary["comm_model"] == comm_model) & np.isclose(summary["comm_level"], comm_level)]
-    s = s.assign(density=(s["grid_size"] ** 2 / s["n_robots"]).round().astype(int))
+    if "cells_per_robot" in s.columns and s["cells_per_robot"].notna().any():
+        s = s[s["cells_per_robot"].notna()]  # the designed sweep, not other parts at the same scale
+    nominal = s["cells_per_robot"] if "cells_per_robot" in s.columns else pd.Series(np.nan, index=s.index)
+    s = s.assign(density=nominal.fillna(s["grid_size"] ** 2 / s["n_robots"]).round().astype(int))
     table = s.pivot_table(index="grid_size", columns="density", values="mean", aggfunc="mean").sort_index()
     values = table.to_numpy(dtype=float)
     image = ax.imshow(values, cmap="viridis", aspect="auto", origin="lower")
@@ -189,7 +192,7 @@ def plot_scale_heatmap(ax: Axes, summary: pd.DataFrame, view: str, method: str, 
     for (i, j), v in np.ndenumerate(values):
         if np.isfinite(v):
             ax.text(j, i, f"{v:.1f}", ha="center", va="center", fontsize=8, color="white")
-    ax.set_xlabel("cells per robot g²/N")
+    ax.set_xlabel("cells per robot δ (N = ceil(g²/δ))")
     ax.set_ylabel("grid size g")
     ax.set_title(f"{method}: mean {outcome} ({channel_label(comm_model, comm_level)})", fontsize=10)
     ax.figure.colorbar(image, ax=ax, shrink=0.8)

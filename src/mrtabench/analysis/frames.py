@@ -61,10 +61,20 @@ def prepare_trials(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def objective_view(df: pd.DataFrame, view: str) -> pd.DataFrame:
-    """Records of one objective view (SPEC 7): shared settings plus the view's own."""
+    """Records of one objective view (SPEC 7): shared settings plus the view's own.
+
+    Records that carry the campaign runner's ``views`` column (e.g. ``minmax,minsum``)
+    are selected by it, so a setting the campaign declares for both views (DGA's MinMax
+    fitness in the target-load sweep) enters both; other records by ``objective``.
+    """
     if view not in VIEWS:
         raise ValueError(f"unknown objective view {view!r}; expected one of {', '.join(VIEWS)}")
-    return df[df["objective"].isin(VIEWS[view])]
+    by_objective = df["objective"].isin(VIEWS[view])
+    if "views" not in df.columns:
+        return df[by_objective]
+    declared = df["views"].fillna("").astype(str).str.replace(" ", "")
+    listed = ("," + declared + ",").str.contains(f",{view},", regex=False)
+    return df[listed | ((declared == "") & by_objective)]
 
 
 def iter_conditions(df: pd.DataFrame, columns=CONDITION_COLUMNS) -> Iterator[tuple[dict, pd.DataFrame]]:
@@ -79,9 +89,8 @@ def condition_sort_key(condition: dict) -> tuple:
     """Order conditions as a reader expects: ideal first, then families by severity, then scale."""
     model = str(condition.get("comm_model", ""))
     rank = _MODEL_ORDER.index(model) if model in _MODEL_ORDER else len(_MODEL_ORDER)
-    level = float(condition.get("comm_level", 0.0))
-    severity = -level if model == "rayleigh" else level  # a lower receiver threshold is a milder channel
-    return (rank, model, severity) + tuple(int(condition.get(c, 0)) for c in ("grid_size", "n_robots", "n_targets"))
+    level = float(condition.get("comm_level", 0.0))  # p_drop, or P_sens: both grow with severity
+    return (rank, model, level) + tuple(int(condition.get(c, 0)) for c in ("grid_size", "n_robots", "n_targets"))
 
 
 def channel_label(model: str, level: float) -> str:

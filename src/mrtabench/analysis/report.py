@@ -32,7 +32,8 @@ color:#222;line-height:1.45;padding:0 1em}
 h1{font-size:1.6em;border-bottom:2px solid #345;padding-bottom:.2em}h2{font-size:1.25em;margin-top:2em;
 border-bottom:1px solid #ccc}h3{font-size:1.05em}
 table.data{border-collapse:collapse;font-size:.82em;margin:.5em 0 1em}
-table.data th,table.data td{border:1px solid #ddd;padding:2px 6px;text-align:right}
+table.data th,table.data td{border:1px solid #ddd;padding:2px 6px;text-align:right;white-space:nowrap}
+.scroll{overflow-x:auto}
 table.data th{background:#f0f3f6}table.data td:first-child,table.data th:first-child{text-align:left}
 table.data tr:nth-child(even){background:#fafbfc}
 figure{margin:1em 0}figure img{max-width:100%;border:1px solid #eee}figcaption{font-size:.85em;color:#555}
@@ -67,6 +68,7 @@ class _Page:
         if caption:
             self.parts.append(f"<h3>{html.escape(caption)}</h3>")
         body = df.to_html(index=False, classes="data", border=0, na_rep="–", float_format=_fmt, escape=True)
+        body = f'<div class="scroll">{body}</div>'
         if len(df) > fold_rows:
             body = f"<details><summary>{len(df)} rows</summary>{body}</details>"
         self.parts.append(body)
@@ -166,7 +168,7 @@ def _summary_section(page: _Page, analysis: Analysis) -> None:
     page.h(2, "Per-condition means with 95% paired-bootstrap CIs")
     for view in VIEWS:
         outcome = PRIMARY_OUTCOME[view]
-        wide = tb.condition_means_wide(analysis, outcome, view)
+        wide = tb.condition_means_wide(analysis, outcome, view, digits=1)
         page.table(wide, f"condition_means_{view}_{outcome}", f"{outcome}, {view} view")
         long = pd.concat([tb.condition_means(analysis, o, view).assign(outcome=o)
                           for o in analysis.config.outcomes])
@@ -194,6 +196,7 @@ def _figures_section(page: _Page, analysis: Analysis) -> None:
     page.h(2, "Travel vs publication intensity")
     wanted = [("ideal", 0.0), ("bernoulli", 0.2), ("bernoulli", 0.4)]
     conds = summary.drop_duplicates("condition")
+    conds = conds[conds["condition"].str.split("|", n=1).str[1] == _primary_scale(summary)]
     chosen = [c for model, level in wanted
               for c in conds.loc[(conds["comm_model"] == model) & np.isclose(conds["comm_level"], level),
                                  "condition"]]
@@ -210,15 +213,23 @@ def _figures_section(page: _Page, analysis: Analysis) -> None:
     _degradation(page, analysis)
 
 
+def _primary_scale(summary: pd.DataFrame) -> str:
+    """The team scale most degraded conditions were run at (``g19|N4|M10`` in the core campaign)."""
+    scales = summary["condition"].str.split("|", n=1).str[1]
+    degraded = scales[summary["comm_model"] != "ideal"]
+    return (degraded if not degraded.empty else scales).mode().iloc[0]
+
+
 def _degradation(page: _Page, analysis: Analysis) -> None:
     page.h(2, "Degradation summaries (PRDS, PRDA)")
     deg, cov = analysis.trial.degradation, analysis.trial.coverage
     if not cov.empty:
         incomplete = cov[cov["severities_missing"] != ""]
-        for row in incomplete.itertuples(index=False):
-            page.missing.append(f"PRDS/PRDA for {row.family} ({row.view}, {row.scale}): severities "
-                                f"{row.severities_missing} missing (present: {row.severities_present}); "
-                                f"SPEC 10 needs the full trajectory {' '.join(f'{q:g}' for q in SEVERITIES)}")
+        grid = " ".join(f"{q:g}" for q in SEVERITIES)
+        for (family, present), rows in incomplete.groupby(["family", "severities_present"], sort=True):
+            scales = ", ".join(sorted(rows["scale"].unique()))
+            page.missing.append(f"PRDS/PRDA for {family} at {scales}: severities present {present}; SPEC 10 needs "
+                                f"the full trajectory {grid}")
     if deg.empty or deg["prds"].isna().all():
         page.p("No complete severity trajectory (ideal and all eight severities for every method) in the records.")
         if cov.empty:
@@ -327,7 +338,6 @@ def _computation_section(page: _Page, analysis: Analysis) -> None:
 def _scale_section(page: _Page, analysis: Analysis) -> None:
     summary = analysis.trial.summary
     s = summary[(summary["outcome"] == "s_max") & (summary["view"] == "minmax")]
-    combos = s[["grid_size", "n_robots"]].drop_duplicates()
     if s["grid_size"].nunique() < 2:
         page.missing.append("grid-size x density heatmap: records have a single grid size")
         return
@@ -339,8 +349,8 @@ def _scale_section(page: _Page, analysis: Analysis) -> None:
         fig, axes = fg.new_figure(len(methods), 3.6, 3.0)
         for ax, method in zip(axes, methods):
             fg.plot_scale_heatmap(ax, summary, "minmax", method, model, level)
-        page.figure(fig, f"scale_{model}", f"Mean S_max over grid size and team density ({len(combos)} "
-                                           f"grid-team combinations, {channel_label(model, level)}, MinMax view).")
+        page.figure(fig, f"scale_{model}", "Mean S_max over grid size and team density "
+                                           f"({channel_label(model, level)}, MinMax view).")
 
 
 def build_report(analysis: Analysis, out_path: Path, manifests=(), title: str | None = None) -> _Page:
@@ -358,6 +368,7 @@ def build_report(analysis: Analysis, out_path: Path, manifests=(), title: str | 
            "shared + minmax settings, MinSum view = shared + minsum settings).")
     _records_section(page, analysis, manifests)
     if analysis.trial is not None:
+        page.missing += [f"not analysed: {problem}" for problem in analysis.trial.problems]
         _blocks_section(page, analysis)
         _summary_section(page, analysis)
         _figures_section(page, analysis)

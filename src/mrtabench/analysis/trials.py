@@ -43,6 +43,7 @@ class TrialAnalysis:
             per reason.
         degradation: one row per (view, scale, family, outcome, method) with PRDS/PRDA.
         coverage: one row per (view, scale, family): severities present and missing.
+        problems: conditions that could not be analysed, with the reason.
     """
 
     summary: pd.DataFrame
@@ -50,6 +51,7 @@ class TrialAnalysis:
     drops: pd.DataFrame
     degradation: pd.DataFrame
     coverage: pd.DataFrame
+    problems: tuple[str, ...] = ()
 
 
 def _severity_of(records: pd.DataFrame) -> float:
@@ -61,6 +63,8 @@ def analyse_condition(records: pd.DataFrame, condition: dict, view: str, methods
     """Summary rows, test rows and drop rows of one condition of one view."""
     key = condition_key(condition)
     base = dict(view=view, condition=key, **condition)
+    if "cells_per_robot" in records.columns and records["cells_per_robot"].notna().any():
+        base["cells_per_robot"] = float(records["cells_per_robot"].dropna().iloc[0])
     severity = 0.0 if condition["comm_model"] == "ideal" else _severity_of(records)
     summary, tests, drops = [], [], []
     counts_cache: dict[int, np.ndarray] = {}
@@ -151,7 +155,7 @@ def analyse_degradation(view_records: pd.DataFrame, view: str, methods, config: 
 def analyse_trials(trials: pd.DataFrame, config: AnalysisConfig = AnalysisConfig(),
                    severities=SEVERITIES) -> TrialAnalysis:
     """All per-condition statistics and degradation summaries of prepared trial records."""
-    summary, tests, drops, degradation, coverage = [], [], [], [], []
+    summary, tests, drops, degradation, coverage, problems = [], [], [], [], [], []
     for view in VIEWS:
         view_records = objective_view(trials, view)
         if view_records.empty:
@@ -159,14 +163,22 @@ def analyse_trials(trials: pd.DataFrame, config: AnalysisConfig = AnalysisConfig
         methods = tuple(sorted(view_records["method"].unique()))
         groups = sorted(iter_conditions(view_records), key=lambda item: condition_sort_key(item[0]))
         for condition, records in groups:
-            s, t, d = analyse_condition(records, condition, view, methods, config)
+            try:
+                s, t, d = analyse_condition(records, condition, view, methods, config)
+            except ValueError as exc:  # e.g. two campaigns' records of one condition
+                problems.append(f"{view} view, {condition_key(condition)}: {exc}")
+                continue
             summary += s
             tests += t
             drops += d
-        rows, dtests, cov = analyse_degradation(view_records, view, methods, config, severities)
+        try:
+            rows, dtests, cov = analyse_degradation(view_records, view, methods, config, severities)
+        except ValueError as exc:
+            problems.append(f"{view} view, degradation summaries: {exc}")
+            rows, dtests, cov = [], [], []
         degradation += rows
         tests += dtests
         coverage += cov
     tests_df = pd.DataFrame(tests).reindex(columns=list(TEST_COLUMNS))
     return TrialAnalysis(pd.DataFrame(summary), tests_df, pd.DataFrame(drops), pd.DataFrame(degradation),
-                         pd.DataFrame(coverage))
+                         pd.DataFrame(coverage), tuple(problems))
