@@ -9,6 +9,7 @@ from pathlib import Path
 from ..allocators import ALLOCATORS, resolve_setting
 from ..comms.models import parse_channel
 from ..scenarios import generate_scenarios, read_scenarios_csv, write_scenarios_csv
+from ..sim.compute import parse_compute
 from ..sim.engine import TrialSpec, run_trial
 
 
@@ -56,6 +57,8 @@ def add_trial_flags(parser) -> None:
     parser.add_argument("--seed", type=int, default=None, help="override the trial's simulator seed")
     parser.add_argument("--timing", action="store_true",
                         help="measure allocator wall time (alloc_time_s; otherwise NaN, keeping records bit-identical)")
+    parser.add_argument("--compute", default="off",
+                        help="compute-aware timing: off, measured:FACTOR or modeled:BASE_S[,PER_PAIR_S]")
     add_scenario_source(parser)
 
 
@@ -67,7 +70,8 @@ def trial_spec_from_args(args, campaign: str = "adhoc") -> TrialSpec:
     if args.seed is not None:
         from dataclasses import replace
         scenario = replace(scenario, seed=int(args.seed))
-    return TrialSpec(scenario, setting, args.comm, campaign=campaign, timing=args.timing)
+    compute = parse_compute(getattr(args, "compute", "off"))
+    return TrialSpec(scenario, setting, args.comm, campaign=campaign, timing=args.timing, compute=compute)
 
 
 def json_safe(record: dict) -> dict:

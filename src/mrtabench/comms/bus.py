@@ -5,7 +5,8 @@ delivered copies arrive after ``0.04 + U(-0.01, 0.01)`` s. Collision intents kee
 delay but bypass loss (and do not clock a Gilbert-Elliott link). One publication
 counts once whatever the number of receivers; directed copies of droppable categories
 are counted as dropped at publication and as delivered when they arrive, so
-``delivered + dropped + in flight = droppable publications x (N - 1)``.
+``delivered + dropped + in flight = droppable publications x (N - 1)``. The wire size
+of each publication (:mod:`.encoding`) is counted once too, in ``bytes_published``.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from typing import Any, Callable, NamedTuple
 import numpy as np
 
 from ..geometry import Cell
+from .encoding import encoded_size
 from .models import LossModel
 from .randbuf import UniformBuffer
 
@@ -84,6 +86,7 @@ class Bus:
         self._lossless = getattr(loss_model, "lossless", False)
         self._seq = 0
         self.published = {c: 0 for c in CATEGORIES}
+        self.bytes_published = {c: 0 for c in CATEGORIES}  # wire bytes, once per publication
         self.delivered = 0
         self.dropped = 0
         self.delivered_by_category = {c: 0 for c in CATEGORIES}
@@ -92,6 +95,7 @@ class Bus:
                 positions: list[Cell]) -> None:
         """Publish one message; ``positions`` are the true cells at publish time."""
         self.published[category] += 1
+        self.bytes_published[category] += encoded_size(message)
         droppable = category != INTENT
         deliver = self.loss_model.deliver
         sender_cell = positions[sender]

@@ -19,6 +19,7 @@ from ..comms.bus import ALLOC, INTENT, STATE, Bus
 from ..comms.models import parse_channel
 from ..metrics.record import EXTRA_COLUMNS, RECORD_COLUMNS, TrialResult, gini
 from ..scenarios.layout import Scenario
+from .compute import ComputeModel
 from .config import ShellConfig
 from .shell import Simulation
 
@@ -40,6 +41,8 @@ class TrialSpec:
         shell: shell constants.
         timing: measure allocator wall time. Off by default: ``alloc_time_s`` is then NaN
             and every column of the record is bit-identical across runs and machines.
+        compute: compute-aware timing (:mod:`.compute`): ``off`` (default), ``measured``
+            (implies timing, not reproducible) or ``modeled`` (deterministic).
     """
 
     scenario: Scenario
@@ -50,6 +53,12 @@ class TrialSpec:
     trial_id: str = ""
     shell: ShellConfig = field(default_factory=ShellConfig)
     timing: bool = False
+    compute: ComputeModel = field(default_factory=ComputeModel)
+
+    @property
+    def timed(self) -> bool:
+        """Whether allocator wall time is measured (asked for, or needed by measured compute)."""
+        return self.timing or self.compute.measures_wall_time
 
     @property
     def resolved_trial_id(self) -> str:
@@ -78,9 +87,9 @@ def build_simulation(spec: TrialSpec, tracer=None) -> Simulation:
         allocator = spec.setting.build()
         allocator.setup(rid, n, spec.setting.objective, streams[_ROBOTS + rid])
         allocators.append(allocator)
-    clock = time.perf_counter if spec.timing else _no_clock
+    clock = time.perf_counter if spec.timed else _no_clock
     return Simulation(scenario.grid_size, scenario.starts, scenario.start_headings, scenario.targets,
-                      allocators, bus, streams[_SHELL], spec.shell, tracer, clock)
+                      allocators, bus, streams[_SHELL], spec.shell, tracer, clock, spec.compute)
 
 
 def _no_clock() -> float:
@@ -101,7 +110,8 @@ def _base_record(spec: TrialSpec) -> dict:
         comm_model=model, comm_level=float(level), severity=float(spec.severity),
         grid_size=scenario.grid_size, n_robots=scenario.n_robots, n_targets=scenario.n_targets,
         seed=int(scenario.seed), params=spec.setting.params_text(), channel=spec.channel,
-        error="",
+        error="", compute_mode=spec.compute.label, compute_delay_s=0.0,
+        bytes_sent=0, bytes_alloc=0, bytes_per_step=float("nan"),
     )
     return record
 
@@ -130,6 +140,7 @@ def _finish(spec: TrialSpec, sim: Simulation, termination: str, record: dict, tr
     steps = rec.steps
     s_sum = sum(steps)
     m_sum = sum(bus.published.values())
+    bytes_sent = sum(bus.bytes_published.values())
     record.update(
         completed=termination == "all_visited", termination=termination,
         s_max=max(steps), s_sum=s_sum,
@@ -138,16 +149,19 @@ def _finish(spec: TrialSpec, sim: Simulation, termination: str, record: dict, tr
         copies_delivered=bus.delivered, copies_dropped=bus.dropped,
         duplicate_visits=rec.duplicate_visits, completion_gini=gini(rec.completions),
         mission_time_s=rec.last_completion_s,
-        alloc_calls=sum(rec.alloc_calls), alloc_time_s=float(sum(rec.alloc_time_s)) if spec.timing else float("nan"),
+        alloc_calls=sum(rec.alloc_calls), alloc_time_s=float(sum(rec.alloc_time_s)) if spec.timed else float("nan"),
         events=rec.events, collision_preventions=sum(rec.collision_preventions),
         quarantines=sum(rec.quarantines), stall_recoveries=sum(rec.stall_recoveries),
         sim_time_s=sim.now, path_failures=sum(rec.path_failures),
+        bytes_sent=bytes_sent, bytes_alloc=bus.bytes_published[ALLOC],
+        bytes_per_step=(bytes_sent / s_sum) if s_sum else float("nan"),
+        compute_delay_s=float(sum(sim.compute_delay_s)),
     )
     trial_id = record["trial_id"]
     robots = tuple(
         dict(trial_id=trial_id, robot=i, steps=steps[i], first_completions=rec.completions[i],
              alloc_calls=rec.alloc_calls[i],
-             alloc_time_s=rec.alloc_time_s[i] if spec.timing else float("nan"),
+             alloc_time_s=rec.alloc_time_s[i] if spec.timed else float("nan"),
              collision_preventions=rec.collision_preventions[i], quarantines=rec.quarantines[i],
              stall_recoveries=rec.stall_recoveries[i])
         for i in range(sim.n))

@@ -17,6 +17,7 @@ from ..allocators.base import Allocator, AllocatorMessage, RobotView
 from ..comms.bus import ALLOC, INTENT, STATE, Bus, IntentMessage, StateMessage
 from ..geometry import STEPS, Cell, manhattan, quarter_turns
 from ..metrics.recorder import Recorder
+from .compute import THINKING, ComputeModel
 from .config import ShellConfig
 from .events import WakeQueue
 from .planner import astar
@@ -39,11 +40,12 @@ class Simulation:
         config: shell constants.
         tracer: optional event tracer (see :mod:`mrtabench.replay`); ``None`` costs nothing.
         clock: wall clock used to time allocator calls.
+        compute: compute-aware timing (:mod:`.compute`); ``None`` is the baseline (off).
     """
 
     def __init__(self, grid_size: int, starts, headings, targets, allocators: list[Allocator],
                  bus: Bus, rng: np.random.Generator, config: ShellConfig = ShellConfig(),
-                 tracer=None, clock=time.perf_counter):
+                 tracer=None, clock=time.perf_counter, compute: ComputeModel | None = None):
         self.g = grid_size
         self.targets = tuple(targets)
         self.robots = [RobotState(i, c, h, self.targets) for i, (c, h) in enumerate(zip(starts, headings))]
@@ -61,6 +63,9 @@ class Simulation:
         self.queue = WakeQueue()
         self.now = 0.0
         self.termination: str | None = None
+        self.compute = compute if compute is not None else ComputeModel()
+        self.compute_delay_s = [0.0] * self.n  # simulated thinking time per robot
+        self._think = [(0.0, False)] * self.n  # (cost, result was None) of the pending thought
 
     # -- views ------------------------------------------------------------------------
     def view(self, robot: RobotState) -> RobotView:
@@ -157,6 +162,8 @@ class Simulation:
             return self.announce(robot)
         if robot.phase == MOVE:
             return self.move(robot)
+        if robot.phase == THINKING:
+            return self.resume(robot)
         return self.plan(robot)
 
     def announce(self, robot: RobotState) -> float:
@@ -171,6 +178,8 @@ class Simulation:
             robot.goal = None
         if robot.goal is None:
             goal = self.call_allocator(robot)
+            if robot.phase == THINKING:
+                return self.think(robot, goal)
             if goal is None:
                 return self.idle(robot)
             robot.goal = goal
@@ -222,8 +231,29 @@ class Simulation:
                     f"which is not a valid target (valid: {list(view.valid_targets)})")
         if self.tracer is not None:
             self.tracer.allocator_call(self.now, robot.rid, goal, elapsed, allocator.current_route())
+        think_s = self.compute.delay_s(elapsed, len(view.valid_targets), self.n)
+        if think_s > 0.0:  # compute-aware: the result and messages take effect later
+            self.compute_delay_s[robot.rid] += think_s
+            self._think[robot.rid] = (think_s, goal is None)
+            robot.phase = THINKING
+            return goal
         self.flush(robot)
         return goal
+
+    def think(self, robot: RobotState, goal: Cell | None) -> float:
+        """Hold the call's goal while the robot computes; a message may still clear it."""
+        if goal is not None:
+            robot.goal = goal
+            robot.goal_distance = manhattan(robot.cell, goal)
+        return self._think[robot.rid][0]
+
+    def resume(self, robot: RobotState) -> float:
+        """The computation ended: publish the call's messages, then go on with the cycle."""
+        robot.phase = PLAN
+        self.flush(robot)
+        if self._think[robot.rid][1]:
+            return self.idle(robot)
+        return self.plan(robot)
 
     def idle(self, robot: RobotState) -> float:
         self.publish_intent(robot, None)
