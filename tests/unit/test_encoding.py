@@ -24,9 +24,10 @@ CASES = [
     (IntentMessage(2, (3, 4), (3, 5), 9), 1 + 1 + 2 + 2 + 4),
     (CbaaDelta(0, (5, 6), 1, 2.5, True), 1 + 1 + 1 + 2 + 1 + 4),
     (CbaaDelta(3, (0, 18), -1, -4.0, False), 10),
-    (AcbbaRecord(1, (2, 3), 1, 3.0, 12, 0, ((2, 3), (4, 5))), 1 + 1 + 1 + 2 + 1 + 4 + 4 + 4 + (1 + 2 * 2)),
-    (AcbbaRecord(1, (2, 3), -1, 0.0, 12, -1, None), 1 + 1 + 1 + 2 + 1 + 4 + 4 + 4),
-    (AcbbaRecord(1, (2, 3), 1, 3.0, 12, 0, ()), 18 + 1),
+    # ACBBA: ... winner 1, bid 4, timestamp 4, order 4, bundle (flag bit + list), released 1
+    (AcbbaRecord(1, (2, 3), 1, 3.0, 12, 0, ((2, 3), (4, 5))), 1 + 1 + 1 + 2 + 1 + 4 + 4 + 4 + (1 + 2 * 2) + 1),
+    (AcbbaRecord(1, (2, 3), -1, 0.0, 12, -1, None, 2), 1 + 1 + 1 + 2 + 1 + 4 + 4 + 4 + 1),
+    (AcbbaRecord(1, (2, 3), 1, 3.0, 12, 0, ()), 19 + 1),
     (PiRecord(2, None, -1, 0.0, 3, -1, ()), 1 + 1 + 2 + 1 + 4 + 4 + 4 + 1),
     (PiRecord(2, (1, 1), 2, 1.5, 3, 0, ((1, 1), (2, 2), (3, 3))), 18 + 2 * 3),
     (HipcRecord(3, (1, 2), 3, 4.0, 5, 1, ((1, 1), (1, 2)), False), 1 + 1 + 1 + 2 + 1 + 4 + 4 + 4 + 1 + 4),
@@ -102,6 +103,17 @@ class _PluginClaim(AllocatorMessage):
     route: tuple[Cell, ...] = ()
     urgent: bool = False
     note: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class _Handover(AllocatorMessage):
+    wire_robot_fields = ("taker",)
+    taker: int = -1
+    stamp: int = 0
+
+
+def test_declared_robot_fields_take_one_byte():
+    assert encoded_size(_Handover(1, (0, 1), 2, 3)) == 1 + 1 + 2 + 1 + 4
 
 
 def test_plugin_types_are_sized_generically_and_need_a_tag_to_encode():

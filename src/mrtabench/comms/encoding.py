@@ -24,7 +24,8 @@ anything else               varint length + msgpack                  1 + n
 ==========================  =======================================  ==============
 
 Robot id fields are named ``sender``, ``winner``, ``owner``, ``robot``, ``peer``,
-``leader`` (or a plural of these, for sequences) or end in ``_robot``. Varints are unsigned LEB128 (one byte below 128).
+``leader``, ``released`` (or a plural of these, for sequences), end in ``_robot``, or
+are listed in the message class's ``wire_robot_fields`` class attribute. Varints are unsigned LEB128 (one byte below 128).
 The sender id stays in the payload (a broadcast radio frame needs it anyway); link and
 MAC headers are not counted. Floats travel as float32, so :func:`decode` returns the
 float32-rounded value; sizes do not depend on values except through list lengths.
@@ -58,7 +59,7 @@ DOCUMENTED_TAGS: dict[str, int] = {
     "mrtabench.prealloc.frames:PlanFragment": 8,
 }
 PLUGIN_TAGS = range(128, 255)
-ROBOT_FIELDS = frozenset({"sender", "winner", "owner", "robot", "peer", "leader",
+ROBOT_FIELDS = frozenset({"sender", "winner", "owner", "robot", "peer", "leader", "released",
                           "senders", "winners", "owners", "robots", "peers"})
 NO_CELL = 255
 
@@ -275,21 +276,21 @@ CELL = _Cell(optional=False)
 OPT_CELL = _Cell(optional=True)
 
 
-def _is_robot_field(name: str) -> bool:
-    return name in ROBOT_FIELDS or name.endswith("_robot")
+def _is_robot_field(name: str, extra=()) -> bool:
+    return name in ROBOT_FIELDS or name.endswith("_robot") or name in extra
 
 
 def _is_cell(annotation) -> bool:
     return typing.get_origin(annotation) is tuple and typing.get_args(annotation) == (int, int)
 
 
-def wire_for(annotation, name: str = "") -> _Wire:
+def wire_for(annotation, name: str = "", robot_fields=()) -> _Wire:
     """The wire form of one field annotation (see the module table)."""
     origin, args = typing.get_origin(annotation), typing.get_args(annotation)
     if annotation is bool:
         return BOOL
     if annotation is int:
-        return ROBOT_ID if _is_robot_field(name) else INT32
+        return ROBOT_ID if _is_robot_field(name, robot_fields) else INT32
     if annotation is float:
         return FLOAT32
     if annotation is str:
@@ -301,22 +302,22 @@ def wire_for(annotation, name: str = "") -> _Wire:
         if len(rest) == 1:
             if _is_cell(rest[0]):
                 return OPT_CELL
-            inner = wire_for(rest[0], name)
+            inner = wire_for(rest[0], name, robot_fields)
             if not inner.flag:
                 return _Optional(inner)
     if origin in (tuple, list) and args:
         if origin is tuple and len(args) == 2 and args[1] is Ellipsis:
-            return _Seq(_item_wire(args[0], name), tuple)
+            return _Seq(_item_wire(args[0], name, robot_fields), tuple)
         if origin is list and len(args) == 1:
-            return _Seq(_item_wire(args[0], name), list)
+            return _Seq(_item_wire(args[0], name, robot_fields), list)
         if origin is tuple and Ellipsis not in args:
-            return _Tuple([_item_wire(a, name) for a in args])
+            return _Tuple([_item_wire(a, name, robot_fields) for a in args])
     return _Bytes(text=False)
 
 
-def _item_wire(annotation, name: str) -> _Wire:
+def _item_wire(annotation, name: str, robot_fields=()) -> _Wire:
     """Wire form inside a container: no flag bits there (a bool takes a byte)."""
-    wire = wire_for(annotation, name)
+    wire = wire_for(annotation, name, robot_fields)
     if wire.flag:
         return BYTE_BOOL if annotation is bool else _Bytes(text=False)
     return wire
@@ -342,7 +343,8 @@ class _Layout:
             return
         fields = [f for f in dataclasses.fields(cls) if f.init]
         self.names = [f.name for f in fields]
-        self.wires = {f.name: wire_for(hints[f.name], f.name) for f in fields}
+        extra = tuple(getattr(cls, "wire_robot_fields", ()))
+        self.wires = {f.name: wire_for(hints[f.name], f.name, extra) for f in fields}
         self.flag_fields = [n for n in self.names if self.wires[n].flag]
         self.slot_fields = [n for n in self.names if not isinstance(self.wires[n], _Bool)]
         flag_bytes = (len(self.flag_fields) + 7) // 8
