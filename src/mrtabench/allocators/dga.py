@@ -61,6 +61,7 @@ class DGA(Allocator):
         self.rerun = True
         self.pool: dict[tuple[int, int], TeamPlan] = {}
         self.mirrors: dict[int, PeerPlanMirror] = {}
+        self.observed: dict[int, int] = {}
         self._context_key = None
         self._context: PlanningContext | None = None
 
@@ -149,7 +150,8 @@ class DGA(Allocator):
         mirror = self.mirrors.setdefault(sender, PeerPlanMirror())
         if not mirror.apply(message):
             return False
-        if message.owner == sender:
+        if message.owner == sender and self.observed.get(sender) != message.solution_id:
+            self.observed[sender] = message.solution_id  # one prediction check per peer solution
             self.tracker.observe(sender, mirror.prefix(sender))
         plan = mirror.plan(sender, message.solution_id, message.fitness)
         self._pool_add(plan)

@@ -17,7 +17,7 @@ from numba import njit
 
 from .dga_ops import KEY_SCALE, MINMAX, MUTATION_DRAWS, N_OPERATORS
 
-_MOVE, _SWAP, _REINSERT, _REVERSE = 0, 1, 2, 3
+_MOVE, _SWAP, _REINSERT, _REVERSE, _DROP_INVALID = 0, 1, 2, 3, 4
 
 
 @njit(cache=True, inline="always")
@@ -309,36 +309,54 @@ def _mutate(raw, raw_len, draws, base, p_mut, n_cand):
     """:func:`.dga_ops.mutate` on ``raw``/``raw_len`` (draws ``base .. base+5``)."""
     if draws[base] >= p_mut:
         return
-    op = _pick(draws[base + 1], N_OPERATORS)
     n_slots = raw_len.shape[0]
+    n_nonempty = _count_slots(raw_len, 1)
+    n_long = _count_slots(raw_len, 2)
+    has_invalid = False
+    for r in range(n_slots):
+        for k in range(raw_len[r]):
+            if not 0 <= raw[r, k] < n_cand:
+                has_invalid = True
+    ops = np.empty(N_OPERATORS, np.int64)
+    n_ops = 0
+    if n_slots >= 2 and n_nonempty > 0:
+        ops[n_ops] = _MOVE
+        n_ops += 1
+    if n_nonempty >= 2:
+        ops[n_ops] = _SWAP
+        n_ops += 1
+    if n_long > 0:
+        ops[n_ops] = _REINSERT
+        ops[n_ops + 1] = _REVERSE
+        n_ops += 2
+    if has_invalid:
+        ops[n_ops] = _DROP_INVALID
+        n_ops += 1
+    if n_ops == 0:
+        return
+    op = ops[_pick(draws[base + 1], n_ops)]
     u2, u3, u4, u5 = draws[base + 2], draws[base + 3], draws[base + 4], draws[base + 5]
     if op == _MOVE:
-        n_nonempty = _count_slots(raw_len, 1)
-        if n_slots < 2 or n_nonempty == 0:
-            return
         src = _nth_slot(raw_len, _pick(u2, n_nonempty), 1, -1)
         cell = _pop_at(raw, raw_len, src, _pick(u3, raw_len[src]))
         k = _pick(u4, n_slots - 1)
         dst = k if k < src else k + 1
         _insert_at(raw, raw_len, dst, _pick(u5, raw_len[dst] + 1), cell)
     elif op == _SWAP:
-        n_nonempty = _count_slots(raw_len, 1)
-        if n_nonempty < 2:
-            return
         a = _nth_slot(raw_len, _pick(u2, n_nonempty), 1, -1)
         b = _nth_slot(raw_len, _pick(u4, n_nonempty - 1), 1, a)
         pa, pb = _pick(u3, raw_len[a]), _pick(u5, raw_len[b])
         raw[a, pa], raw[b, pb] = raw[b, pb], raw[a, pa]
     elif op == _REINSERT or op == _REVERSE:
-        n_eligible = _count_slots(raw_len, 2)
-        if n_eligible == 0:
-            return
-        r = _nth_slot(raw_len, _pick(u2, n_eligible), 2, -1)
+        r = _nth_slot(raw_len, _pick(u2, n_long), 2, -1)
+        n = raw_len[r]
+        i, j = _pick(u3, n), _pick(u4, n - 1)
+        if j >= i:
+            j += 1
         if op == _REINSERT:
-            cell = _pop_at(raw, raw_len, r, _pick(u3, raw_len[r]))
-            _insert_at(raw, raw_len, r, _pick(u4, raw_len[r] + 1), cell)
+            cell = _pop_at(raw, raw_len, r, i)
+            _insert_at(raw, raw_len, r, j, cell)
         else:
-            i, j = _pick(u3, raw_len[r]), _pick(u4, raw_len[r])
             lo, hi = (i, j) if i <= j else (j, i)
             while lo < hi:
                 raw[r, lo], raw[r, hi] = raw[r, hi], raw[r, lo]

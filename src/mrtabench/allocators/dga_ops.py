@@ -243,42 +243,57 @@ def crossover(parent_a, parent_b, u, p_cross: float):
     return child
 
 
+def applicable_operators(child, n_cand: int) -> list[int]:
+    """The mutation operators that can change ``child`` (in operator order)."""
+    nonempty = sum(1 for route in child if route)
+    ops = []
+    if len(child) >= 2 and nonempty:
+        ops.append(MOVE)
+    if nonempty >= 2:
+        ops.append(SWAP)
+    if any(len(route) >= 2 for route in child):
+        ops += [REINSERT, REVERSE]
+    if any(not 0 <= c < n_cand for route in child for c in route):
+        ops.append(DROP_INVALID)
+    return ops
+
+
 def mutate(child, u, p_mut: float, n_cand: int) -> None:
     """With probability ``p_mut`` apply one of the five operators in place (``u``: 6 draws).
 
-    ``u[1]`` picks the operator; ``u[2..5]`` its robots and positions. An operator with
-    nothing to act on (e.g. a swap with fewer than two non-empty routes) does nothing.
+    ``u[1]`` picks the operator uniformly among those that can change the child (a
+    swap needs two non-empty routes, a reinsert or reversal a route of two or more
+    cells, drop-invalid an invalid cell); ``u[2..5]`` pick its robots and positions.
+    Reinsert and reverse always change the route (distinct positions).
     """
     if u[0] >= p_mut:
         return
-    op = pick(u[1], N_OPERATORS)
+    ops = applicable_operators(child, n_cand)
+    if not ops:
+        return
+    op = ops[pick(u[1], len(ops))]
     n_slots = len(child)
     if op == MOVE:
         nonempty = [r for r in range(n_slots) if child[r]]
-        if n_slots < 2 or not nonempty:
-            return
         src = nonempty[pick(u[2], len(nonempty))]
         cell = child[src].pop(pick(u[3], len(child[src])))
         dst = [r for r in range(n_slots) if r != src][pick(u[4], n_slots - 1)]
         child[dst].insert(pick(u[5], len(child[dst]) + 1), cell)
     elif op == SWAP:
         nonempty = [r for r in range(n_slots) if child[r]]
-        if len(nonempty) < 2:
-            return
         a = nonempty[pick(u[2], len(nonempty))]
         b = [r for r in nonempty if r != a][pick(u[4], len(nonempty) - 1)]
         pa, pb = pick(u[3], len(child[a])), pick(u[5], len(child[b]))
         child[a][pa], child[b][pb] = child[b][pb], child[a][pa]
     elif op in (REINSERT, REVERSE):
         eligible = [r for r in range(n_slots) if len(child[r]) >= 2]
-        if not eligible:
-            return
         route = child[eligible[pick(u[2], len(eligible))]]
+        n = len(route)
+        i, j = pick(u[3], n), pick(u[4], n - 1)
+        j += j >= i
         if op == REINSERT:
-            cell = route.pop(pick(u[3], len(route)))
-            route.insert(pick(u[4], len(route) + 1), cell)
+            route.insert(j, route.pop(i))
         else:
-            i, j = pick(u[3], len(route)), pick(u[4], len(route))
             lo, hi = min(i, j), max(i, j)
             route[lo:hi + 1] = route[lo:hi + 1][::-1]
     else:  # DROP_INVALID

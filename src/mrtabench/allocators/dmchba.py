@@ -109,14 +109,17 @@ class DMCHBA(Allocator):
             return ((self.robot_id, view.cell),)
         return tuple(sorted([*view.peer_positions.items(), (self.robot_id, view.cell)]))
 
-    def solve(self, view: RobotView) -> tuple[Cell, ...]:
-        """One clone-Hungarian solve; return the own targets in nearest-neighbour order."""
+    def team_assignment(self, view: RobotView) -> dict[int, tuple[Cell, ...]]:
+        """One clone-Hungarian solve over the team: the targets each robot holds (by clone)."""
         team = self.team(view)
         targets = view.valid_targets
         held = clone_assignment([cell for _, cell in team], targets)
-        own = held[[rid for rid, _ in team].index(self.robot_id)]
+        return {rid: tuple(targets[c] for c in cols) for (rid, _), cols in zip(team, held)}
+
+    def solve(self, view: RobotView) -> tuple[Cell, ...]:
+        """Solve and return the own targets in nearest-neighbour order."""
         self.solves += 1
-        return tuple(nearest_neighbour_route(view.cell, [targets[c] for c in own]))
+        return tuple(nearest_neighbour_route(view.cell, self.team_assignment(view)[self.robot_id]))
 
     def plan(self, view: RobotView) -> Cell | None:
         self.route = [cell for cell in self.route if view.is_valid(cell)]
