@@ -44,16 +44,23 @@ ROWS = [
     # sender k thinks nobody wins
     ((NONE, 0.0, 5, ME, 3.0, 2), (LEAVE, True)),
     ((NONE, 0.0, 5, K, 3.0, 9), (UPDATE, True)),
-    ((NONE, 0.0, 9, M, 3.0, 5), (UPDATE, True)),
-    ((NONE, 0.0, 5, M, 3.0, 5), (LEAVE, False)),
+    ((NONE, 0.0, 9, M, 3.0, 5, M), (UPDATE, True)),     # the release ends m's claim
+    ((NONE, 0.0, 5, M, 3.0, 5, M), (UPDATE, True)),
+    ((NONE, 0.0, 4, M, 3.0, 5, M), (LEAVE, False)),     # m claimed again after that release
+    ((NONE, 0.0, 9, M, 3.0, 5, N), (LEAVE, False)),     # the release ends someone else's claim
     ((NONE, 0.0, 5, NONE, 0.0, 2), (LEAVE, False)),
+    # a claim the local (unowned) entry already knows to be over: leave, rebroadcast the release
+    ((M, 4.0, 3, NONE, 0.0, 3, NONE, M), (LEAVE, True)),
+    ((M, 4.0, 4, NONE, 0.0, 3, NONE, M), (UPDATE, True)),
+    ((K, 4.0, 3, NONE, 0.0, 5, NONE, K), (LEAVE, True)),
 ]
 
 
 @pytest.mark.parametrize("row,expected", ROWS, ids=[f"row{i}" for i in range(len(ROWS))])
 def test_decision_table_row(row, expected):
-    rw, rb, rt, lw, lb, lt = row
-    assert decide(ME, K, rw, rb, rt, lw, lb, lt) == expected
+    rw, rb, rt, lw, lb, lt, *released = row
+    received_released, local_released = (released + [NONE, NONE])[:2]
+    assert decide(ME, K, rw, rb, rt, lw, lb, lt, received_released, local_released) == expected
 
 
 TARGETS = [(1, 0), (2, 0), (3, 0), (9, 9)]
@@ -125,9 +132,19 @@ def test_received_winner_me_while_local_sender_resets():
     a.flush(v)
     a.receive(AcbbaRecord(1, (9, 9), 0, 1.0, 3), v)   # k says I hold it, I think k does
     entry = a.table.get((9, 9))
-    assert entry.winner == NONE and entry.stamp > 3
+    assert entry.winner == NONE and entry.stamp >= 3
     (record,) = a.flush(v)
-    assert record.is_release
+    assert record.is_release and record.released == 0   # "none of my claims up to now holds"
+    # a relayed copy of that stale claim of mine no longer revives it anywhere
+    b, w = _robot(depth=1, robot_id=2)
+    b.receive(AcbbaRecord(1, (9, 9), 0, 1.0, 3), w)
+    b.receive(record, w)
+    assert b.table.get((9, 9)).winner == NONE
+    b.flush(w)
+    b.receive(AcbbaRecord(3, (9, 9), 0, 1.0, 3), w)
+    assert b.table.get((9, 9)).winner == NONE
+    (reply,) = b.flush(w)
+    assert reply.is_release and reply.released == 0
 
 
 def test_received_third_party_claim_is_relayed_and_release_from_owner_clears_it():

@@ -34,9 +34,12 @@ def test_loss_removes_only_the_lost_task_and_keeps_the_surviving_suffix():
     assert lost_goal is False
     assert a.path == [(2, 0), (6, 0)]                   # suffix (6, 0) survives
     assert a.table.get((4, 0)).winner == 1
+    # later records of the same batch are judged against the announced significances
+    assert a.table.get((6, 0)).bid == 2.0
+    records = a.flush(v)
     assert a.table.get((6, 0)).bid == 4.0               # rescored: d(2,0 -> 6,0)
     assert a.table.get((6, 0)).stamp > stamp_before     # changed significance bumps its stamp
-    records = a.flush(v)
+    assert records[1].significance == 4.0
     assert [m.cell for m in records] == [(2, 0), (6, 0)]
     assert all(m.path == ((2, 0), (6, 0)) for m in records)
     # losing the first task invalidates the goal; the rest of the path stays
@@ -106,7 +109,34 @@ def test_pi_does_not_relay_and_does_not_resend_unchanged_paths():
     a.plan(v)
     assert len(a.flush(v)) == 2
     a.receive(PiRecord(1, (12, 12), 1, 3.0, 1, 0, ((12, 12),)), v)
-    assert a.flush(v) == ()
+    assert not a.flush(v)
+
+
+def test_rejected_rival_claim_is_answered_with_the_contested_record_only():
+    a, v = _robot(depth=3)
+    a.plan(v)
+    a.flush(v)
+    a.receive(PiRecord(1, (6, 0), 1, 2.5, 1, 0, ((6, 0),)), v)   # my 2.0 wins
+    (reply,) = a.flush(v)
+    assert (reply.cell, reply.owner, reply.significance, reply.order) == ((6, 0), 0, 2.0, 2)
+    assert reply.path == ((2, 0), (4, 0), (6, 0))
+    assert not a.flush(v)
+
+
+def test_simultaneous_snapshots_resolve_consistently():
+    """Two robots that both planned the same cells agree after one exchange."""
+    targets = [(0, 10), (15, 2), (2, 13), (12, 5)]
+    r0, r2 = make("pi", 0, n_robots=3, depth=2), make("pi", 2, n_robots=3, depth=2)
+    v0, v2 = view(0, (18, 11), targets, n_robots=3), view(2, (13, 16), targets, n_robots=3)
+    r0.plan(v0)
+    r2.plan(v2)
+    assert set(r0.path) == set(r2.path) == {(15, 2), (12, 5)}
+    m0, m2 = r0.flush(v0), r2.flush(v2)
+    for m in m2:
+        r0.receive(m, v0)
+    for m in m0:
+        r2.receive(m, v2)
+    assert r0.path == [(15, 2)] and r2.path == [(12, 5)]
 
 
 def test_completed_task_is_removed_at_the_next_plan_without_truncation():

@@ -33,7 +33,9 @@ class AcbbaRecord(AllocatorMessage):
 
     Own-bundle entries also carry their ``order`` in the sender's bundle and the full
     ``bundle``, so receivers can drop the sender's claims that are no longer in it.
-    A record with no winner is a release (delivered even for an inactive cell).
+    A record with no winner is a release (delivered even for an inactive cell); like a
+    CBAA release it names the ``released`` winner, and its ``timestamp`` is on that
+    winner's counter: every claim of ``released`` with a timestamp up to it is over.
     """
 
     winner: int = NO_WINNER
@@ -41,6 +43,7 @@ class AcbbaRecord(AllocatorMessage):
     timestamp: int = 0
     order: int = -1
     bundle: tuple[Cell, ...] | None = None
+    released: int = NO_WINNER
 
     @property
     def is_release(self) -> bool:
@@ -48,7 +51,8 @@ class AcbbaRecord(AllocatorMessage):
 
 
 def decide(me: int, sender: int, received_winner: int, received_bid: float, received_stamp: int,
-           local_winner: int, local_bid: float, local_stamp: int) -> tuple[str, bool]:
+           local_winner: int, local_bid: float, local_stamp: int,
+           received_released: int = NO_WINNER, local_released: int = NO_WINNER) -> tuple[str, bool]:
     """The ACBBA receiver decision for one cell: ``(action, rebroadcast)``.
 
     Rows follow Johnson et al. (2010, Table 1), keyed by who the sender ``k`` thinks
@@ -58,7 +62,16 @@ def decide(me: int, sender: int, received_winner: int, received_bid: float, rece
     timestamps compare as Lamport counters. Actions: ``update`` (copy the received
     entry), ``leave``, ``reset`` (unowned, fresh timestamp) and ``refresh`` (keep my
     claim, fresh timestamp), each with or without rebroadcasting the local entry.
+
+    An unowned entry remembers whose claim it ended (``*_released``) and the stamp of
+    that claim's end. This makes the table's "is the release newer than the claim"
+    test exact on the owner's own counter: a relayed claim that the local entry
+    already knows to be over is left (and the release rebroadcast), and a release
+    overrides a third party's claim only when it ends that very claim.
     """
+    if (received_winner >= 0 and received_winner != me and local_winner == NO_WINNER
+            and local_released == received_winner and received_stamp <= local_stamp):
+        return LEAVE, True                                 # a claim known to be over
     newer = received_stamp > local_stamp
     if received_winner == sender:                          # k thinks k
         if local_winner == me:
@@ -85,7 +98,9 @@ def decide(me: int, sender: int, received_winner: int, received_bid: float, rece
             return UPDATE, True
         if local_winner == NO_WINNER:
             return LEAVE, False
-        return (UPDATE, True) if newer else (LEAVE, False)  # local m
+        if received_released == local_winner and received_stamp >= local_stamp:   # ends m's claim
+            return UPDATE, True
+        return LEAVE, False
     # k thinks a third party m
     if local_winner == me:
         if outbids(received_bid, received_winner, local_bid, me):
@@ -117,9 +132,14 @@ class ACBBA(Allocator):
     def setup(self, robot_id, n_robots, objective, rng):
         super().setup(robot_id, n_robots, objective, rng)
         self.table = ClaimTable()
+        #: For unowned entries: whose claim the entry ended (its stamp is on that robot's counter).
+        self.released: dict[Cell, int] = {}
         self.path: list[Cell] = []
         self.clock = 0
         self.outbox: dict[Cell, None] = {}
+        #: Cells a peer credited to this robot while it believes a third robot holds them:
+        #: the rebroadcast is a release of this robot's own claims (up to the stamp).
+        self.disowned: dict[Cell, int] = {}
         self.removed: set[Cell] = set()
 
     # -- table helpers --------------------------------------------------------------------
@@ -129,11 +149,17 @@ class ACBBA(Allocator):
 
     def _claim(self, cell: Cell, bid: float) -> None:
         self.table.set(cell, self.robot_id, bid, self._tick())
+        self.released.pop(cell, None)
+        self.disowned.pop(cell, None)
         self.outbox[cell] = None
+
+    def _unown(self, cell: Cell, released_by: int, stamp: int) -> None:
+        self.table.set(cell, NO_WINNER, 0.0, stamp)
+        self.released[cell] = released_by
 
     def _release(self, cell: Cell) -> None:
         if self.table.winner(cell) == self.robot_id:
-            self.table.set(cell, NO_WINNER, 0.0, self._tick())
+            self._unown(cell, self.robot_id, self._tick())
             self.outbox[cell] = None
 
     def release_suffix(self, index: int) -> list[Cell]:
@@ -182,23 +208,41 @@ class ACBBA(Allocator):
     def receive(self, message: AllocatorMessage, view: RobotView) -> bool:
         if not isinstance(message, AcbbaRecord) or message.cell is None:
             return False
-        cell = message.cell
-        if cell in self.removed or message.sender == self.robot_id:
+        cell, sender = message.cell, message.sender
+        if cell in self.removed or sender == self.robot_id:
             return False
         if message.timestamp > self.clock:
             self.clock = message.timestamp
         table, me = self.table, self.robot_id
         if message.bundle is not None:
-            table.drop_stale(message.sender, message.bundle)
+            for stale in table.drop_stale(sender, message.bundle):
+                self.released[stale] = sender
         local = table.get(cell)
-        action, rebroadcast = decide(me, message.sender, message.winner, message.bid, message.timestamp,
-                                     local.winner, local.bid, local.stamp)
+        local_released = self.released.get(cell, NO_WINNER) if local.winner == NO_WINNER else NO_WINNER
+        rw = message.winner
+        action, rebroadcast = decide(me, sender, rw, message.bid, message.timestamp,
+                                     local.winner, local.bid, local.stamp, message.released, local_released)
         if action == UPDATE:
-            table.set(cell, message.winner, message.bid, message.timestamp)
-        elif action == RESET:
-            table.set(cell, NO_WINNER, 0.0, self._tick())
+            if rw >= 0:
+                table.set(cell, rw, message.bid, message.timestamp)
+                self.released.pop(cell, None)
+            elif local.winner >= 0:   # the release ends the local claim
+                stamp = message.timestamp if message.released == local.winner else local.stamp
+                self._unown(cell, local.winner, max(stamp, local.stamp))
+        elif action == RESET:   # k credits me with a cell I believed k held: I hold nothing
+            self._unown(cell, me, self.clock)
         elif action == REFRESH:
             table.set(cell, me, local.bid, self._tick())
+        elif rw == me and local.winner != me:
+            # A stale claim of mine is circulating. This robot is the authority on its own
+            # claims: its rebroadcast ends every claim of its own up to its current counter.
+            if local.winner == NO_WINNER:
+                self._unown(cell, me, self.clock)
+            else:
+                self.disowned[cell] = self.clock
+        elif (rw == NO_WINNER and local.winner == NO_WINNER and message.released == local_released
+                and message.timestamp > local.stamp):
+            self._unown(cell, local_released, message.timestamp)   # keep the latest end
         if rebroadcast:
             self.outbox[cell] = None
         had_path = bool(self.path)
@@ -217,6 +261,11 @@ class ACBBA(Allocator):
                 continue
             if entry.winner == me and cell in bundle:
                 out.append(AcbbaRecord(me, cell, me, entry.bid, entry.stamp, bundle.index(cell), bundle))
+            elif cell in self.disowned:
+                out.append(AcbbaRecord(me, cell, NO_WINNER, 0.0, self.disowned.pop(cell), released=me))
+            elif entry.winner == NO_WINNER:
+                out.append(AcbbaRecord(me, cell, NO_WINNER, 0.0, entry.stamp,
+                                       released=self.released.get(cell, NO_WINNER)))
             else:
                 out.append(AcbbaRecord(me, cell, entry.winner, entry.bid, entry.stamp))
         self.outbox.clear()
@@ -225,6 +274,8 @@ class ACBBA(Allocator):
     def on_target_removed(self, cell, by_self, view):
         self.removed.add(cell)
         self.table.pop(cell)
+        self.released.pop(cell, None)
+        self.disowned.pop(cell, None)
         self.outbox.pop(cell, None)
 
     def on_collision_event(self, view):
@@ -238,6 +289,7 @@ class ACBBA(Allocator):
         for cell in list(self.table.entries):
             if cell not in released:
                 self.table.pop(cell)
+                self.released.pop(cell, None)
 
     def current_route(self):
         return tuple(self.path)

@@ -72,10 +72,15 @@ class PI(Allocator):
         self.clock = 0
         self.removed: set[Cell] = set()
         self.last_signature: tuple = ()
+        #: Own tasks a rejected rival claim contested: re-announced at the next flush.
+        self.reassert: dict[Cell, None] = {}
+        #: A loss removed tasks; the survivors are rescored before the next announcement.
+        self.stale_scores = False
 
     # -- path maintenance ------------------------------------------------------------------
     def rescore(self, start: Cell) -> None:
         """Recompute every own task's removal significance; bump changed timestamps."""
+        self.stale_scores = False
         table, me = self.table, self.robot_id
         for cell, significance in zip(self.path, removal_significances(start, self.path)):
             entry = table.get(cell)
@@ -152,28 +157,38 @@ class PI(Allocator):
                     or message.significance < local.bid - EPS
                     or (abs(message.significance - local.bid) <= EPS and sender < owner)):
                 table.set(cell, sender, message.significance, message.timestamp)
+            elif owner == me:
+                self.reassert[cell] = None
         goal = self.path[0] if self.path else None
         if self.remove_tasks(lambda c: table.winner(c) == me):
-            self.rescore(view.cell)
+            self.stale_scores = True
         return goal is not None and (not self.path or self.path[0] != goal)
 
     def flush(self, view: RobotView):
         """Snapshot records of the own path when its signature changed.
 
-        A path still holding a just-completed task is not announced: the planning
-        event due at the next wake settles it first.
+        Otherwise only the own tasks that a rejected rival claim contested are
+        re-announced, so the rival learns it lost: it compared against a significance
+        it saw earlier, and without the reply both robots would keep the task (PI
+        itself does not relay). A path still holding a just-completed task is not
+        announced: the planning event due at the next wake settles it first.
         """
         entries = self.table.entries
         if any(c not in entries for c in self.path):
             return ()
-        signature = tuple((c, entries[c].bid) for c in self.path)
-        if signature == self.last_signature:
-            return ()
-        self.last_signature = signature
+        if self.stale_scores:
+            self.rescore(view.cell)
         me = self.robot_id
-        if not self.path:
-            return [PiRecord(me, None)]
         path = tuple(self.path)
+        signature = tuple((c, entries[c].bid) for c in path)
+        if signature == self.last_signature:
+            contested, self.reassert = self.reassert, {}
+            return [PiRecord(me, cell, me, entries[cell].bid, entries[cell].stamp, path.index(cell), path)
+                    for cell in contested if cell in path]
+        self.last_signature = signature
+        self.reassert.clear()
+        if not path:
+            return [PiRecord(me, None)]
         return [PiRecord(me, cell, me, entries[cell].bid, entries[cell].stamp, order, path)
                 for order, cell in enumerate(path)]
 
@@ -195,6 +210,7 @@ class PI(Allocator):
         """Stall recovery: release the path and forget every other robot's claim."""
         self.release_path()
         self.table.clear()
+        self.reassert.clear()
 
     def current_route(self):
         return tuple(self.path)
