@@ -256,3 +256,16 @@ def test_nominal_trials_complete_with_objective_in_the_record():
                                      "bernoulli:0.25")).record
         assert record["completed"] and record["objective"] == objective
         assert "generations=10" in record["params"] and record["m_alloc"] > 0
+
+
+def test_stall_recovery_plans_alone_until_a_peer_matches_a_prediction_again():
+    a = dga(0, "minsum")
+    view = view_for(0, {0: (0, 0), 1: (5, 5)}, [(5, 6)])  # the plan leaves the target to the peer
+    assert a.plan(view) is None
+    a.recover(view)
+    assert not a.tracker.predictable(1) and a.pool == {} and a.population is None
+    assert a.plan(view) == (5, 6)  # self-only team after the stall
+    assert a.export_plan().owners == (0,)
+    # the peer's own plan matches the prediction made for it (its nearest candidate): re-admitted
+    a.receive(DgaPrefixDelta(1, (5, 6), 1, 25, 1.0, 1, 0, 1, 1), view)
+    assert a.tracker.predictable(1)

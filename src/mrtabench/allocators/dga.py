@@ -188,7 +188,15 @@ class DGA(Allocator):
         return True
 
     def recover(self, view: RobotView) -> None:
+        """Stall recovery: reset the search tables and the prediction check, and count every
+        known peer as mispredicted (it left the targets this robot planned for it undone
+        for the whole stall), so the robot plans alone until a peer's plan matches a
+        prediction again. Resetting alone would rebuild the same plan from the same stale
+        peer positions (two idle robots each planning the remaining targets for the other).
+        """
         self.tracker.reset()
+        for pid in view.peer_positions:
+            self.tracker.bad[pid] = self.tracker.limit
         self._reset_search()
 
     def current_route(self) -> tuple[Cell, ...]:
