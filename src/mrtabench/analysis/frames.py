@@ -118,3 +118,10 @@ def condition_key(condition: dict) -> str:
         if column in condition:
             parts.append(f"{prefix}{int(condition[column])}")
     return "|".join(parts)
+
+
+def primary_scale(summary: pd.DataFrame) -> str:
+    """The team scale most degraded conditions were run at (``g19|N4|M10`` in the core campaign)."""
+    scales = summary["condition"].str.split("|", n=1).str[1]
+    degraded = scales[summary["comm_model"] != "ideal"]
+    return (degraded if not degraded.empty else scales).mode().iloc[0]

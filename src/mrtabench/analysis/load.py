@@ -60,6 +60,8 @@ def load_campaigns(directories) -> CampaignData:
                                                                           kind="prealloc")
         if tr.empty and pre.empty:
             raise ValueError(f"{directory} holds no trial or pre-allocation records")
+        from ..reference.campaign import attach_references
+        tr, pre = attach_references(directory, tr, pre)  # opt_j_max/opt_j_sum and ratios, if stored
         manifest.setdefault("source", str(directory))
         trials.append(tr)
         prealloc.append(pre)

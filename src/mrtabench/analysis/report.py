@@ -23,7 +23,7 @@ from .. import __version__
 from . import figures as fg
 from . import tables as tb
 from .config import CHANNEL_FAMILIES, PRIMARY_OUTCOME, SEVERITIES, VIEWS
-from .frames import channel_label
+from .frames import channel_label, primary_scale
 from .run import Analysis
 
 _CSS = """
@@ -115,7 +115,9 @@ def _records_section(page: _Page, analysis: Analysis, manifests: list[dict]) -> 
                      "config hash": m.get("config_hash", "?"), "package version": m.get("version", "?"),
                      "planned trials": m.get("n_trials", "?"), "shards": statuses or "–",
                      **{f"shard {k}": n for k, n in counted.items()}, "source": m.get("source", "")})
-    page.table(pd.DataFrame(rows), "campaigns", export=False)
+    campaigns = pd.DataFrame(rows).astype(str).T.reset_index()
+    campaigns.columns = ["field"] + [f"campaign {i + 1}" for i in range(len(rows))]
+    page.table(campaigns, "campaigns", export=False)
     tr, pre = analysis.trials, analysis.prealloc
     page.p(f"{len(tr)} trial records, {len(pre)} pre-allocation records; report written by mrtabench "
            f"{__version__} with {analysis.config.n_boot} bootstrap resamples (seed {analysis.config.seed}).")
@@ -155,7 +157,8 @@ def _blocks_section(page: _Page, analysis: Analysis) -> None:
 
 def _summary_section(page: _Page, analysis: Analysis) -> None:
     page.h(2, "Impaired-condition summaries")
-    page.p("Per method over all degraded conditions: mean of the condition means, conditions led, top-two "
+    page.p(f"Per method over the degraded conditions at the main team scale ({primary_scale(analysis.trial.summary)}): "
+           "mean of the condition means, conditions led, top-two "
            "placements, Holm-corrected pairwise wins (p_holm < "
            f"{analysis.config.alpha:g}), and mean M_step.")
     for view in VIEWS:
@@ -196,7 +199,7 @@ def _figures_section(page: _Page, analysis: Analysis) -> None:
     page.h(2, "Travel vs publication intensity")
     wanted = [("ideal", 0.0), ("bernoulli", 0.2), ("bernoulli", 0.4)]
     conds = summary.drop_duplicates("condition")
-    conds = conds[conds["condition"].str.split("|", n=1).str[1] == _primary_scale(summary)]
+    conds = conds[conds["condition"].str.split("|", n=1).str[1] == primary_scale(summary)]
     chosen = [c for model, level in wanted
               for c in conds.loc[(conds["comm_model"] == model) & np.isclose(conds["comm_level"], level),
                                  "condition"]]
@@ -211,13 +214,6 @@ def _figures_section(page: _Page, analysis: Analysis) -> None:
         page.figure(fig, "tradeoff", "Mean travel vs mean M_step per method"
                     + (f" (missing: {', '.join(absent)})" if absent else "") + ".")
     _degradation(page, analysis)
-
-
-def _primary_scale(summary: pd.DataFrame) -> str:
-    """The team scale most degraded conditions were run at (``g19|N4|M10`` in the core campaign)."""
-    scales = summary["condition"].str.split("|", n=1).str[1]
-    degraded = scales[summary["comm_model"] != "ideal"]
-    return (degraded if not degraded.empty else scales).mode().iloc[0]
 
 
 def _degradation(page: _Page, analysis: Analysis) -> None:

@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from .config import CHANNEL_FAMILIES, PRIMARY_OUTCOME, get_outcome
-from .frames import channel_label, objective_view
+from .frames import channel_label, objective_view, primary_scale
 from .leads import method_summary
 
 _LATEX_ESCAPES = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
@@ -23,11 +23,21 @@ _LATEX_ESCAPES = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$",
 
 
 def impaired_summary(analysis, view: str = "minmax") -> pd.DataFrame:
-    """Impaired-condition summary of one view: mean primary outcome, leads, top-two, wins, ``M_step``."""
+    """Impaired-condition summary of one view: mean primary outcome, leads, top-two, wins, ``M_step``.
+
+    Over the degraded conditions at the main team scale (:func:`frames.primary_scale`), so
+    that scale-sweep conditions of the same campaign do not mix into the SPEC 11 table.
+    """
     if analysis.trial is None:
         return pd.DataFrame()
     outcome = PRIMARY_OUTCOME[view]
-    table = method_summary(analysis.trial.summary, analysis.trial.tests, view, outcome,
+    s = analysis.trial.summary
+    if s.empty:
+        return pd.DataFrame()
+    scale = primary_scale(s)
+    at_scale = s["condition"].str.split("|", n=1).str[1] == scale
+    conditions = sorted(s.loc[at_scale & (s["comm_model"] != "ideal") & (s["view"] == view), "condition"].unique())
+    table = method_summary(s, analysis.trial.tests, view, outcome, conditions=conditions,
                            extra_outcomes=("m_step",), alpha=analysis.config.alpha)
     return table.rename(columns={"method": "method", "conditions": "impaired conditions",
                                  f"mean_{outcome}": f"mean {outcome}", "top_two": "top-two",
