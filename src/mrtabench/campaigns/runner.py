@@ -149,6 +149,10 @@ def run_campaign(config: CampaignConfig, out_dir: str | Path, *, workers: int | 
         from .tuning import tune_directory
         _, paths = tune_directory(out_dir, config.tuning.parameter, config.tuning.conditions)
         summary.outputs.extend(paths)
+    if summary.complete:  # centralized optimal references of the layouts (SPEC 12), exact sizes only
+        from ..reference.campaign import write_references
+        planned = {(c.scenario_set.set_id, sid) for c in plan.cells for sid in c.scenario_ids}
+        summary.outputs.extend(write_references(out_dir, plan.scenario_sets, planned))
     return summary
 
 

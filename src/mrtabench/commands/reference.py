@@ -1,4 +1,4 @@
-"""The ``optimal`` command: centralized optimal references of one scenario (SPEC 12)."""
+"""Reference commands (SPEC 12): ``optimal`` (one scenario) and ``references`` (a campaign)."""
 
 from __future__ import annotations
 
@@ -45,6 +45,28 @@ def cmd_optimal(args) -> int:
     return 0
 
 
+def cmd_references(args) -> int:
+    """Solve (or complete) ``DIR/references.parquet`` for a campaign's planned scenarios."""
+    from pathlib import Path
+
+    from ..campaigns import build_plan, load_config
+    from ..reference.campaign import REFERENCES_FILE, load_references, write_references
+    out = Path(args.out)
+    if not out.is_dir():
+        raise ValueError(f"results directory {out} does not exist")
+    config = load_config(args.config)
+    plan = build_plan(config, strict=False)
+    planned = {(c.scenario_set.set_id, sid) for c in plan.cells for sid in c.scenario_ids}
+    written = write_references(out, plan.scenario_sets, planned, exact_limit=args.exact_limit,
+                               heuristic=args.heuristic, overwrite=args.overwrite)
+    table = load_references(out)
+    n = 0 if table is None else len(table)
+    exact = 0 if table is None else int((table["opt_method"] == "exact").sum())
+    state = f"wrote {written[0]}" if written else f"{out / REFERENCES_FILE} already covers the plan"
+    print(f"{state}: {n} scenarios ({exact} exact, {n - exact} heuristic) of {len(planned)} planned")
+    return 0
+
+
 def _limit(text: str) -> int:
     try:
         value = int(text)
@@ -62,3 +84,13 @@ def register(sub) -> None:
     p.add_argument("--iterations", type=int, default=60, help="local-search rounds of the heuristic beyond the limit")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_optimal)
+
+    p = sub.add_parser("references", help="store the optimal references of a campaign's scenarios beside its results")
+    p.add_argument("config", help="the campaign config (shipped name or TOML path) the directory was run with")
+    p.add_argument("--out", required=True, help="the results directory")
+    p.add_argument("--exact-limit", type=_limit, default=DEFAULT_EXACT_LIMIT,
+                   help=f"largest target count solved exactly (default {DEFAULT_EXACT_LIMIT})")
+    p.add_argument("--heuristic", action="store_true",
+                   help="also solve larger layouts with the heuristic and its lower bound (slow at 50+ targets)")
+    p.add_argument("--overwrite", action="store_true", help="recompute every reference")
+    p.set_defaults(func=cmd_references)

@@ -5,12 +5,15 @@
 ``opt_j_max``/``opt_j_sum`` and the optimality ratios to campaign records.
 """
 
-from .columns import REFERENCE_COLUMNS, RATIO_COLUMNS, add_optimal_columns, reference_table
+from .campaign import REFERENCES_FILE, attach_references, load_references, write_references
+from .columns import (RATIO_COLUMNS, REFERENCE_COLUMNS, ROUTE_RATIO_COLUMNS, add_optimal_columns,
+                      add_route_gap_columns, reference_table)
 from .optimal import (DEFAULT_EXACT_LIMIT, EXACT, HEURISTIC, OBJECTIVES, ReferenceResult,
                       ReferenceSolution, distance_matrices, optimal_references, solve_references)
 
 __all__ = [
-    "DEFAULT_EXACT_LIMIT", "EXACT", "HEURISTIC", "OBJECTIVES", "RATIO_COLUMNS", "REFERENCE_COLUMNS",
-    "ReferenceResult", "ReferenceSolution", "add_optimal_columns", "distance_matrices",
-    "optimal_references", "reference_table", "solve_references",
+    "DEFAULT_EXACT_LIMIT", "EXACT", "HEURISTIC", "OBJECTIVES", "RATIO_COLUMNS", "REFERENCES_FILE",
+    "REFERENCE_COLUMNS", "ROUTE_RATIO_COLUMNS", "ReferenceResult", "ReferenceSolution",
+    "add_optimal_columns", "add_route_gap_columns", "attach_references", "distance_matrices",
+    "load_references", "optimal_references", "reference_table", "solve_references", "write_references",
 ]
