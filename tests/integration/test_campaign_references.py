@@ -101,3 +101,17 @@ def test_route_gap_columns_for_preallocation_records():
     assert np.isnan(out.loc[1, "opt_route_ratio_max"])
     gaps = route_gap_table(out.assign(method=out["algorithm"]), "minmax")
     assert gaps.set_index("method").loc["cbaa", "mean j_max/J_max*"] == pytest.approx(1.2)
+
+
+def test_report_shows_optimality_and_bandwidth(campaign, tmp_path):
+    from mrtabench.analysis.config import AnalysisConfig
+    from mrtabench.analysis.report import build_report
+    from mrtabench.analysis.run import analyse
+    _, out, _ = campaign
+    data = load_campaigns([out])
+    analysis = analyse(data.trials, data.prealloc, AnalysisConfig(n_boot=200))
+    build_report(analysis, tmp_path / "report.html", data.manifests)
+    text = (tmp_path / "report.html").read_text()
+    assert "Optimality gap and bandwidth" in text and "S_max/J_max*" in text and "B_step" in text
+    exported = pd.read_csv(tmp_path / "report_files" / "tables" / "optimality_minmax.csv")
+    assert exported["mean S_max/J_max*"].dropna().ge(1).all()

@@ -24,6 +24,7 @@ from . import figures as fg
 from . import tables as tb
 from .config import CHANNEL_FAMILIES, PRIMARY_OUTCOME, SEVERITIES, VIEWS
 from .frames import channel_label, primary_scale
+from .optimality import optimality_section
 from .run import Analysis
 
 _CSS = """
@@ -374,6 +375,7 @@ def build_report(analysis: Analysis, out_path: Path, manifests=(), title: str | 
         page.missing.append("asynchronous trial statistics: no trial records")
     _prealloc_section(page, analysis)
     _computation_section(page, analysis)
+    optimality_section(page, analysis)
     stats = analysis.stats_table()
     stats.to_csv(files_dir / "stats.csv", index=False)
     page.parts.append(f'<p class="exports">all {len(stats)} tests: <a href="{files_dir.name}/stats.csv">stats.csv</a>'
