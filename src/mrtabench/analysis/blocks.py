@@ -74,7 +74,14 @@ def complete_blocks(df: pd.DataFrame, outcome: str, methods=None, key: str = "sc
         ValueError: two records share ``(key, method)`` (the pairing is ambiguous) or a
             column is missing.
     """
-    for column in (key, "method", usable, outcome):
+    return condition_blocks(df, (outcome,), methods, key, usable)[outcome]
+
+
+def condition_blocks(df: pd.DataFrame, outcomes, methods=None, key: str = "scenario_id",
+                     usable: str = "usable") -> dict[str, Blocks]:
+    """:func:`complete_blocks` of several outcomes of one condition (one pivot for all)."""
+    outcomes = tuple(outcomes)
+    for column in (key, "method", usable, *outcomes):
         if column not in df.columns:
             raise ValueError(f"records lack column {column!r}")
     methods = tuple(sorted(df["method"].unique())) if methods is None else tuple(methods)
@@ -83,28 +90,30 @@ def complete_blocks(df: pd.DataFrame, outcome: str, methods=None, key: str = "sc
         first = df.loc[dup, [key, "method"]].iloc[0]
         raise ValueError(f"{int(dup.sum())} records share (scenario, method), e.g. {first[key]}/{first['method']}: "
                          "filter the records to one setting per method and condition")
-    sub = df[df["method"].isin(methods)]
     if df.empty:
-        return Blocks(pd.DataFrame(columns=list(methods), dtype=float),
-                      pd.DataFrame(columns=[key, "reason", "detail"]), methods)
+        empty = Blocks(pd.DataFrame(columns=list(methods), dtype=float),
+                       pd.DataFrame(columns=[key, "reason", "detail"]), methods)
+        return {outcome: empty for outcome in outcomes}
+    sub = df[df["method"].isin(methods)]
     scenarios = np.sort(df[key].unique())
-    present = sub.pivot(index=key, columns="method", values=usable).reindex(index=scenarios, columns=list(methods))
-    values = sub.pivot(index=key, columns="method", values=outcome).reindex(index=scenarios, columns=list(methods))
-    values = values.apply(pd.to_numeric, errors="coerce").astype(float)
+    wide = sub.set_index([key, "method"])[[usable, *outcomes]].unstack("method")
+    present = wide[usable].reindex(index=scenarios, columns=list(methods))
     missing = present.isna()
     incomplete = ~missing & ~present.eq(True)
-    nan_value = ~missing & ~incomplete & values.isna()
-    rows = []
-    for reason, mask in zip(DROP_REASONS, (missing, incomplete, nan_value)):
-        hit = mask.any(axis=1)
-        if rows:  # earlier reasons take precedence
-            taken = np.isin(scenarios, [r[0] for r in rows])
-            hit &= ~taken
-        for scenario in scenarios[hit.to_numpy()]:
-            names = [m for m in methods if mask.at[scenario, m]]
-            rows.append((scenario, reason, ",".join(names)))
-    dropped = pd.DataFrame(rows, columns=[key, "reason", "detail"]).sort_values(key, ignore_index=True)
-    keep = ~np.isin(scenarios, dropped[key].to_numpy())
-    complete = values.loc[scenarios[keep]]
-    complete.columns.name = None
-    return Blocks(complete, dropped, methods)
+    out = {}
+    for outcome in outcomes:
+        values = wide[outcome].reindex(index=scenarios, columns=list(methods))
+        values = values.apply(pd.to_numeric, errors="coerce").astype(float)
+        nan_value = ~missing & ~incomplete & values.isna()
+        rows, taken = [], np.zeros(len(scenarios), dtype=bool)
+        for reason, mask in zip(DROP_REASONS, (missing, incomplete, nan_value)):
+            hit = mask.to_numpy().any(axis=1) & ~taken  # earlier reasons take precedence
+            taken |= hit
+            for pos in np.flatnonzero(hit):
+                names = [m for m, bad in zip(methods, mask.to_numpy()[pos]) if bad]
+                rows.append((scenarios[pos], reason, ",".join(names)))
+        dropped = pd.DataFrame(rows, columns=[key, "reason", "detail"]).sort_values(key, ignore_index=True)
+        complete = values.loc[scenarios[~taken]]
+        complete.columns.name = None
+        out[outcome] = Blocks(complete, dropped, methods)
+    return out

@@ -120,8 +120,30 @@ def holm(p_values) -> np.ndarray:
 
 
 def pairwise_wilcoxon(matrix: np.ndarray, methods) -> list[PairResult]:
-    """All ``k (k - 1) / 2`` method pairs of one family, in column order."""
+    """All ``k (k - 1) / 2`` method pairs of one family, in column order.
+
+    One vectorized SciPy call over the difference columns (the same test, pair by pair,
+    as :func:`wilcoxon_pair`; the tests check they agree, ties and zeros included).
+    """
     x = np.asarray(matrix, dtype=float)
     methods = list(methods)
-    return [wilcoxon_pair(x[:, i], x[:, j], methods[i], methods[j])
-            for i, j in itertools.combinations(range(len(methods)), 2)]
+    pairs = list(itertools.combinations(range(len(methods)), 2))
+    if not pairs:
+        return []
+    if x.shape[0] == 0:
+        return [wilcoxon_pair(x[:, i], x[:, j], methods[i], methods[j]) for i, j in pairs]
+    d = np.column_stack([x[:, i] - x[:, j] for i, j in pairs])
+    nonzero = np.count_nonzero(d, axis=0)
+    stat = np.zeros(len(pairs))
+    p = np.ones(len(pairs))
+    live = nonzero > 0
+    if live.any():
+        res = stats.wilcoxon(d[:, live], axis=0, zero_method="wilcox", alternative="two-sided")
+        stat[live], p[live] = res.statistic, res.pvalue
+    out = []
+    for c, (i, j) in enumerate(pairs):
+        note = "" if live[c] else "all pairs tied"
+        r = rank_biserial(x[:, i], x[:, j]) if live[c] else 0.0
+        out.append(PairResult(methods[i], methods[j], x.shape[0], int(nonzero[c]), float(stat[c]), float(p[c]),
+                              r, float(d[:, c].mean()), note))
+    return out

@@ -82,9 +82,10 @@ class _Page:
     def figure(self, fig, name: str, caption: str) -> None:
         out = self.files_dir / "figures"
         out.mkdir(parents=True, exist_ok=True)
-        fig.savefig(out / f"{name}.svg", format="svg")
         buffer = io.BytesIO()
         fig.savefig(buffer, format="png", dpi=110)
+        fig.set_layout_engine("none")  # keep the constrained layout just computed for the SVG
+        fig.savefig(out / f"{name}.svg", format="svg")
         (out / f"{name}.png").write_bytes(buffer.getvalue())
         self.figures.append(out / f"{name}.png")
         data = base64.b64encode(buffer.getvalue()).decode("ascii")

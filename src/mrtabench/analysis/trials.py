@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .blocks import complete_blocks
+from .blocks import condition_blocks
 from .bootstrap import paired_bootstrap, resample_counts, stream
 from .config import CHANNEL_FAMILIES, SEVERITIES, VIEWS, AnalysisConfig, get_outcome
 from .degradation import degradation_summary, trajectories
@@ -68,9 +68,9 @@ def analyse_condition(records: pd.DataFrame, condition: dict, view: str, methods
     severity = 0.0 if condition["comm_model"] == "ideal" else _severity_of(records)
     summary, tests, drops = [], [], []
     counts_cache: dict[int, np.ndarray] = {}
+    all_blocks = condition_blocks(records, config.outcomes, methods)
     for outcome in config.outcomes:
-        get_outcome(outcome)
-        blocks = complete_blocks(records, outcome, methods)
+        blocks = all_blocks[outcome]
         designed = int(records["scenario_id"].nunique())
         drops.append(dict(base, outcome=outcome, designed_blocks=designed, complete_blocks=blocks.n_blocks,
                           dropped_blocks=blocks.n_dropped, **blocks.drop_counts()))

@@ -88,3 +88,15 @@ def test_pairwise_covers_every_pair_in_order():
     pairs = pairwise_wilcoxon(x, ["w", "x", "y", "z"])
     assert [(p.method_a, p.method_b) for p in pairs] == [("w", "x"), ("w", "y"), ("w", "z"), ("x", "y"),
                                                          ("x", "z"), ("y", "z")]
+
+
+def test_vectorized_pairs_equal_pair_by_pair_tests_with_ties_and_zeros():
+    rng = np.random.default_rng(7)
+    for n in (3, 12, 40, 70):
+        x = np.round(rng.normal(size=(n, 5)) * 2)  # many ties and zero differences
+        x[:, 4] = x[:, 3]  # one pair all tied
+        for pr in pairwise_wilcoxon(x, list("abcde")):
+            i, j = "abcde".index(pr.method_a), "abcde".index(pr.method_b)
+            ref = wilcoxon_pair(x[:, i], x[:, j], pr.method_a, pr.method_b)
+            assert pr.p == pytest.approx(ref.p) and pr.statistic == pytest.approx(ref.statistic)
+            assert pr.rank_biserial == pytest.approx(ref.rank_biserial) and pr.note == ref.note
