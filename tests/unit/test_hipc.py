@@ -8,30 +8,25 @@ from ._consensus_helpers import make, view
 TARGETS = [(1, 0), (9, 0), (5, 5), (15, 15), (18, 0), (10, 5)]
 
 
-def _no_claims(robot, cell, score):
-    return False
-
-
 def test_greedy_ties_go_to_lower_robot_then_smaller_cell():
-    plans = greedy_team_assignment({0: (0, 0), 1: (4, 0)}, [(2, 0)], 2, _no_claims)
+    plans = greedy_team_assignment({0: (0, 0), 1: (4, 0)}, [(2, 0)], 2)
     assert plans == {0: [(2, 0)], 1: []}
-    plans = greedy_team_assignment({0: (5, 5)}, [(4, 5), (5, 4), (5, 6), (6, 5)], 1, _no_claims)
+    plans = greedy_team_assignment({0: (5, 5)}, [(4, 5), (5, 4), (5, 6), (6, 5)], 1)
     assert plans == {0: [(4, 5)]}
 
 
 def test_greedy_chains_from_route_ends_and_respects_depth_per_robot():
     ends = {0: (0, 0), 1: (18, 0)}
     cells = [(1, 0), (2, 0), (3, 0), (17, 0)]
-    assert greedy_team_assignment(ends, cells, 2, _no_claims) == {0: [(1, 0), (2, 0)], 1: [(17, 0), (3, 0)]}
-    assert greedy_team_assignment(ends, cells, 1, _no_claims) == {0: [(1, 0)], 1: [(17, 0)]}
+    assert greedy_team_assignment(ends, cells, 2) == {0: [(1, 0), (2, 0)], 1: [(17, 0), (3, 0)]}
+    assert greedy_team_assignment(ends, cells, 1) == {0: [(1, 0)], 1: [(17, 0)]}
 
 
 def test_greedy_skips_pairs_beaten_by_known_claims():
-    def beaten(robot, cell, score):
-        return cell == (1, 0) and robot == 0
-    plans = greedy_team_assignment({0: (0, 0), 1: (5, 0)}, [(1, 0), (6, 0)], 2, beaten)
+    claims = {(1, 0): (1, 4.5)}   # robot 1 claims (1, 0) with a bid robot 0's 4.0 cannot beat
+    plans = greedy_team_assignment({0: (0, 0), 1: (5, 0)}, [(1, 0), (6, 0)], 2, claims)
     assert plans == {0: [], 1: [(6, 0), (1, 0)]}
-    assert greedy_team_assignment({0: (0, 0), 1: (5, 0)}, [(1, 0), (6, 0)], 2, _no_claims) == {
+    assert greedy_team_assignment({0: (0, 0), 1: (5, 0)}, [(1, 0), (6, 0)], 2) == {
         0: [(1, 0)], 1: [(6, 0)]}
 
 
@@ -142,3 +137,31 @@ def test_objective_selects_default_depth():
     assert resolve_setting("hipc", "minsum").params["depth"] == 8
     assert resolve_setting("hipc", "minmax").params["depth"] == 2
     assert resolve_setting("hipc", "minsum", depth=12).params["depth"] == 12
+
+
+def test_idle_replan_shortcut_is_exact():
+    """Whole trials with and without the unchanged-inputs shortcut give identical records."""
+    from mrtabench.allocators import ALLOCATORS, resolve_setting
+    from mrtabench.allocators.hipc import HIPC
+    from mrtabench.scenarios import nominal_scenarios
+    from mrtabench.sim.engine import TrialSpec, run_trial
+
+    class HipcAlwaysReplan(HIPC):
+        name = "hipc_always_replan"
+
+        def plan(self, view):
+            self._plan_key = None
+            return super().plan(view)
+
+    ALLOCATORS.add(HipcAlwaysReplan.name, HipcAlwaysReplan)
+    try:
+        for scenario in nominal_scenarios(500).scenarios[40:44]:
+            for objective, channel in (("minsum", "ideal"), ("minmax", "bernoulli:0.5")):
+                fast = run_trial(TrialSpec(scenario, resolve_setting("hipc", objective), channel)).record
+                slow = run_trial(TrialSpec(scenario, resolve_setting(HipcAlwaysReplan.name, objective),
+                                           channel)).record
+                for key in ("s_max", "s_sum", "m_alloc", "alloc_calls", "events", "duplicate_visits",
+                            "mission_time_s", "stall_recoveries", "copies_delivered"):
+                    assert fast[key] == slow[key], (key, scenario.scenario_id, objective, channel)
+    finally:
+        ALLOCATORS.remove(HipcAlwaysReplan.name)

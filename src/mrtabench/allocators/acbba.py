@@ -245,9 +245,10 @@ class ACBBA(Allocator):
             self._unown(cell, local_released, message.timestamp)   # keep the latest end
         if rebroadcast:
             self.outbox[cell] = None
-        had_path = bool(self.path)
-        self.release_suffix(first_broken(self.path, self._held))
-        return had_path and not self.path
+        if local.winner != me or action != UPDATE:
+            return False   # none of this robot's claims changed: no suffix repair needed
+        self.release_suffix(self.path.index(cell) if cell in self.path else len(self.path))
+        return not self.path
 
     def flush(self, view: RobotView):
         if not self.outbox:

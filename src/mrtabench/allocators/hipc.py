@@ -46,12 +46,13 @@ class HipcRecord(AllocatorMessage):
 
 
 def greedy_team_assignment(ends: dict[int, Cell], cells: list[Cell], depth: int,
-                           beaten) -> dict[int, list[Cell]]:
+                           claims: dict[Cell, tuple[int, float]] | None = None) -> dict[int, list[Cell]]:
     """Greedy team-level assignment: repeatedly the best ``(robot, cell)`` pair.
 
     The score of a pair is ``REWARD - d1(robot's current route end, cell)``; each robot
-    takes at most ``depth`` cells; ``beaten(robot, cell, score)`` skips pairs a known
-    stronger claim beats. Ties go to the smaller ``(robot id, cell)``.
+    takes at most ``depth`` cells; a pair is skipped when a known claim by another robot
+    beats its score (higher bid, or equal and lower id). Ties go to the smaller
+    ``(robot id, cell)``.
 
     Each robot's best remaining pair is cached; an assignment only changes the chosen
     robot's route end, so only that robot and the robots whose best cell was taken are
@@ -61,11 +62,12 @@ def greedy_team_assignment(ends: dict[int, Cell], cells: list[Cell], depth: int,
         ends: each modeled robot's route start (its position), by id.
         cells: the assignable cells, sorted.
         depth: B, the per-robot task limit.
-        beaten: predicate on ``(robot, cell, score)``.
+        claims: known claims ``cell -> (winner, bid)`` that pairs must beat.
     """
     remaining = list(cells)
     plans: dict[int, list[Cell]] = {r: [] for r in ends}
     ends = dict(ends)
+    claims = claims or {}
 
     def best_of(robot: int):
         ex, ey = ends[robot]
@@ -73,18 +75,22 @@ def greedy_team_assignment(ends: dict[int, Cell], cells: list[Cell], depth: int,
         best_score = 0.0
         for cell in remaining:
             score = REWARD - (abs(ex - cell[0]) + abs(ey - cell[1]))
-            if (best is None or score > best_score + EPS) and not beaten(robot, cell, score):
+            if best is None or score > best_score + EPS:
+                claim = claims.get(cell)
+                if claim is not None and claim[0] != robot and outbids(claim[1], claim[0], score, robot):
+                    continue
                 best, best_score = cell, score
         return best, best_score
 
-    best = {r: best_of(r) for r in sorted(ends)}
+    order = sorted(ends)
+    best = {r: best_of(r) for r in order}
     while best:
         robot = None
         top = 0.0
-        for r in sorted(best):
-            cell, score = best[r]
-            if cell is not None and (robot is None or score > top + EPS):
-                robot, top = r, score
+        for r in order:
+            entry = best.get(r)
+            if entry is not None and entry[0] is not None and (robot is None or entry[1] > top + EPS):
+                robot, top = r, entry[1]
         if robot is None:
             break
         cell = best[robot][0]
@@ -121,6 +127,7 @@ class HIPC(Allocator):
         self.removed: set[Cell] = set()
         self.pending_releases: dict[Cell, None] = {}
         self.last_signature: tuple = ()
+        self._plan_key: tuple | None = None
 
     # -- claims -----------------------------------------------------------------------------
     def _release(self, cell: Cell) -> None:
@@ -150,22 +157,29 @@ class HIPC(Allocator):
         """Greedy assignment over ``ends``, respecting claims by robots outside it."""
         entries, me = self.table.entries, self.robot_id
         cells = []
+        claims = {}
         for cell in view.valid_targets:
             entry = entries.get(cell)
-            if entry is not None and entry.winner >= 0 and entry.winner != me and entry.winner not in ends:
-                continue  # won by a robot this robot does not plan for
+            if entry is not None and entry.winner >= 0 and entry.winner != me:
+                if entry.winner not in ends:
+                    continue  # won by a robot this robot does not plan for
+                claims[cell] = (entry.winner, entry.bid)
             cells.append(cell)
-
-        def beaten(robot: int, cell: Cell, score: float) -> bool:
-            entry = entries.get(cell)
-            if entry is None or entry.winner < 0 or entry.winner == me or entry.winner == robot:
-                return False
-            return outbids(entry.bid, entry.winner, score, robot)
-
-        return greedy_team_assignment(ends, cells, self.depth, beaten)
+        return greedy_team_assignment(ends, cells, self.depth, claims)
 
     def plan(self, view: RobotView) -> Cell | None:
+        """Repair, plan for the neighbourhood, claim the own part, predict the peers.
+
+        An idle robot re-plans every 0.5 s; when nothing the plan depends on changed
+        since the last call (which therefore changed nothing either), its answer is
+        returned without re-running the greedy: exactly the same result, far cheaper.
+        """
         me = self.robot_id
+        key = (view.cell, tuple(view.peer_positions.items()), view.valid_targets, self.table.version,
+               tuple(sorted(self.tracker.bad.items())), tuple(self.path))
+        if key == self._plan_key:
+            return self.path[0] if self.path else None
+        self._plan_key = key
         valid = set(view.valid_targets)
         self.release_suffix(first_broken(self.path, lambda c: c in valid and self._held(c)))
         ends = self.neighbourhood(view)

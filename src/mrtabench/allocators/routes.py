@@ -134,11 +134,13 @@ class ClaimTable:
     delivered bundle record triggers it).
     """
 
-    __slots__ = ("entries", "by_robot")
+    __slots__ = ("entries", "by_robot", "version")
 
     def __init__(self) -> None:
         self.entries: dict[Cell, Claim] = {}
         self.by_robot: dict[int, set[Cell]] = {}
+        #: Bumped by every change, so a caller can tell "nothing changed since".
+        self.version = 0
 
     def get(self, cell: Cell) -> Claim:
         return self.entries.get(cell, UNOWNED)
@@ -148,6 +150,7 @@ class ClaimTable:
         return NO_WINNER if entry is None else entry.winner
 
     def set(self, cell: Cell, winner: int, bid: float, stamp: int) -> None:
+        self.version += 1
         old = self.entries.get(cell)
         if old is not None and old.winner != winner and old.winner >= 0:
             self.by_robot[old.winner].discard(cell)
@@ -167,6 +170,7 @@ class ClaimTable:
         self.set(cell, NO_WINNER, 0.0, old.stamp if stamp is None else stamp)
 
     def pop(self, cell: Cell) -> None:
+        self.version += 1
         old = self.entries.pop(cell, None)
         if old is not None and old.winner >= 0:
             self.by_robot[old.winner].discard(cell)
@@ -186,6 +190,7 @@ class ClaimTable:
         return stale
 
     def clear(self) -> None:
+        self.version += 1
         self.entries.clear()
         self.by_robot.clear()
 
