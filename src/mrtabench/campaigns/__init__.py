@@ -14,6 +14,7 @@ from .config import (CampaignConfig, ConfigError, Condition, ScenarioSource, loa
                      load_overrides_file, parse_config, shipped_campaigns)
 from .kinds import TRIAL_KINDS, TrialKind, get_trial_kind, register_trial_kind
 from . import async_kind  # noqa: F401  (registers the "async" kind)
+from ..prealloc import kind as _prealloc_kind  # noqa: F401,E402  (registers the "prealloc" kind)
 from .plan import Plan, build_plan
 from .tasks import PlannedTrial, Setting, ShardResult, ShardTask, TrialContext
 

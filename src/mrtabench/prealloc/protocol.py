@@ -29,7 +29,7 @@ from .observer import StabilityObserver
 
 PREALLOC_COLUMNS: tuple[str, ...] = (
     "campaign", "trial_id", "algorithm", "objective", "treatment", "comm_model", "comm_level",
-    "n_targets", "scenario_id", "viable", "stable", "first_viable_round", "stable_round", "rounds",
+    "n_targets", "scenario_id", "termination", "viable", "stable", "first_viable_round", "stable_round", "rounds",
     "c_term_s", "messages_sent", "messages_delivered", "messages_dropped", "j_max", "j_sum",
     "seed", "params", "routes", "error",
 )
@@ -98,7 +98,7 @@ def run_prealloc(spec: PreallocSpec, clock=time.perf_counter) -> dict:
     try:
         _run(spec, record, clock)
     except Exception as exc:  # recorded, never a crash of the campaign
-        record.update(viable=False, stable=False, error=f"{type(exc).__name__}: {exc} | "
+        record.update(viable=False, stable=False, termination="error", error=f"{type(exc).__name__}: {exc} | "
                       f"{traceback.format_exc(limit=-3).strip()}"[:2000])
     return record
 
@@ -157,6 +157,7 @@ def _run(spec: PreallocSpec, record: dict, clock) -> None:
     final = observer.last or tuple(() for _ in range(n))
     viable = observer.last_viable
     record.update(
+        termination="stable" if observer.stable else "round_cap",
         viable=bool(viable), stable=observer.stable, first_viable_round=observer.first_viable_round,
         stable_round=observer.stable_round, rounds=rounds, c_term_s=c_term,
         messages_sent=sent, messages_delivered=delivered, messages_dropped=dropped,
