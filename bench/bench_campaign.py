@@ -88,11 +88,12 @@ def main(argv=None) -> int:
                   extrapolated_wall_s=extrapolated, load_average=os.getloadavg()[0])
 
     if args.write_costs:
-        costs: dict[str, list] = {}
-        for t in timings.values():
-            costs.setdefault(t["algorithm"], []).append(t["s_per_sim"])
-        args.write_costs.write_text(json.dumps({a: {"base_s": sum(v) / len(v), "source": "measured: "
-                                                    "bench_campaign.py"} for a, v in costs.items()}, indent=1))
+        costs = {}
+        for key, t in timings.items():  # key algorithm/record_objective[/params]: keep the first two
+            algorithm, objective = key.split("/")[:2]
+            name = algorithm if objective == "shared" else f"{algorithm}/{objective}"
+            costs[name] = {"base_s": t["s_per_sim"], "source": "measured: bench_campaign.py"}
+        args.write_costs.write_text(json.dumps(costs, indent=1))
         print(f"wrote {args.write_costs}")
 
     if args.limit:

@@ -125,7 +125,7 @@ def test_parts_prefix_trial_ids_and_carry_timing():
     config = load_config("smoke")
     plan = build_plan(config, only=["cbaa"])
     parts = {c.part for c in plan.cells}
-    assert parts == {"core", "scale", "load"}
+    assert parts == {"core", "scale", "load", "team"}
     assert all(c.key.startswith(c.part + "/") for c in plan.cells)
     assert {c.part for c in plan.cells if c.timing} == {"load"}
     extras = dict(plan.task(plan.shards[0]).trials[0].extras)

@@ -54,3 +54,11 @@ def test_only_complete_blocks_are_scored():
                                             incomplete={(3, "bernoulli:0.25", 0)})))
     assert sel.n_blocks.unique().tolist() == [3]
     assert sel[sel.selected].depth.tolist() == [2]
+
+
+def test_part_filter_scores_only_that_part():
+    tuned = records("pi", "minmax", "minmax", {2: lambda i, c: (10, 0), 3: lambda i, c: (12, 0)})
+    other = records("pi", "minmax", "minmax", {3: lambda i, c: (1, 0)})
+    frame = pd.DataFrame([dict(r, part="depth") for r in tuned] + [dict(r, part="core") for r in other])
+    assert select_depth(frame, part="depth").query("selected").depth.tolist() == [2]
+    assert select_depth(frame).query("selected").depth.tolist() == [3]

@@ -33,7 +33,7 @@ _PART_KEYS = ("name", "scenarios", "algorithms", "conditions", "timing")
 _SCENARIO_KEYS = ("name", "grid", "robots", "density", "targets", "trials", "seed", "file")
 _ALGORITHM_KEYS = ("name", "objectives", "params", "sweep", "views")
 _CONDITION_KEYS = ("model", "severity", "level", "rho", "channel")
-_TUNING_KEYS = ("parameter", "conditions")
+_TUNING_KEYS = ("parameter", "conditions", "part")
 
 
 class ConfigError(ValueError):
@@ -106,10 +106,12 @@ class PartConfig:
 
 @dataclass(frozen=True)
 class TuningConfig:
-    """Post-run planning-depth selection (SPEC 6): the swept parameter and the two conditions."""
+    """Post-run planning-depth selection (SPEC 6): the swept parameter, the two conditions and
+    optionally the part whose records are scored."""
 
     parameter: str
     conditions: tuple[str, ...]
+    part: str | None = None
 
 
 @dataclass(frozen=True)
@@ -478,7 +480,10 @@ def parse_config(data: dict, source: str = "<config>", base_dir: Path | str = ".
             if c not in known:
                 raise ctx.fail("tuning.conditions", f"{c!r} is not one of the campaign's conditions "
                                                     f"({', '.join(sorted(known))})")
-        tuning = TuningConfig(_name(ctx, t.get("parameter", "depth"), "tuning.parameter"), conditions)
+        part = t.get("part")
+        if part is not None and part not in [p.name for p in parts]:
+            raise ctx.fail("tuning.part", f"no part named {part!r}")
+        tuning = TuningConfig(_name(ctx, t.get("parameter", "depth"), "tuning.parameter"), conditions, part)
     overrides = _overrides(ctx, data.get("overrides", {}))
     raw_json = json.dumps(data, sort_keys=True)
     digest = hashlib.sha256(json.dumps({"config": data, "files": ctx.file_digests},

@@ -1,14 +1,19 @@
-"""Per-algorithm cost estimates used to order shards and to estimate campaign time.
+"""Per-setting cost estimates used to order shards and to estimate campaign time.
 
 ``trial_s(g, N, M)`` scales a nominal cost (19x19 grid, 4 robots, 10 targets) by
-``(N/4)^a (g/19)^b (M/10)^c``. The exponents were fitted by eye to CBAA timings over
-g in {14, 19, 25, 34}, N in {4 .. 24}, M in {5 .. 100} (event count grows with team
-size and grid, per-event shell work with team size). Each entry says where its number
-comes from: ``measured`` entries come from ``bench/bench_campaign.py`` on the
-development machine (2 cores); ``assumed`` entries are placeholders for allocators not
-yet measured and are replaced by a measurement when ``--costs FILE`` (written by the
-bench script) is given. Estimates only order work and print an ETA: they never change
-a result.
+``(N/4)^a (g/19)^b (M/10)^c``. Sources:
+
+* nominal costs: ``bench/bench_campaign.py --trials 25`` (25 nominal trials per setting,
+  spread over the 25 core conditions), 2026-12-14, on the 2-core development machine
+  while shared with other jobs (load average about 3.7, so an idle machine is faster);
+* exponents: least-squares fits to timings of 2 ideal trials per allocator at
+  19/4/50, 19/12/50, 34/24/10 and 19/16/100 (g/N/M), rounded; DGA's grid exponent is
+  clamped to 0.5 (grid and team size were confounded in that sample).
+
+Entries are keyed ``algorithm/record_objective`` or ``algorithm``; unknown allocators
+use :data:`DEFAULT_COST`. ``--costs FILE`` (written by the bench script) replaces the
+nominal numbers with a fresh measurement. Estimates only order work and print an
+ETA: they never change a result.
 """
 
 from __future__ import annotations
@@ -33,24 +38,33 @@ class CostModel:
                 * (n_targets / 10.0) ** self.targets_exp)
 
 
+_MEASURED = "measured: bench_campaign.py, 19x19/4/10 over the core conditions"
 COSTS: dict[str, CostModel] = {
-    "cbaa": CostModel(0.012, "measured: bench_campaign.py, 19x19/4/10, core conditions"),
-    "acbba": CostModel(0.030, "assumed (not measured): bundle method, ~2.5x CBAA"),
-    "pi": CostModel(0.030, "assumed (not measured): bundle method, ~2.5x CBAA"),
-    "hipc": CostModel(0.040, "assumed (not measured): greedy team planning per call"),
-    "dmchba": CostModel(0.030, "assumed (not measured): one Hungarian solve per re-plan"),
-    "dga": CostModel(0.300, "assumed (not measured): SPEC 5.6 population search, vectorised",
-                     targets_exp=1.2),
+    "cbaa": CostModel(0.0066, _MEASURED, 1.6, 1.5, 0.6),
+    "acbba": CostModel(0.0059, _MEASURED, 1.8, 0.6, 0.9),
+    "pi/minmax": CostModel(0.0057, _MEASURED, 0.8, 1.1, 0.6),
+    "pi/minsum": CostModel(0.0075, _MEASURED, 0.8, 1.1, 0.6),
+    "hipc/minmax": CostModel(0.0083, _MEASURED, 1.7, 1.0, 0.85),
+    "hipc/minsum": CostModel(0.0176, _MEASURED, 1.7, 1.0, 0.85),
+    "dmchba": CostModel(0.0044, _MEASURED, 1.3, 1.5, 0.8),
+    "dga/minmax": CostModel(0.033, _MEASURED, 2.5, 0.5, 0.6),
+    "dga/minsum": CostModel(0.115, _MEASURED, 2.5, 0.5, 0.6),
 }
-DEFAULT_COST = CostModel(0.050, "assumed: unknown allocator")
+DEFAULT_COST = CostModel(0.050, "assumed: allocator not measured")
 
 
-def cost_model(algorithm: str, table: dict[str, CostModel] | None = None) -> CostModel:
-    return (table or COSTS).get(algorithm, DEFAULT_COST)
+def cost_model(algorithm: str, table: dict[str, CostModel] | None = None,
+               objective: str | None = None) -> CostModel:
+    """The cost entry of ``algorithm/objective``, else of ``algorithm``, else the default."""
+    table = table or COSTS
+    return table.get(f"{algorithm}/{objective}") or table.get(algorithm) or DEFAULT_COST
 
 
 def load_costs(path: str | Path) -> dict[str, CostModel]:
-    """Merge a JSON ``{algorithm: {"base_s": s, ...}}`` file (from the bench script) over :data:`COSTS`."""
+    """Merge a JSON ``{key: {"base_s": s, ...}}`` file (from the bench script) over :data:`COSTS`.
+
+    Keys are ``algorithm`` or ``algorithm/record_objective``, like :data:`COSTS`.
+    """
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"cost file {str(path)!r} does not exist")
@@ -62,7 +76,7 @@ def load_costs(path: str | Path) -> dict[str, CostModel]:
     for name, entry in data.items():
         if not isinstance(entry, dict) or not isinstance(entry.get("base_s"), (int, float)):
             raise ValueError(f"{path.name}: entry {name!r} needs a numeric base_s")
-        model = table.get(name, DEFAULT_COST)
+        model = table.get(name) or table.get(name.split("/")[0]) or DEFAULT_COST
         fields = {k: float(v) for k, v in entry.items() if k in ("base_s", "robots_exp", "grid_exp", "targets_exp")}
         table[name] = replace(model, source=str(entry.get("source", f"measured: {path.name}")), **fields)
     return table

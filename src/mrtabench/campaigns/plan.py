@@ -221,7 +221,8 @@ def build_plan(config: CampaignConfig, limit: int | None = None, strict: bool = 
     shards = []
     for cell in cells:
         s = cell.scenario_set
-        per_trial = cost_model(cell.setting.algorithm, costs).trial_s(s.grid_size, s.n_robots, s.n_targets)
+        model = cost_model(cell.setting.algorithm, costs, cell.setting.record_objective)
+        per_trial = model.trial_s(s.grid_size, s.n_robots, s.n_targets)
         per_trial *= kind.cost_factor
         for k in range(0, len(cell.scenario_ids), config.shard_size):
             ids = cell.scenario_ids[k:k + config.shard_size]

@@ -147,7 +147,8 @@ def run_campaign(config: CampaignConfig, out_dir: str | Path, *, workers: int | 
         store.close()
     if config.tuning is not None and summary.complete:
         from .tuning import tune_directory
-        _, paths = tune_directory(out_dir, config.tuning.parameter, config.tuning.conditions)
+        _, paths = tune_directory(out_dir, config.tuning.parameter, config.tuning.conditions,
+                                  config.tuning.part)
         summary.outputs.extend(paths)
     if summary.complete:  # centralized optimal references of the layouts (SPEC 12), exact sizes only
         from ..reference.campaign import write_references

@@ -45,8 +45,10 @@ def _in_view(records: pd.DataFrame, view: str) -> pd.Series:
 
 
 def select_depth(records: pd.DataFrame, parameter: str = "depth",
-                 conditions: Sequence[str] = ("ideal", "bernoulli:0.25")) -> pd.DataFrame:
+                 conditions: Sequence[str] = ("ideal", "bernoulli:0.25"), part: str | None = None) -> pd.DataFrame:
     """Score every candidate value per algorithm and objective view; flag the selected one.
+
+    ``part`` restricts the records to one part of a multi-part campaign.
 
     Returns:
         One row per (algorithm, objective, value) with ``score``, ``n_blocks`` and
@@ -54,7 +56,10 @@ def select_depth(records: pd.DataFrame, parameter: str = "depth",
     """
     conditions = list(conditions)
     columns = ["algorithm", "objective", parameter, "score", "n_blocks", "selected"]
-    df = records[records["channel"].isin(conditions)].copy()
+    df = records[records["channel"].isin(conditions)]
+    if part is not None:
+        df = df[df["part"] == part]
+    df = df.copy()
     df["_value"] = df["params"].map(lambda t: _param(t, parameter))
     df = df[df["_value"].notna()]
     set_col = df["scenario_set"] if "scenario_set" in df else pd.Series("", index=df.index)
@@ -96,21 +101,22 @@ def selection_overrides(selection: pd.DataFrame, parameter: str = "depth") -> di
     return out
 
 
-def tune_directory(root: str | Path, parameter: str | None = None,
-                   conditions: Sequence[str] | None = None) -> tuple[pd.DataFrame, list[Path]]:
+def tune_directory(root: str | Path, parameter: str | None = None, conditions: Sequence[str] | None = None,
+                   part: str | None = None) -> tuple[pd.DataFrame, list[Path]]:
     """Select ``B*`` from a results directory; write ``depth_selection.csv`` and ``.json`` into it.
 
-    Parameter and conditions default to the campaign's ``[tuning]`` table (else
-    ``depth`` and ideal + Bernoulli 0.25).
+    Parameter, conditions and part default to the campaign's ``[tuning]`` table (else
+    ``depth``, ideal + Bernoulli 0.25 and every part).
     """
     root = Path(root)
     tuning = load_manifest(root).get("config", {}).get("tuning", {})
     parameter = parameter or tuning.get("parameter", "depth")
     conditions = list(conditions or tuning.get("conditions", ["ideal", "bernoulli:0.25"]))
+    part = part or tuning.get("part")
     records = load_results(root)
     if records.empty:
         raise ValueError(f"{str(root)!r} has no records yet")
-    selection = select_depth(records, parameter, conditions)
+    selection = select_depth(records, parameter, conditions, part)
     if selection.empty:
         raise ValueError(f"no records with parameter {parameter!r} under {', '.join(conditions)} in {str(root)!r}")
     csv_path, json_path = root / "depth_selection.csv", root / "depth_selection.json"
