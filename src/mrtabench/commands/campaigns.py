@@ -63,9 +63,9 @@ def cmd_plan(args) -> int:
         key = shard.cell.setting.key
         cpu_by_setting[key] = cpu_by_setting.get(key, 0.0) + shard.cost_s
     for key, count in plan.counts_by_setting().items():
-        algorithm = key.split("/")[0]
+        algorithm, objective = key.split("/")[:2]
         print(f"{key:<34} {count:>8,} {cpu_by_setting[key] / count * 1000:>7.1f}ms "
-              f"{_duration(cpu_by_setting[key]):>10}  {cost_model(algorithm, costs).source}")
+              f"{_duration(cpu_by_setting[key]):>10}  {cost_model(algorithm, costs, objective).source}")
     print(f"\ntotal: {plan.n_trials:,} simulations in {len(plan.cells)} cells, {len(plan.shards)} shards "
           f"of <= {config.shard_size}")
     print(f"estimated time: {_duration(plan.estimated_cpu_s())} CPU, about "
