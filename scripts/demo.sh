@@ -3,4 +3,4 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-.venv/bin/mrtabench demo "$@"
+.venv/bin/mrtabench run smoke --out results/smoke --no-progress "$@" && .venv/bin/mrtabench report results/smoke --out results/smoke_report/REPORT.html
