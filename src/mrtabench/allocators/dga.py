@@ -24,7 +24,7 @@ from ..geometry import Cell, manhattan
 from . import register
 from .base import Allocator, AllocatorMessage, RobotView
 from .dga_ops import KEY_SCALE, MINMAX, MINSUM
-from .dga_plans import DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas
+from .dga_plans import DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas, stack_raw
 from .dga_search import BACKENDS, DgaConfig, Population, search
 from .prediction import PredictionTracker
 
@@ -62,6 +62,8 @@ class DGA(Allocator):
         self.pool: dict[tuple[int, int], TeamPlan] = {}
         self.mirrors: dict[int, PeerPlanMirror] = {}
         self.observed: dict[int, int] = {}
+        self.pool_version = 0
+        self._pool_cache = None
         self._context_key = None
         self._context: PlanningContext | None = None
 
@@ -83,8 +85,15 @@ class DGA(Allocator):
 
     def _evaluate(self, plans, ctx: PlanningContext) -> Population:
         """Repair plans to the snapshot (drop stale cells and non-team owners, add missing)."""
-        raw, lens = ctx.raw_seeds(plans)
+        raw, lens = ctx.encode_plans(plans)
         return BACKENDS[self.config.backend].repair(ctx.problem, raw, lens)
+
+    def _encoded_pool(self, ctx: PlanningContext):
+        """The received-plan pool encoded for ``ctx`` (cached while neither changes)."""
+        key = (ctx, self.pool_version)
+        if self._pool_cache is None or self._pool_cache[0] != key:
+            self._pool_cache = (key, ctx.encode_plans(list(self.pool.values())))
+        return self._pool_cache[1]
 
     # -- the protocol -------------------------------------------------------------------------
     def plan(self, view: RobotView) -> Cell | None:
@@ -100,10 +109,12 @@ class DGA(Allocator):
         if not ctx.candidates:
             self.best, self.committed = TeamPlan(()), []
             return
-        seeds = list(self.pool.values())
+        parts = [self._encoded_pool(ctx)]
         if self.best is not None:
-            seeds.append(self.best)
-        raw_seeds = ctx.raw_seeds(seeds, self.population, self.population_context)
+            parts.append(ctx.encode_plans([self.best]))
+        if self.population is not None:
+            parts.append(ctx.encode_population(self.population, self.population_context))
+        raw_seeds = stack_raw(parts)
         forced = [ctx.index[cell] for cell in self.committed if cell in ctx.index]
         population = search(ctx.problem, self.config, self.rng, forced, raw_seeds)
         self.population, self.population_context = population, ctx
@@ -159,6 +170,7 @@ class DGA(Allocator):
 
     def _pool_add(self, plan: TeamPlan) -> None:
         key = (plan.source, plan.solution_id)
+        self.pool_version += 1
         self.pool.pop(key, None)
         self.pool[key] = plan
         while len(self.pool) > self.config.pool_size:

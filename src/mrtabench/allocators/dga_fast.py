@@ -33,7 +33,7 @@ def _combine(j_max, j_sum, objective):
     return KEY_SCALE * j_sum + j_max
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _route_length(route, n, start_row, dist):
     if n == 0:
         return 0
@@ -43,9 +43,13 @@ def _route_length(route, n, start_row, dist):
     return total
 
 
-@njit(cache=True)
-def _repair_into(raw, raw_len, start, dist, objective, seen, lengths, out_routes, out_lens):
-    """:func:`.dga_ops.repair` of one raw plan into ``out_routes``/``out_lens``; returns the key."""
+@njit(cache=True, inline="always")
+def _repair_into(raw, raw_len, start, dist, objective, seen, lengths, out_routes, out_lens, pad=True):
+    """:func:`.dga_ops.repair` of one raw plan into ``out_routes``/``out_lens``; returns the key.
+
+    With ``pad`` the unused tail of each route row is set to -1 (the search loop skips it
+    and pads its final population once).
+    """
     n_slots, n_cand = raw.shape[0], dist.shape[0]
     for c in range(n_cand):
         seen[c] = False
@@ -58,8 +62,6 @@ def _repair_into(raw, raw_len, start, dist, objective, seen, lengths, out_routes
                 out_routes[r, n] = c
                 n += 1
         out_lens[r] = n
-        for k in range(n, n_cand):
-            out_routes[r, k] = -1
     j_max, j_sum = 0, 0
     for r in range(n_slots):
         length = _route_length(out_routes[r], out_lens[r], start[r], dist)
@@ -84,7 +86,16 @@ def _repair_into(raw, raw_len, start, dist, objective, seen, lengths, out_routes
         j_sum += best_d
         if lengths[best_r] > j_max:
             j_max = lengths[best_r]
+    if pad:
+        _pad(out_routes, out_lens)
     return _combine(j_max, j_sum, objective)
+
+
+@njit(cache=True, inline="always")
+def _pad(routes, lens):
+    for r in range(routes.shape[0]):
+        for k in range(lens[r], routes.shape[1]):
+            routes[r, k] = -1
 
 
 @njit(cache=True)
@@ -208,7 +219,7 @@ def random_seeds(start, dist, objective, n_seeds, draws):
     return routes, lens, keys
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _less(i, j, routes, lens, keys):
     """Plan ``i`` ranks before plan ``j``: lower key, then lower signature."""
     if keys[i] != keys[j]:
@@ -238,7 +249,7 @@ def rank_order(routes, lens, keys):
     return order
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _crossover(routes_a, lens_a, routes_b, lens_b, draws, base, p_cross, raw, raw_len, mark):
     """:func:`.dga_ops.crossover` into ``raw``/``raw_len``."""
     for r in range(routes_a.shape[0]):
@@ -266,7 +277,7 @@ def _crossover(routes_a, lens_a, routes_b, lens_b, draws, base, p_cross, raw, ra
             raw_len[r] = la
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _pop_at(raw, raw_len, r, pos):
     cell = raw[r, pos]
     for k in range(pos, raw_len[r] - 1):
@@ -275,7 +286,7 @@ def _pop_at(raw, raw_len, r, pos):
     return cell
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _insert_at(raw, raw_len, r, pos, cell):
     for k in range(raw_len[r], pos, -1):
         raw[r, k] = raw[r, k - 1]
@@ -283,7 +294,7 @@ def _insert_at(raw, raw_len, r, pos, cell):
     raw_len[r] += 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _nth_slot(raw_len, nth, min_len, skip):
     """The ``nth`` slot (0-based) with at least ``min_len`` cells, skipping slot ``skip``."""
     seen = 0
@@ -295,7 +306,7 @@ def _nth_slot(raw_len, nth, min_len, skip):
     return -1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _count_slots(raw_len, min_len):
     n = 0
     for r in range(raw_len.shape[0]):
@@ -304,7 +315,7 @@ def _count_slots(raw_len, min_len):
     return n
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _mutate(raw, raw_len, draws, base, p_mut, n_cand):
     """:func:`.dga_ops.mutate` on ``raw``/``raw_len`` (draws ``base .. base+5``)."""
     if draws[base] >= p_mut:
@@ -376,11 +387,15 @@ def _mutate(raw, raw_len, draws, base, p_mut, n_cand):
 @njit(cache=True)
 def evolve(routes, lens, keys, start, dist, objective, generations, elites, tournament, p_cross, p_mut,
            draws):
-    """:func:`.dga_ops.evolve` on arrays; returns the final ranked ``(routes, lens, keys)``."""
+    """:func:`.dga_ops.evolve` on arrays; returns the final ranked ``(routes, lens, keys)``.
+
+    Two population buffers alternate; each generation is ranked by an index order, so
+    plans are never copied except the elites.
+    """
     n_pop, n_slots, n_cand = routes.shape[0], routes.shape[1], routes.shape[2]
     n_elite = min(elites, n_pop)
-    order = rank_order(routes, lens, keys)
-    cur_r, cur_l, cur_k = routes[order].copy(), lens[order].copy(), keys[order].copy()
+    cur_r, cur_l, cur_k = routes.copy(), lens.copy(), keys.copy()
+    order = rank_order(cur_r, cur_l, cur_k)
     nxt_r, nxt_l, nxt_k = np.empty_like(cur_r), np.empty_like(cur_l), np.empty_like(cur_k)
     raw = np.empty((n_slots, 2 * n_cand + 1), np.int64)
     raw_len = np.empty(n_slots, np.int64)
@@ -391,48 +406,61 @@ def evolve(routes, lens, keys, start, dist, objective, generations, elites, tour
     pos = 0
     for _ in range(generations):
         for e in range(n_elite):
-            nxt_r[e] = cur_r[e]
-            nxt_l[e] = cur_l[e]
-            nxt_k[e] = cur_k[e]
+            k = order[e]
+            for r in range(n_slots):
+                nxt_l[e, r] = cur_l[k, r]
+                for m in range(cur_l[k, r]):
+                    nxt_r[e, r, m] = cur_r[k, r, m]
+            nxt_k[e] = cur_k[k]
         for child in range(n_elite, n_pop):
             a, b = n_pop, n_pop
             for k in range(tournament):
                 a = min(a, _pick(draws[pos + k], n_pop))
                 b = min(b, _pick(draws[pos + tournament + k], n_pop))
+            a, b = order[a], order[b]
             base = pos + 2 * tournament
             _crossover(cur_r[a], cur_l[a], cur_r[b], cur_l[b], draws, base, p_cross, raw, raw_len, mark)
             _mutate(raw, raw_len, draws, base + 3 * n_slots, p_mut, n_cand)
             nxt_k[child] = _repair_into(raw, raw_len, start, dist, objective, seen, lengths,
-                                        nxt_r[child], nxt_l[child])
+                                        nxt_r[child], nxt_l[child], False)
             pos += stride
         order = rank_order(nxt_r, nxt_l, nxt_k)
-        for i in range(n_pop):
-            k = order[i]
-            cur_r[i] = nxt_r[k]
-            cur_l[i] = nxt_l[k]
-            cur_k[i] = nxt_k[k]
-    return cur_r, cur_l, cur_k
+        cur_r, nxt_r = nxt_r, cur_r
+        cur_l, nxt_l = nxt_l, cur_l
+        cur_k, nxt_k = nxt_k, cur_k
+    out_r, out_l, out_k = cur_r[order], cur_l[order], cur_k[order]
+    for i in range(n_pop):
+        _pad(out_r[i], out_l[i])
+    return out_r, out_l, out_k
 
 
 @njit(cache=True)
-def encode_genes(genes, plan_start, slot_lookup, cell_lookup, grid_size, raw, lens):
-    """Index-encode team plans given as gene tables into ``raw[i]``/``lens[i]`` (zeroed lens).
+def encode_genes(genes, counts, slot_lookup, cell_lookup, grid_size, n_slots):
+    """Index-encode team plans given as gene tables (see :meth:`.dga_plans.TeamPlan.genes`).
 
-    ``genes`` stacks ``(owner, x, y)`` rows (see :meth:`.dga_plans.TeamPlan.genes`), plan
-    ``i`` in rows ``plan_start[i] .. plan_start[i+1]-1``, each owner's route contiguous
-    and in order. Owners outside the team (``slot_lookup`` -1) are dropped; cells that are
-    not candidates become -1. ``raw`` must be wide enough for the longest route.
+    ``genes`` stacks the ``(owner, x, y)`` rows of all plans, ``counts[i]`` rows for plan
+    ``i``, each owner's route contiguous and in order. Owners outside the team
+    (``slot_lookup`` -1) are dropped; cells that are not candidates become -1.
+    Returns ``(raw[n, R, W], raw_lens[n, R])``.
     """
-    for i in range(plan_start.shape[0] - 1):
-        for row in range(plan_start[i], plan_start[i + 1]):
+    n_plans = counts.shape[0]
+    width = 1
+    for i in range(n_plans):
+        width = max(width, counts[i])
+    raw = np.full((n_plans, n_slots, width), -1, np.int64)
+    lens = np.zeros((n_plans, n_slots), np.int64)
+    row = 0
+    for i in range(n_plans):
+        for _ in range(counts[i]):
             owner = genes[row, 0]
             slot = slot_lookup[owner] if 0 <= owner < slot_lookup.shape[0] else -1
-            if slot < 0:
-                continue
-            x, y = genes[row, 1], genes[row, 2]
-            cell = cell_lookup[x * grid_size + y] if 0 <= x < grid_size and 0 <= y < grid_size else -1
-            raw[i, slot, lens[i, slot]] = cell
-            lens[i, slot] += 1
+            if slot >= 0:
+                x, y = genes[row, 1], genes[row, 2]
+                cell = cell_lookup[x * grid_size + y] if 0 <= x < grid_size and 0 <= y < grid_size else -1
+                raw[i, slot, lens[i, slot]] = cell
+                lens[i, slot] += 1
+            row += 1
+    return raw, lens
 
 
 @njit(cache=True)

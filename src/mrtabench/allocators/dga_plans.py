@@ -164,29 +164,27 @@ class PlanningContext:
         dist = np.abs(cand[:, None, :] - cand[None, :, :]).sum(axis=2)
         self.problem = GaProblem(start, dist, objective, self.slot[own_id])
 
-    def raw_seeds(self, plans, population: Population | None = None, old: "PlanningContext | None" = None):
-        """Index-encode seed plans for this snapshot: ``(raw[n, R, W], raw_lens[n, R])``.
+    def encode_plans(self, plans) -> tuple[np.ndarray, np.ndarray]:
+        """Index-encode team plans: ``(raw[n, R, W], raw_lens[n, R])``.
 
-        Team plans come first (cells that are not candidates become -1, owners outside
-        the team are dropped), then ``population`` re-encoded from its snapshot ``old``.
-        Repair (in the GA) then drops the invalid cells and appends the missing ones.
+        Cells that are not candidates become -1 and owners outside the team are dropped;
+        repair (in the GA) then drops the invalid cells and appends the missing ones.
         """
         tables = [plan.genes for plan in plans]
-        n_pop = 0 if population is None else len(population)
-        width = max([1] + [len(t) for t in tables] + ([population.routes.shape[2]] if n_pop else []))
-        raw = np.full((len(tables) + n_pop, len(self.team), width), -1, np.int64)
-        lens = np.zeros((len(tables) + n_pop, len(self.team)), np.int64)
-        if tables:
-            starts = np.zeros(len(tables) + 1, np.int64)
-            np.cumsum([len(t) for t in tables], out=starts[1:])
-            encode_genes(np.concatenate(tables), starts, self.slot_lookup, self.cell_lookup, self.grid_size,
-                         raw, lens)
-        if n_pop:
-            g = self.grid_size
-            cell_map = self.cell_lookup[[x * g + y for x, y in old.candidates]]
-            slot_map = np.asarray([self.slot.get(rid, -1) for rid in old.team], np.int64)
-            remap_population(population.routes, population.lens, cell_map, slot_map,
-                             raw[len(tables):], lens[len(tables):])
+        genes = tables[0] if len(tables) == 1 else (np.concatenate(tables) if tables else np.zeros((0, 3), np.int64))
+        counts = np.array([len(t) for t in tables], np.int64)
+        return encode_genes(genes, counts, self.slot_lookup, self.cell_lookup, self.grid_size, len(self.team))
+
+    def encode_population(self, population: Population, old: "PlanningContext"):
+        """Re-encode a population built on snapshot ``old`` for this one."""
+        if old is self:
+            return population.routes, population.lens
+        g = self.grid_size
+        raw = np.full((len(population), len(self.team), max(1, population.routes.shape[2])), -1, np.int64)
+        lens = np.zeros((len(population), len(self.team)), np.int64)
+        cell_map = self.cell_lookup[[x * g + y for x, y in old.candidates]]
+        slot_map = np.asarray([self.slot.get(rid, -1) for rid in old.team], np.int64)
+        remap_population(population.routes, population.lens, cell_map, slot_map, raw, lens)
         return raw, lens
 
     def team_plan(self, population: Population, i: int, source: int, solution_id: int) -> TeamPlan:
@@ -195,3 +193,16 @@ class PlanningContext:
             (rid, tuple(candidates[c] for c in population.routes[i, s, :population.lens[i, s]].tolist()))
             for s, rid in enumerate(self.team))
         return TeamPlan(routes, float(population.keys[i]) / KEY_SCALE, source, solution_id)
+
+
+def stack_raw(parts) -> tuple[np.ndarray, np.ndarray]:
+    """Concatenate raw plan batches ``(raw, lens)`` of different widths (padding with -1)."""
+    width = max(raw.shape[2] for raw, _ in parts)
+    n_slots = parts[0][0].shape[1]
+    out = np.full((sum(raw.shape[0] for raw, _ in parts), n_slots, width), -1, np.int64)
+    row = 0
+    for raw, _ in parts:
+        out[row:row + raw.shape[0], :, :raw.shape[2]] = raw
+        row += raw.shape[0]
+    return out, np.concatenate([lens for _, lens in parts])
+
