@@ -81,13 +81,15 @@ def _holders(allocators):
     return held
 
 
-def _exchange_outcomes(name, depth, n_robots, n_layouts=40):
+def _exchange_outcomes(name, depth, n_robots, n_layouts=40, known_peer_p=1.0):
     params = {} if depth is None else {"depth": depth}
     settled = unsettled = 0
-    for positions, targets in _layouts(n_robots, n_layouts, seed=zlib.crc32(f"{name}/{depth}/{n_robots}".encode())):
+    seed = zlib.crc32(f"{name}/{depth}/{n_robots}/{known_peer_p}".encode())
+    rng = np.random.default_rng(seed)
+    for positions, targets in _layouts(n_robots, n_layouts, seed=seed):
         allocators = [make(name, rid, n_robots=n_robots, **params) for rid in range(n_robots)]
         views = [view(rid, positions[rid], targets, n_robots=n_robots,
-                      peers={p: positions[p] for p in range(n_robots) if p != rid})
+                      peers={p: positions[p] for p in range(n_robots) if p != rid and rng.random() < known_peer_p})
                  for rid in range(n_robots)]
         try:
             goals, rounds, publications = exchange(allocators, views)
@@ -111,6 +113,14 @@ def _exchange_outcomes(name, depth, n_robots, n_layouts=40):
 def test_no_target_held_by_two_robots_after_an_ideal_exchange(name, depth, n_robots):
     settled, unsettled = _exchange_outcomes(name, depth, n_robots)
     assert unsettled == 0 and settled == 40
+
+
+@pytest.mark.parametrize("depth", [2, 8])
+@pytest.mark.parametrize("n_robots", [2, 3])
+def test_hipc_plans_from_different_neighbourhoods_are_deconflicted(depth, n_robots):
+    """Each robot knows only some peers' positions, so the local team plans disagree."""
+    settled, unsettled = _exchange_outcomes("hipc", depth, n_robots, n_layouts=60, known_peer_p=0.5)
+    assert unsettled == 0 and settled == 60
 
 
 @pytest.mark.parametrize("depth", [5, 12])

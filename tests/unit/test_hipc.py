@@ -111,10 +111,12 @@ def test_empty_bundle_sends_removal_records_for_pending_releases():
     v = view(0, (0, 0), TARGETS, peers={1: (10, 0)})
     a.plan(v)
     a.flush(v)
+    claim_stamps = {c: a.table.get(c).stamp for c in a.path}
     assert a.on_collision_event(v) is True
     out = a.flush(v)
     assert {m.cell for m in out} == {(1, 0), (5, 5)}
     assert all(m.is_release and m.bundle == () for m in out)
+    assert all(m.timestamp > claim_stamps[m.cell] for m in out)   # the release's own stamp
     b = make("hipc", 1, depth=2)
     w = view(1, (10, 0), TARGETS, peers={0: (0, 0)})
     for m in [HipcRecord(0, (1, 0), 0, 4.0, 1, 0, ((1, 0), (5, 5))), *out]:

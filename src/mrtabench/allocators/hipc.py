@@ -125,7 +125,8 @@ class HIPC(Allocator):
         self.clock = 0
         self.tracker = PredictionTracker(BAD_PREDICTION_LIMIT)
         self.removed: set[Cell] = set()
-        self.pending_releases: dict[Cell, None] = {}
+        #: Claims released since the last flush, with the stamp of each release.
+        self.pending_releases: dict[Cell, int] = {}
         self.last_signature: tuple = ()
         self._plan_key: tuple | None = None
 
@@ -134,7 +135,7 @@ class HIPC(Allocator):
         if self.table.winner(cell) == self.robot_id:
             self.clock += 1
             self.table.set(cell, NO_WINNER, 0.0, self.clock)
-            self.pending_releases[cell] = None
+            self.pending_releases[cell] = self.clock
 
     def release_suffix(self, index: int) -> None:
         for cell in self.path[index:]:
@@ -240,8 +241,8 @@ class HIPC(Allocator):
                 out = [HipcRecord(me, cell, me, entries[cell].bid, entries[cell].stamp, order, bundle)
                        for order, cell in enumerate(bundle)]
             else:
-                out = [HipcRecord(me, cell, NO_WINNER, 0.0, entries[cell].stamp, release=True)
-                       for cell in self.pending_releases if cell in entries]
+                out = [HipcRecord(me, cell, NO_WINNER, 0.0, stamp, release=True)
+                       for cell, stamp in self.pending_releases.items() if cell in entries]
         self.pending_releases.clear()
         return out
 
