@@ -75,7 +75,7 @@ def test_loader_joins_references_and_ratios(campaign):
 
 def test_references_command_adds_heuristic_rows_then_is_idempotent(campaign, capsys):
     path, out, _ = campaign
-    assert main(["references", str(path), "--out", str(out), "--heuristic"]) == 0
+    assert main(["references", str(path), "--out", str(out), "--heuristic", "--iterations", "5"]) == 0
     assert "3 heuristic" in capsys.readouterr().out
     table = load_references(out)
     large = table[table["n_targets"] == 16]

@@ -105,3 +105,19 @@ def test_bad_arguments_raise_value_error():
         solve_references(starts, targets, exact_limit=99)
     with pytest.raises(ValueError):
         solve_references([], targets)
+
+
+def test_constant_time_keyer_matches_recomputing_the_key():
+    from mrtabench.reference.heuristic import _Keyer, _key
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(11)))
+    for _ in range(300):
+        n = int(rng.integers(1, 7))
+        lengths = [int(v) for v in rng.integers(0, 30, n)]
+        a, b = int(rng.integers(n)), int(rng.integers(n))
+        la, lb = int(rng.integers(0, 40)), int(rng.integers(0, 40))
+        changed = list(lengths)
+        changed[a] = la
+        if b != a:
+            changed[b] = lb
+        for minmax in (True, False):
+            assert _Keyer(lengths, minmax)(a, la, b, lb if b != a else la) == _key(changed, minmax)

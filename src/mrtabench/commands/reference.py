@@ -58,7 +58,7 @@ def cmd_references(args) -> int:
     plan = build_plan(config, strict=False)
     planned = {(c.scenario_set.set_id, sid) for c in plan.cells for sid in c.scenario_ids}
     written = write_references(out, plan.scenario_sets, planned, exact_limit=args.exact_limit,
-                               heuristic=args.heuristic, overwrite=args.overwrite)
+                               heuristic=args.heuristic, overwrite=args.overwrite, iterations=args.iterations)
     table = load_references(out)
     n = 0 if table is None else len(table)
     exact = 0 if table is None else int((table["opt_method"] == "exact").sum())
@@ -93,4 +93,6 @@ def register(sub) -> None:
     p.add_argument("--heuristic", action="store_true",
                    help="also solve larger layouts with the heuristic and its lower bound (slow at 50+ targets)")
     p.add_argument("--overwrite", action="store_true", help="recompute every reference")
+    p.add_argument("--iterations", type=int, default=60,
+                   help="local-search rounds of the heuristic (fewer = faster on 75-100 target layouts)")
     p.set_defaults(func=cmd_references)

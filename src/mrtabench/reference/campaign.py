@@ -33,7 +33,7 @@ def campaign_scenarios(scenario_sets: Mapping[str, ScenarioSet],
 
 def write_references(out_dir: str | Path, scenario_sets: Mapping[str, ScenarioSet],
                      wanted: Iterable[tuple[str, int]] | None = None, exact_limit: int = DEFAULT_EXACT_LIMIT,
-                     heuristic: bool = False, overwrite: bool = False) -> list[Path]:
+                     heuristic: bool = False, overwrite: bool = False, iterations: int = 60) -> list[Path]:
     """Solve and store the references of a campaign's scenarios; return the written path(s).
 
     Args:
@@ -44,6 +44,7 @@ def write_references(out_dir: str | Path, scenario_sets: Mapping[str, ScenarioSe
         heuristic: also solve larger layouts (heuristic value and lower bound).
         overwrite: recompute everything; otherwise only scenarios missing from the file
             are solved and appended.
+        iterations: local-search rounds of the heuristic.
     """
     path = Path(out_dir) / REFERENCES_FILE
     pairs = campaign_scenarios(scenario_sets, wanted)
@@ -57,7 +58,7 @@ def write_references(out_dir: str | Path, scenario_sets: Mapping[str, ScenarioSe
             return []
     frames = [] if old is None else [old]
     for set_id in dict.fromkeys(set_id for set_id, _ in pairs):
-        table = reference_table([s for sid, s in pairs if sid == set_id], exact_limit)
+        table = reference_table([s for sid, s in pairs if sid == set_id], exact_limit, iterations)
         frames.append(table.assign(scenario_set=set_id))
     frames = [f for f in frames if not f.empty]
     table = pd.concat(frames, ignore_index=True) if frames else reference_table([])

@@ -42,14 +42,15 @@ def _scenario_list(scenarios) -> list[Scenario]:
 
 
 def reference_table(scenarios: ScenarioSet | Iterable[Scenario] | Mapping[int, Scenario],
-                    exact_limit: int = DEFAULT_EXACT_LIMIT) -> pd.DataFrame:
+                    exact_limit: int = DEFAULT_EXACT_LIMIT, iterations: int = 60) -> pd.DataFrame:
     """One row per scenario: key columns plus :data:`REFERENCE_COLUMNS` and ``opt_runtime_s``.
 
-    Store it beside a campaign's records so the references are solved once.
+    Store it beside a campaign's records so the references are solved once;
+    ``iterations`` are the heuristic's local-search rounds (layouts above ``exact_limit``).
     """
     rows = []
     for scenario in _scenario_list(scenarios):
-        result = optimal_references(scenario, exact_limit=exact_limit)
+        result = optimal_references(scenario, exact_limit=exact_limit, iterations=iterations)
         rows.append(dict(
             grid_size=scenario.grid_size, n_robots=scenario.n_robots, n_targets=scenario.n_targets,
             scenario_id=scenario.scenario_id,

@@ -50,16 +50,34 @@ def _key(lengths: list[int], minmax: bool) -> tuple[int, int]:
     return (top, total) if minmax else (total, top)
 
 
-def _key2(lengths: list[int], a: int, la: int, b: int, lb: int, minmax: bool) -> tuple[int, int]:
-    """Key after routes ``a`` and ``b`` change length to ``la`` and ``lb`` (``a`` may equal ``b``)."""
-    top = la if la > lb else lb
-    total = la + (lb if a != b else 0)
-    for r, length in enumerate(lengths):
-        if r != a and r != b:
-            total += length
-            if length > top:
-                top = length
-    return (top, total) if minmax else (total, top)
+class _Keyer:
+    """Key after routes ``a`` and ``b`` change length (``a`` may equal ``b``), in O(1).
+
+    Built from a lengths snapshot: the total and the three longest routes suffice to
+    know the longest route outside any two changed ones.
+    """
+
+    __slots__ = ("lengths", "total", "top", "minmax")
+
+    def __init__(self, lengths: list[int], minmax: bool):
+        self.lengths = lengths
+        self.total = sum(lengths)
+        self.minmax = minmax
+        order = sorted(range(len(lengths)), key=lambda r: (-lengths[r], r))[:3]
+        self.top = [(lengths[r], r) for r in order]
+
+    def __call__(self, a: int, la: int, b: int, lb: int) -> tuple[int, int]:
+        lengths = self.lengths
+        if a == b:
+            total, top = self.total - lengths[a] + la, la
+        else:
+            total, top = self.total - lengths[a] - lengths[b] + la + lb, (la if la > lb else lb)
+        for value, r in self.top:
+            if r != a and r != b:
+                if value > top:
+                    top = value
+                break
+        return (top, total) if self.minmax else (total, top)
 
 
 def cheapest_insertion(inst: _Instance, minmax: bool) -> Routes:
@@ -70,6 +88,7 @@ def cheapest_insertion(inst: _Instance, minmax: bool) -> Routes:
     remaining = list(range(inst.m))
     while remaining:
         best = None
+        key2 = _Keyer(lengths, minmax)
         for t in remaining:
             for r in range(inst.n):
                 path = inst.path(r, routes[r])
@@ -77,7 +96,7 @@ def cheapest_insertion(inst: _Instance, minmax: bool) -> Routes:
                     delta = d[path[q - 1]][t]
                     if q < len(path):
                         delta += d[t][path[q]] - d[path[q - 1]][path[q]]
-                    key = _key2(lengths, r, lengths[r] + delta, r, lengths[r] + delta, minmax)
+                    key = key2(r, lengths[r] + delta, r, lengths[r] + delta)
                     if best is None or (key, delta) < best[0]:
                         best = ((key, delta), t, r, q - 1)
         _, t, r, pos = best
@@ -88,7 +107,8 @@ def cheapest_insertion(inst: _Instance, minmax: bool) -> Routes:
 
 
 def _relocate(inst: _Instance, routes: Routes, lengths: list[int], minmax: bool) -> bool:
-    d, current = inst.dist, _key(lengths, minmax)
+    d, current, key2 = inst.dist, _key(lengths, minmax), _Keyer(lengths, minmax)
+    top = max(lengths)
     for a in range(inst.n):
         for i in range(len(routes[a])):
             pa = inst.path(a, routes[a])
@@ -107,10 +127,13 @@ def _relocate(inst: _Instance, routes: Routes, lengths: list[int], minmax: bool)
                     delta = d[pb[q - 1]][x]
                     if q < len(pb):
                         delta += d[x][pb[q]] - d[pb[q - 1]][pb[q]]
+                    # exact pruning: the new route alone exceeds the makespan, or the sum grows
+                    if (base + delta > top) if minmax else (delta > gain):
+                        continue
                     if b == a:
-                        key = _key2(lengths, a, base + delta, a, base + delta, minmax)
+                        key = key2(a, base + delta, a, base + delta)
                     else:
-                        key = _key2(lengths, a, la_removed, b, base + delta, minmax)
+                        key = key2(a, la_removed, b, base + delta)
                     if key < current:
                         del routes[a][i]
                         routes[b].insert(q - 1, x)
@@ -121,7 +144,8 @@ def _relocate(inst: _Instance, routes: Routes, lengths: list[int], minmax: bool)
 
 
 def _swap(inst: _Instance, routes: Routes, lengths: list[int], minmax: bool) -> bool:
-    d, current = inst.dist, _key(lengths, minmax)
+    d, current, key2 = inst.dist, _key(lengths, minmax), _Keyer(lengths, minmax)
+    top = max(lengths)
 
     def replace_delta(path, i, old, new):
         delta = d[path[i - 1]][new] - d[path[i - 1]][old]
@@ -133,12 +157,15 @@ def _swap(inst: _Instance, routes: Routes, lengths: list[int], minmax: bool) -> 
         pa = inst.path(a, routes[a])
         for b in range(a + 1, inst.n):
             pb = inst.path(b, routes[b])
+            pair = lengths[a] + lengths[b]
             for i in range(1, len(pa)):
                 for j in range(1, len(pb)):
                     x, y = pa[i], pb[j]
                     la = lengths[a] + replace_delta(pa, i, x, y)
                     lb = lengths[b] + replace_delta(pb, j, y, x)
-                    if _key2(lengths, a, la, b, lb, minmax) < current:
+                    if (la > top or lb > top) if minmax else (la + lb > pair):
+                        continue
+                    if key2(a, la, b, lb) < current:
                         routes[a][i - 1], routes[b][j - 1] = y, x
                         lengths[a], lengths[b] = la, lb
                         return True
@@ -146,7 +173,7 @@ def _swap(inst: _Instance, routes: Routes, lengths: list[int], minmax: bool) -> 
 
 
 def _two_opt(inst: _Instance, routes: Routes, lengths: list[int], minmax: bool) -> bool:
-    d, current = inst.dist, _key(lengths, minmax)
+    d, current, key2 = inst.dist, _key(lengths, minmax), _Keyer(lengths, minmax)
     for a in range(inst.n):
         p = inst.path(a, routes[a])
         for i in range(1, len(p) - 1):
@@ -154,7 +181,7 @@ def _two_opt(inst: _Instance, routes: Routes, lengths: list[int], minmax: bool) 
                 delta = d[p[i - 1]][p[j]] - d[p[i - 1]][p[i]]
                 if j + 1 < len(p):
                     delta += d[p[i]][p[j + 1]] - d[p[j]][p[j + 1]]
-                if delta < 0 and _key2(lengths, a, lengths[a] + delta, a, lengths[a] + delta, minmax) < current:
+                if delta < 0 and key2(a, lengths[a] + delta, a, lengths[a] + delta) < current:
                     routes[a][i - 1:j] = reversed(routes[a][i - 1:j])
                     lengths[a] += delta
                     return True
@@ -169,13 +196,15 @@ def _prefix(d, path: list[int]) -> list[int]:
 
 
 def _tail_exchange(inst: _Instance, routes: Routes, lengths: list[int], minmax: bool) -> bool:
-    d, current = inst.dist, _key(lengths, minmax)
+    d, current, key2 = inst.dist, _key(lengths, minmax), _Keyer(lengths, minmax)
+    top = max(lengths)
     for a in range(inst.n):
         pa = inst.path(a, routes[a])
         pre_a = _prefix(d, pa)
         for b in range(a + 1, inst.n):
             pb = inst.path(b, routes[b])
             pre_b = _prefix(d, pb)
+            pair = lengths[a] + lengths[b]
             for i in range(len(pa)):
                 tail_a = lengths[a] - pre_a[i + 1] if i + 1 < len(pa) else 0
                 for j in range(len(pb)):
@@ -184,7 +213,9 @@ def _tail_exchange(inst: _Instance, routes: Routes, lengths: list[int], minmax: 
                     tail_b = lengths[b] - pre_b[j + 1] if j + 1 < len(pb) else 0
                     la = pre_a[i] + (d[pa[i]][pb[j + 1]] + tail_b if j + 1 < len(pb) else 0)
                     lb = pre_b[j] + (d[pb[j]][pa[i + 1]] + tail_a if i + 1 < len(pa) else 0)
-                    if _key2(lengths, a, la, b, lb, minmax) < current:
+                    if (la > top or lb > top) if minmax else (la + lb > pair):
+                        continue
+                    if key2(a, la, b, lb) < current:
                         ra, rb = routes[a], routes[b]
                         routes[a], routes[b] = ra[:i] + rb[j:], rb[:j] + ra[i:]
                         lengths[a], lengths[b] = la, lb
