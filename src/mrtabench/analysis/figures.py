@@ -44,6 +44,8 @@ def plot_severity(ax: Axes, summary: pd.DataFrame, view: str, outcome: str, fami
     s = summary[(summary["view"] == view) & (summary["outcome"] == outcome)
                 & summary["comm_model"].isin([family, "ideal"])].copy()
     s["scale"] = s["condition"].str.split("|", n=1).str[1]
+    if "part" in s.columns and (s["comm_model"] == family).any():
+        s = s[s["part"] == s.loc[s["comm_model"] == family, "part"].mode().iloc[0]]
     if scale is None and not s.empty:
         scale = s.loc[s["comm_model"] == family, "scale"].mode().iloc[0]
     s = s[s["scale"] == scale]
@@ -67,6 +69,7 @@ def plot_tradeoff(ax: Axes, summary: pd.DataFrame, view: str = "minmax", conditi
     s = summary[summary["view"] == view]
     if conditions is None:
         conditions = list(dict.fromkeys(s["condition"]))
+    s = s[s["condition"].isin(list(conditions))]
     colors = _colors(s["method"].unique())
     for j, condition in enumerate(conditions):
         c = s[s["condition"] == condition]

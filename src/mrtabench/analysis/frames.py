@@ -6,9 +6,12 @@ entry point that checks the columns and adds what the statistics rely on:
 
 * ``usable`` -- the trial completed without error (only such trials enter blocks);
 * ``method`` -- the algorithm name, suffixed with its parameters only when one
-  algorithm appears with several parameter sets under one record objective (e.g. a
-  depth-tuning campaign), so that records of different settings are never paired as
-  the same method.
+  algorithm appears with several parameter sets under one record objective within one
+  campaign part (e.g. a depth sweep), so that records of different settings are never
+  paired as the same method;
+* ``part`` -- the campaign part (``""`` when the records carry none). Parts are separate
+  sub-studies (core, scale sweep, timing...): conditions, methods and blocks are formed
+  within a part, and condition keys carry the part as a prefix (``core/ideal:0|g19|N4|M10``).
 """
 
 from __future__ import annotations
@@ -34,14 +37,31 @@ def require_columns(df: pd.DataFrame, columns, what: str) -> None:
         raise ValueError(f"{what} records lack column(s): {', '.join(missing)}")
 
 
+def _varying_params(texts) -> dict[str, str]:
+    """Short label per params text: only the ``k=v`` pairs that differ between the texts."""
+    parsed = {t: dict(kv.split("=", 1) for kv in t.split(";") if "=" in kv) for t in texts}
+    keys = sorted({k for d in parsed.values() for k in d})
+    varying = [k for k in keys if len({d.get(k) for d in parsed.values()}) > 1]
+    return {t: ";".join(f"{k}={d[k]}" for k in varying if k in d) or t for t, d in parsed.items()}
+
+
 def method_labels(df: pd.DataFrame) -> pd.Series:
-    """Method label per row: ``algorithm`` or ``algorithm[params]`` if the setting varies."""
+    """Method label per row: ``algorithm``, or ``algorithm[k=v]`` naming the parameters that vary."""
     labels = df["algorithm"].astype(str)
     if "params" not in df.columns or df.empty:
         return labels
-    params = df["params"].fillna("").astype(str)
-    varies = params.groupby([df["algorithm"], df["objective"]]).transform("nunique") > 1
-    return labels.where(~varies, labels + "[" + params + "]")
+    params = df["params"].fillna("").astype(str).to_numpy()
+    part = df["part"].fillna("").astype(str).to_numpy() if "part" in df.columns else np.full(len(df), "")
+    out = labels.to_numpy().copy()
+    keys = pd.DataFrame({"part": part, "algorithm": df["algorithm"].to_numpy(),
+                         "objective": df["objective"].to_numpy()})
+    for positions in keys.groupby(["part", "algorithm", "objective"]).indices.values():
+        texts = params[positions]
+        unique = list(dict.fromkeys(texts))
+        if len(unique) > 1:
+            short = _varying_params(unique)
+            out[positions] = [f"{label}[{short[t]}]" for label, t in zip(out[positions], texts)]
+    return pd.Series(out, index=df.index, name="method")
 
 
 def prepare_trials(df: pd.DataFrame) -> pd.DataFrame:
@@ -56,6 +76,7 @@ def prepare_trials(df: pd.DataFrame) -> pd.DataFrame:
     if "termination" in out.columns:
         usable &= out["termination"].astype(str) != "error"
     out["usable"] = usable
+    out["part"] = out["part"].fillna("").astype(str) if "part" in out.columns else ""
     out["method"] = method_labels(out)
     return out.reset_index(drop=True)
 
@@ -112,16 +133,36 @@ def condition_label(condition: dict) -> str:
 
 
 def condition_key(condition: dict) -> str:
-    """Machine-readable condition key, e.g. ``bernoulli:0.25|g19|N4|M10``."""
-    parts = [f"{condition['comm_model']}:{float(condition['comm_level']):g}"]
+    """Machine-readable condition key, e.g. ``bernoulli:0.25|g19|N4|M10`` (``core/...`` within a part)."""
+    part = condition.get("part") or ""
+    parts = [f"{part + '/' if part else ''}{condition['comm_model']}:{float(condition['comm_level']):g}"]
     for prefix, column in (("g", "grid_size"), ("N", "n_robots"), ("M", "n_targets")):
         if column in condition:
             parts.append(f"{prefix}{int(condition[column])}")
     return "|".join(parts)
 
 
+def scale_of(conditions: pd.Series) -> pd.Series:
+    """Team scale of condition keys: ``g19|N4|M10`` of ``core/bernoulli:0.25|g19|N4|M10``."""
+    return conditions.str.split("|", n=1).str[1]
+
+
 def primary_scale(summary: pd.DataFrame) -> str:
     """The team scale most degraded conditions were run at (``g19|N4|M10`` in the core campaign)."""
-    scales = summary["condition"].str.split("|", n=1).str[1]
-    degraded = scales[summary["comm_model"] != "ideal"]
-    return (degraded if not degraded.empty else scales).mode().iloc[0]
+    return primary_cell(summary)[1]
+
+
+def primary_cell(summary: pd.DataFrame) -> tuple[str, str]:
+    """``(part, scale)`` most degraded conditions were run at: the main comparison of a campaign."""
+    part = summary["part"] if "part" in summary.columns else pd.Series("", index=summary.index)
+    cells = part.astype(str) + "\t" + scale_of(summary["condition"])
+    degraded = cells[summary["comm_model"] != "ideal"]
+    best = (degraded if not degraded.empty else cells).mode().iloc[0]
+    return tuple(best.split("\t", 1))
+
+
+def at_primary_cell(summary: pd.DataFrame) -> pd.Series:
+    """Boolean mask of the rows at :func:`primary_cell`."""
+    part, scale = primary_cell(summary)
+    own = summary["part"].astype(str) if "part" in summary.columns else pd.Series("", index=summary.index)
+    return (own == part) & (scale_of(summary["condition"]) == scale)

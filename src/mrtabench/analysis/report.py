@@ -23,7 +23,7 @@ from .. import __version__
 from . import figures as fg
 from . import tables as tb
 from .config import CHANNEL_FAMILIES, PRIMARY_OUTCOME, SEVERITIES, VIEWS
-from .frames import channel_label, primary_scale
+from .frames import at_primary_cell, channel_label, primary_cell
 from .optimality import optimality_section
 from .run import Analysis
 
@@ -159,7 +159,8 @@ def _blocks_section(page: _Page, analysis: Analysis) -> None:
 
 def _summary_section(page: _Page, analysis: Analysis) -> None:
     page.h(2, "Impaired-condition summaries")
-    page.p(f"Per method over the degraded conditions at the main team scale ({primary_scale(analysis.trial.summary)}): "
+    part, scale = primary_cell(analysis.trial.summary) if not analysis.trial.summary.empty else ("", "")
+    page.p(f"Per method over the degraded conditions at the main team scale ({(part + ' ') if part else ''}{scale}): "
            "mean of the condition means, conditions led, top-two "
            "placements, Holm-corrected pairwise wins (p_holm < "
            f"{analysis.config.alpha:g}), and mean M_step.")
@@ -201,7 +202,7 @@ def _figures_section(page: _Page, analysis: Analysis) -> None:
     page.h(2, "Travel vs publication intensity")
     wanted = [("ideal", 0.0), ("bernoulli", 0.2), ("bernoulli", 0.4)]
     conds = summary.drop_duplicates("condition")
-    conds = conds[conds["condition"].str.split("|", n=1).str[1] == primary_scale(summary)]
+    conds = conds[at_primary_cell(conds)]
     chosen = [c for model, level in wanted
               for c in conds.loc[(conds["comm_model"] == model) & np.isclose(conds["comm_level"], level),
                                  "condition"]]
@@ -336,6 +337,8 @@ def _computation_section(page: _Page, analysis: Analysis) -> None:
 def _scale_section(page: _Page, analysis: Analysis) -> None:
     summary = analysis.trial.summary
     s = summary[(summary["outcome"] == "s_max") & (summary["view"] == "minmax")]
+    if "cells_per_robot" in s.columns and s["cells_per_robot"].notna().any():
+        s = s[s["cells_per_robot"].notna()]  # the designed grid/density sweep
     if s["grid_size"].nunique() < 2:
         page.missing.append("grid-size x density heatmap: records have a single grid size")
         return
@@ -346,7 +349,7 @@ def _scale_section(page: _Page, analysis: Analysis) -> None:
             continue
         fig, axes = fg.new_figure(len(methods), 3.6, 3.0)
         for ax, method in zip(axes, methods):
-            fg.plot_scale_heatmap(ax, summary, "minmax", method, model, level)
+            fg.plot_scale_heatmap(ax, s, "minmax", method, model, level)
         page.figure(fig, f"scale_{model}", "Mean S_max over grid size and team density "
                                            f"({channel_label(model, level)}, MinMax view).")
 

@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from .config import CHANNEL_FAMILIES, PRIMARY_OUTCOME, get_outcome
-from .frames import channel_label, objective_view, primary_scale
+from .frames import at_primary_cell, channel_label, objective_view
 from .leads import method_summary
 
 _LATEX_ESCAPES = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
@@ -25,7 +25,7 @@ _LATEX_ESCAPES = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$",
 def impaired_summary(analysis, view: str = "minmax") -> pd.DataFrame:
     """Impaired-condition summary of one view: mean primary outcome, leads, top-two, wins, ``M_step``.
 
-    Over the degraded conditions at the main team scale (:func:`frames.primary_scale`), so
+    Over the degraded conditions at the main part and team scale (:func:`frames.primary_cell`), so
     that scale-sweep conditions of the same campaign do not mix into the SPEC 11 table.
     """
     if analysis.trial is None:
@@ -34,8 +34,7 @@ def impaired_summary(analysis, view: str = "minmax") -> pd.DataFrame:
     s = analysis.trial.summary
     if s.empty:
         return pd.DataFrame()
-    scale = primary_scale(s)
-    at_scale = s["condition"].str.split("|", n=1).str[1] == scale
+    at_scale = at_primary_cell(s)
     conditions = sorted(s.loc[at_scale & (s["comm_model"] != "ideal") & (s["view"] == view), "condition"].unique())
     table = method_summary(s, analysis.trial.tests, view, outcome, conditions=conditions,
                            extra_outcomes=("m_step",), alpha=analysis.config.alpha)

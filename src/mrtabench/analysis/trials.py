@@ -24,7 +24,7 @@ from .paired import friedman, holm, pairwise_wilcoxon
 
 SCALE_COLUMNS = ("grid_size", "n_robots", "n_targets")
 TEST_COLUMNS: tuple[str, ...] = (
-    "analysis", "outcome", "view", "family", "condition", "comm_model", "comm_level", "severity",
+    "analysis", "outcome", "view", "family", "condition", "part", "comm_model", "comm_level", "severity",
     "grid_size", "n_robots", "n_targets", "treatment", "method_a", "method_b", "n_blocks", "n_dropped",
     "dropped_detail", "statistic", "p", "p_holm", "effect_size", "effect_name", "estimate", "ci_low",
     "ci_high", "ci_of", "note",
@@ -112,8 +112,10 @@ def analyse_degradation(view_records: pd.DataFrame, view: str, methods, config: 
                         severities=SEVERITIES):
     """PRDS/PRDA rows, their test rows and coverage rows of one view."""
     rows, tests, coverage = [], [], []
+    part = str(view_records["part"].iloc[0]) if "part" in view_records.columns and len(view_records) else ""
     for scale, records in iter_conditions(view_records, SCALE_COLUMNS):
-        scale_key = "|".join(f"{p}{int(scale[c])}" for p, c in zip("gNM", SCALE_COLUMNS))
+        scale_key = (f"{part}/" if part else "") + "|".join(f"{p}{int(scale[c])}" for p, c in zip("gNM", SCALE_COLUMNS))
+        scale = dict(scale, part=part)
         for family in CHANNEL_FAMILIES:
             fam = records[records["comm_model"] == family]
             if fam.empty:
@@ -156,12 +158,15 @@ def analyse_trials(trials: pd.DataFrame, config: AnalysisConfig = AnalysisConfig
                    severities=SEVERITIES) -> TrialAnalysis:
     """All per-condition statistics and degradation summaries of prepared trial records."""
     summary, tests, drops, degradation, coverage, problems = [], [], [], [], [], []
-    for view in VIEWS:
-        view_records = objective_view(trials, view)
+    parts = list(dict.fromkeys(trials["part"])) if "part" in trials.columns else [""]
+    for part, view in ((p, v) for p in parts for v in VIEWS):
+        in_part = trials[trials["part"] == part] if "part" in trials.columns else trials
+        view_records = objective_view(in_part, view)
         if view_records.empty:
             continue
         methods = tuple(sorted(view_records["method"].unique()))
-        groups = sorted(iter_conditions(view_records), key=lambda item: condition_sort_key(item[0]))
+        groups = sorted(((dict(c, part=part), r) for c, r in iter_conditions(view_records)),
+                        key=lambda item: condition_sort_key(item[0]))
         for condition, records in groups:
             try:
                 s, t, d = analyse_condition(records, condition, view, methods, config)

@@ -50,8 +50,11 @@ def test_prepare_marks_unusable_and_labels_varying_params():
     df.loc[df.index[:1], "termination"] = "error"
     prepared = prepare_trials(df)
     assert prepared["usable"].sum() == len(df) - 2
-    df2 = pd.concat([df, df[df.algorithm == "acbba"].assign(params="depth=5")])
+    df2 = pd.concat([df, df[df.algorithm == "acbba"].assign(params="depth=5;rate=1"),
+                     df[df.algorithm == "acbba"].assign(params="depth=2;rate=1")])
     labels = method_labels(df2)
-    assert set(labels) == {"cbaa", "acbba[]", "acbba[depth=5]"}
+    assert set(labels) == {"cbaa", "acbba[]", "acbba[depth=5;rate=1]", "acbba[depth=2;rate=1]"}
+    in_parts = df2.assign(part=["core"] * len(df) + ["depth"] * (len(df2) - len(df)))
+    assert set(method_labels(in_parts)) == {"cbaa", "acbba", "acbba[depth=5]", "acbba[depth=2]"}
     with pytest.raises(ValueError, match="lack"):
         prepare_trials(df.drop(columns=["scenario_id"]))
