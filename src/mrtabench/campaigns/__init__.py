@@ -1,6 +1,7 @@
 """Campaigns (SPEC 7): configs as data, paired deterministic plans, executors, result store.
 
-* :mod:`.config` parses and validates TOML campaign configs (shipped ones in ``configs/``);
+* :mod:`.config` parses and validates TOML campaign configs (shipped ones in ``configs/``)
+  into the frozen specs of :mod:`.spec` (section checks in :mod:`.sections`);
 * :mod:`.plan` expands a config into cells and shards with stable trial ids;
 * :mod:`.kinds` is the trial-kind registry (``async`` is built in, :mod:`.async_kind`);
 * :mod:`.executors` runs shards on a local process pool or a Dask cluster;

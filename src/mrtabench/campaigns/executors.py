@@ -103,19 +103,28 @@ class LocalExecutor:
                 process.terminate()
 
     def run(self, tasks: Iterable[ShardTask], on_result: OnResult) -> None:
-        queue = deque(tasks)
+        """Run ``tasks`` in order (consumed lazily, so a huge plan is never held in memory)."""
+        source = iter(tasks)
+        queue: deque[ShardTask] = deque()  # retried shards first, then the source
         crash_count: dict[str, int] = {}
         with patched_env(self.thread_env):
             pool = self._pool(self.workers)
             inflight: dict = {}
             try:
-                while queue or inflight:
-                    while queue and len(inflight) < 2 * self.workers:
+                while True:
+                    while len(inflight) < 2 * self.workers:
+                        if not queue:
+                            task = next(source, None)
+                            if task is None:
+                                break
+                            queue.append(task)
                         try:
                             future = pool.submit(run_shard, queue[0])
                         except BrokenProcessPool:
                             break
                         inflight[future] = queue.popleft()
+                    if not inflight and not queue:
+                        break
                     crashed: list[ShardTask] = []
                     if inflight:
                         done, _ = wait(inflight, return_when=FIRST_COMPLETED)
@@ -204,6 +213,9 @@ class DaskExecutor:
         from distributed import KilledWorker, as_completed
         tasks = list(tasks)
         client, cluster = self._client()
+        if self.scheduler:  # an existing cluster: report its size, not the --workers default
+            with contextlib.suppress(Exception):
+                self.workers = len(client.scheduler_info()["workers"])
         token = uuid.uuid4().hex[:8]
         try:
             futures = {}

@@ -67,6 +67,13 @@ class Plan:
     unregistered: tuple[str, ...]
     plan_hash: str
     scenario_sets: dict[str, ScenarioSet] = field(repr=False, compare=False, default_factory=dict)
+    _by_id: dict = field(repr=False, compare=False, default_factory=dict)
+
+    def scenario(self, set_id: str, scenario_id: int):
+        index = self._by_id.get(set_id)
+        if index is None:
+            index = self._by_id[set_id] = {s.scenario_id: s for s in self.scenario_sets[set_id].scenarios}
+        return index[scenario_id]
 
     @property
     def n_trials(self) -> int:
@@ -103,7 +110,7 @@ class Plan:
                               f"{', '.join(self.unregistered)}")
         kind = get_trial_kind(self.config.kind)
         cell = shard.cell
-        scenario_set = self.scenario_sets[cell.scenario_set.set_id]
+        set_id = cell.scenario_set.set_id
         extras = (("part", cell.part), ("scenario_set", cell.scenario_set.set_id),
                   ("run_objective", cell.setting.objective), ("views", ",".join(cell.setting.views)),
                   ("cells_per_robot", float("nan") if cell.scenario_set.cells_per_robot is None
@@ -111,7 +118,7 @@ class Plan:
         trials = []
         for sid in shard.scenario_ids:
             trial_id = f"{cell.key}/{sid}"
-            ctx = TrialContext(self.config.name, cell.part, trial_id, scenario_set.by_id(sid), cell.setting,
+            ctx = TrialContext(self.config.name, cell.part, trial_id, self.scenario(set_id, sid), cell.setting,
                                cell.condition, cell.scenario_set, cell.timing)
             trials.append(PlannedTrial(trial_id, extras, kind.plan_fn(ctx)))
         return ShardTask(shard.shard_id, self.config.kind, self.config.plugins, tuple(trials))

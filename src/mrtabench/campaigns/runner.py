@@ -139,8 +139,9 @@ def run_campaign(config: CampaignConfig, out_dir: str | Path, *, workers: int | 
     finally:
         bar.close()
         summary.wall_s = time.perf_counter() - started
-        run.update(wall_s=round(summary.wall_s, 3), shards_run=summary.ran_shards, trials_run=summary.ran_trials,
-                   finished_utc=_utc(), worker_crashes=getattr(executor, "crashes", 0))
+        summary.workers = getattr(executor, "workers", n_workers)
+        run.update(wall_s=round(summary.wall_s, 3), workers=summary.workers, shards_run=summary.ran_shards,
+                   trials_run=summary.ran_trials, finished_utc=_utc(), worker_crashes=getattr(executor, "crashes", 0))
         totals = store.summary()
         summary.done_trials, summary.errors = totals["done_trials"], totals["errors"]
         summary.incomplete, summary.crashed = totals["incomplete"], totals["crashed"]

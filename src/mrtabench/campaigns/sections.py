@@ -1,0 +1,286 @@
+"""Validation of the sections of a campaign config (used by :func:`.config.parse_config`).
+
+Each function takes the parsed TOML value and a location (``conditions[1]``) and
+returns frozen specs, or raises :class:`~.spec.ConfigError` naming file and key.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+from pathlib import Path
+from typing import Any
+
+from ..comms.models import LOSS_MODELS, parse_channel
+from ..scenarios import NOMINAL_SEED, ScenarioFileError, edge_even_starts, read_scenarios_csv
+from .spec import (OBJECTIVES, AlgorithmEntry, Condition, ConfigError, PartConfig, ScenarioSource,
+                   canonical_channel)
+
+_NAME = re.compile(r"^[a-z0-9][a-z0-9_\-]*$")
+TOP_KEYS = ("campaign", "scenarios", "algorithms", "conditions", "parts", "tuning", "overrides")
+CAMPAIGN_KEYS = ("name", "description", "kind", "shard_size", "timing", "workers", "plugins")
+PART_KEYS = ("name", "scenarios", "algorithms", "conditions", "timing")
+SCENARIO_KEYS = ("name", "grid", "robots", "density", "targets", "trials", "seed", "file")
+ALGORITHM_KEYS = ("name", "objectives", "params", "sweep", "views")
+CONDITION_KEYS = ("model", "severity", "level", "rho", "channel")
+TUNING_KEYS = ("parameter", "conditions", "part")
+
+
+class Ctx:
+    def __init__(self, source: str, base_dir: Path):
+        self.source = source
+        self.base_dir = base_dir
+        self.file_digests: dict[str, str] = {}
+
+    def fail(self, where: str, problem: str) -> ConfigError:
+        return ConfigError(f"{self.source}: {where}: {problem}" if where else f"{self.source}: {problem}")
+
+
+def check_keys(ctx: Ctx, table: Any, allowed: tuple[str, ...], where: str) -> dict:
+    if not isinstance(table, dict):
+        raise ctx.fail(where, f"expected a table, got {type(table).__name__}")
+    for key in table:
+        if key not in allowed:
+            raise ctx.fail(where, f"unknown key {key!r} (allowed: {', '.join(allowed)})")
+    return table
+
+
+def int_value(ctx, value, where, minimum=None) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ctx.fail(where, f"expected an integer, got {value!r}")
+    if minimum is not None and value < minimum:
+        raise ctx.fail(where, f"must be >= {minimum}, got {value}")
+    return value
+
+
+def number_value(ctx, value, where) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ctx.fail(where, f"expected a finite number, got {value!r}")
+    return float(value)
+
+
+def list_value(value) -> list:
+    return list(value) if isinstance(value, list) else [value]
+
+
+def name_value(ctx, value, where) -> str:
+    if not isinstance(value, str) or not _NAME.match(value):
+        raise ctx.fail(where, f"expected a lower-case name ([a-z0-9_-]), got {value!r}")
+    return value
+
+
+def scalar_value(ctx, value, where):
+    if isinstance(value, (bool, int, float, str)):
+        return value
+    raise ctx.fail(where, f"parameter values must be numbers, strings or booleans, got {value!r}")
+
+
+# -- sections ----------------------------------------------------------------------------
+def scenarios(ctx: Ctx, entries: Any, where: str) -> tuple[ScenarioSource, ...]:
+    if not isinstance(entries, list) or not entries:
+        raise ctx.fail(where, "expected a non-empty array of tables ([[scenarios]])")
+    out: list[ScenarioSource] = []
+    for i, entry in enumerate(entries):
+        out.extend(_scenario_entry(ctx, entry, f"{where}[{i}]"))
+    ids = [s.set_id for s in out]
+    for set_id in ids:
+        if ids.count(set_id) > 1:
+            raise ctx.fail(where, f"scenario set {set_id!r} appears twice (give the entries distinct names)")
+    return tuple(out)
+
+
+def _scenario_entry(ctx: Ctx, entry: Any, where: str) -> list[ScenarioSource]:
+    entry = check_keys(ctx, entry, SCENARIO_KEYS, where)
+    seed = int_value(ctx, entry.get("seed", NOMINAL_SEED), f"{where}.seed")
+    grids = [int_value(ctx, g, f"{where}.grid", 2) for g in list_value(entry.get("grid", 19))]
+    if "robots" in entry and "density" in entry:
+        raise ctx.fail(where, "give either robots or density (cells per robot), not both")
+    if "file" in entry:
+        return [_scenario_file(ctx, entry, where, grids, seed)]
+    for key in ("targets", "trials"):
+        if key not in entry:
+            raise ctx.fail(where, f"missing key {key!r} (or give file = \"layouts.csv\")")
+    trials = int_value(ctx, entry["trials"], f"{where}.trials", 1)
+    targets = [int_value(ctx, m, f"{where}.targets", 1) for m in list_value(entry["targets"])]
+    out = []
+    for g in grids:
+        if "density" in entry:
+            teams = [(math.ceil(g * g / number_value(ctx, d, f"{where}.density")), number_value(ctx, d, f"{where}.density"))
+                     for d in list_value(entry["density"])]
+        else:
+            teams = [(int_value(ctx, n, f"{where}.robots", 1), None) for n in list_value(entry.get("robots", 4))]
+        for n, density in teams:
+            for m in targets:
+                try:
+                    edge_even_starts(g, n)
+                except ValueError as exc:
+                    raise ctx.fail(where, str(exc)) from None
+                if m > g * g - n:
+                    raise ctx.fail(f"{where}.targets", f"{m} targets do not fit a {g}x{g} grid with {n} robots")
+                set_id = f"g{g}_n{n}_m{m}" + ("" if seed == NOMINAL_SEED else f"_s{seed}")
+                out.append(ScenarioSource(set_id, g, n, m, trials, seed, None, density))
+    if "name" in entry:
+        name = name_value(ctx, entry["name"], f"{where}.name")
+        out = [ScenarioSource(name if len(out) == 1 else f"{name}_{s.set_id}", s.grid_size, s.n_robots,
+                              s.n_targets, s.trials, s.seed, None, s.cells_per_robot) for s in out]
+    return out
+
+
+def _scenario_file(ctx: Ctx, entry: dict, where: str, grids: list[int], seed: int) -> ScenarioSource:
+    if len(grids) != 1 or isinstance(entry.get("robots"), list) or "density" in entry:
+        raise ctx.fail(where, "a scenario file takes one grid and one robots value")
+    for key in ("targets", "trials"):
+        if key in entry:
+            raise ctx.fail(f"{where}.{key}", "not allowed with file (the file defines the layouts)")
+    if not isinstance(entry["file"], str):
+        raise ctx.fail(f"{where}.file", f"expected a path string, got {entry['file']!r}")
+    path = Path(entry["file"])
+    if not path.is_absolute():
+        path = ctx.base_dir / path
+    n = int_value(ctx, entry.get("robots", 4), f"{where}.robots", 1)
+    try:
+        scenario_set = read_scenarios_csv(path, grids[0], n, seed)
+    except (ScenarioFileError, ValueError) as exc:
+        raise ctx.fail(f"{where}.file", str(exc)) from None
+    ctx.file_digests[str(path)] = hashlib.sha256(path.read_bytes()).hexdigest()
+    name = name_value(ctx, entry.get("name", path.stem.lower().replace(".", "_")), f"{where}.name")
+    n_targets = max(s.n_targets for s in scenario_set.scenarios)
+    return ScenarioSource(name, grids[0], n, n_targets, len(scenario_set), seed, str(path), None)
+
+
+def algorithms(ctx: Ctx, entries: Any, where: str) -> tuple[AlgorithmEntry, ...]:
+    if not isinstance(entries, list) or not entries:
+        raise ctx.fail(where, "expected a non-empty array of tables ([[algorithms]])")
+    out = []
+    for i, entry in enumerate(entries):
+        w = f"{where}[{i}]"
+        entry = check_keys(ctx, entry, ALGORITHM_KEYS, w)
+        if "name" not in entry:
+            raise ctx.fail(w, "missing key 'name'")
+        name = entry["name"]
+        if name != "*":
+            name = name_value(ctx, name, f"{w}.name")
+        objectives = tuple(list_value(entry.get("objectives", list(OBJECTIVES))))
+        for obj in objectives:
+            if obj not in OBJECTIVES:
+                raise ctx.fail(f"{w}.objectives", f"unknown objective {obj!r} (use {' / '.join(OBJECTIVES)})")
+        if not objectives or len(set(objectives)) != len(objectives):
+            raise ctx.fail(f"{w}.objectives", "expected distinct objectives")
+        params = check_keys(ctx, entry.get("params", {}), tuple(entry.get("params", {})), f"{w}.params")
+        sweep = check_keys(ctx, entry.get("sweep", {}), tuple(entry.get("sweep", {})), f"{w}.sweep")
+        for key, values in sweep.items():
+            if not isinstance(values, list) or not values:
+                raise ctx.fail(f"{w}.sweep.{key}", "expected a non-empty list of values")
+            if key in params:
+                raise ctx.fail(f"{w}.sweep.{key}", "also given in params")
+        views = entry.get("views")
+        if views is not None:
+            views = tuple(list_value(views))
+            if not views or any(v not in OBJECTIVES for v in views):
+                raise ctx.fail(f"{w}.views", f"expected a list of {' / '.join(OBJECTIVES)}")
+        out.append(AlgorithmEntry(
+            name, objectives,
+            tuple((k, scalar_value(ctx, v, f"{w}.params.{k}")) for k, v in sorted(params.items())),
+            tuple((k, tuple(scalar_value(ctx, v, f"{w}.sweep.{k}") for v in vs)) for k, vs in sorted(sweep.items())),
+            views, w))
+    return tuple(out)
+
+
+def conditions(ctx: Ctx, entries: Any, where: str) -> tuple[Condition, ...]:
+    if not isinstance(entries, list) or not entries:
+        raise ctx.fail(where, "expected a non-empty array of tables ([[conditions]])")
+    out: list[Condition] = []
+    for i, entry in enumerate(entries):
+        out.extend(_condition_entry(ctx, entry, f"{where}[{i}]"))
+    channels = [c.channel for c in out]
+    for channel in channels:
+        if channels.count(channel) > 1:
+            raise ctx.fail(where, f"condition {channel!r} appears twice")
+    return tuple(out)
+
+
+def _validated(ctx: Ctx, channel: str, where: str) -> float:
+    try:
+        return float(parse_channel(channel).level)
+    except ValueError as exc:  # unknown model or bad level: one clear line
+        raise ctx.fail(where, f"bad condition {channel!r}: {exc}") from None
+
+
+def _condition_entry(ctx: Ctx, entry: Any, where: str) -> list[Condition]:
+    entry = check_keys(ctx, entry, CONDITION_KEYS, where)
+    if "channel" in entry:
+        if "model" in entry or "level" in entry or "rho" in entry:
+            raise ctx.fail(where, "give either channel = \"MODEL:LEVEL\" or model/severity/level, not both")
+        text = entry["channel"]
+        if not isinstance(text, str):
+            raise ctx.fail(f"{where}.channel", f"expected a string, got {text!r}")
+        model = text.partition(":")[0].strip().lower()
+        level = _validated(ctx, text.strip(), f"{where}.channel")
+        if model != "ideal" and "severity" not in entry:
+            raise ctx.fail(where, "a channel condition needs severity = q (the nominal severity)")
+        severity = number_value(ctx, entry.get("severity", 0), f"{where}.severity")
+        return [Condition(text.strip(), model, level, severity)]
+    if "model" not in entry:
+        raise ctx.fail(where, "missing key 'model' (or give channel = \"MODEL:LEVEL\")")
+    model = entry["model"]
+    if not isinstance(model, str) or model not in LOSS_MODELS:
+        known = ", ".join(LOSS_MODELS.names())
+        raise ctx.fail(f"{where}.model", f"unknown communication model {model!r} (known: {known})")
+    if model == "ideal":
+        if set(entry) - {"model"}:
+            raise ctx.fail(where, "ideal takes no severity, level or rho")
+        return [Condition("ideal", "ideal", 0.0, 0.0)]
+    severities = [number_value(ctx, q, f"{where}.severity") for q in list_value(entry.get("severity", []))]
+    levels = entry.get("level")
+    if levels is None:
+        if model not in ("bernoulli", "gilbert_elliott"):
+            raise ctx.fail(where, f"{model} needs level = [...] (one per severity)")
+        levels = [q / 100.0 for q in severities]
+    else:
+        levels = [number_value(ctx, v, f"{where}.level") for v in list_value(levels)]
+    if not severities or len(severities) != len(levels):
+        raise ctx.fail(where, f"expected one severity per level (got {len(severities)} severities, "
+                              f"{len(levels)} levels)")
+    rho = entry.get("rho")
+    if rho is not None:
+        if model != "gilbert_elliott":
+            raise ctx.fail(f"{where}.rho", "only gilbert_elliott takes rho")
+        rho = number_value(ctx, rho, f"{where}.rho")
+    out = []
+    for j, (q, level) in enumerate(zip(severities, levels)):
+        channel = canonical_channel(model, level, rho)
+        key = f"{where}.level[{j}]" if "level" in entry else f"{where}.severity[{j}]"
+        _validated(ctx, channel, key)
+        out.append(Condition(channel, model, level, q))
+    return out
+
+
+def overrides(ctx: Ctx, table: Any) -> tuple[tuple[str, str, str, Any], ...]:
+    table = check_keys(ctx, table, tuple(table) if isinstance(table, dict) else (), "overrides")
+    out = []
+    for alg, scopes in sorted(table.items()):
+        name_value(ctx, alg, f"overrides.{alg}")
+        scopes = check_keys(ctx, scopes, OBJECTIVES + ("shared",), f"overrides.{alg}")
+        for scope, params in sorted(scopes.items()):
+            params = check_keys(ctx, params, tuple(params) if isinstance(params, dict) else (),
+                                 f"overrides.{alg}.{scope}")
+            for key, value in sorted(params.items()):
+                out.append((alg, scope, key, scalar_value(ctx, value, f"overrides.{alg}.{scope}.{key}")))
+    return tuple(out)
+
+
+def part_config(ctx: Ctx, data: dict, defaults: dict, where: str, name: str) -> PartConfig:
+    sections = {}
+    for key in ("scenarios", "algorithms", "conditions"):
+        if key in data:
+            sections[key] = (data[key], f"{where}.{key}" if where else key)
+        elif key in defaults:
+            sections[key] = (defaults[key], key)
+        else:
+            raise ctx.fail(where, f"missing section [[{key}]]")
+    timing = data.get("timing", defaults.get("timing", False))
+    if not isinstance(timing, bool):
+        raise ctx.fail(f"{where}.timing" if where else "campaign.timing", f"expected true/false, got {timing!r}")
+    return PartConfig(name, scenarios(ctx, *sections["scenarios"]), algorithms(ctx, *sections["algorithms"]),
+                      conditions(ctx, *sections["conditions"]), timing)
