@@ -96,3 +96,21 @@ def test_empty_store_loads_with_record_columns(tmp_path):
     ResultStore.open(tmp_path, build_plan(config()), TABLES).close()
     frame = load_results(tmp_path)
     assert frame.empty and "trial_id" in frame.columns and "s_max" in frame.columns
+
+
+class InterruptAfterOne(Serial):
+    def run(self, tasks, on_result):
+        for task in tasks:
+            on_result(run_shard(task))
+            raise KeyboardInterrupt
+
+
+def test_interrupt_keeps_finished_shards_and_resumes(tmp_path):
+    with pytest.raises(KeyboardInterrupt):
+        run_campaign(config(), tmp_path, executor=InterruptAfterOne(), progress=False)
+    manifest = load_manifest(tmp_path)
+    assert manifest["status"] == "incomplete" and manifest["runs"][-1]["status"] == "interrupted"
+    assert manifest["summary"]["done_shards"] == 1
+    executor = Serial()
+    assert run_campaign(config(), tmp_path, executor=executor, progress=False).complete
+    assert len(executor.ran) == 1 and len(load_results(tmp_path)) == 4

@@ -101,6 +101,8 @@ class LocalExecutor:
         for process in processes:  # only the pool's own workers
             if process.is_alive():
                 process.terminate()
+        for process in processes:
+            process.join(timeout=2)
 
     def run(self, tasks: Iterable[ShardTask], on_result: OnResult) -> None:
         """Run ``tasks`` in order (consumed lazily, so a huge plan is never held in memory)."""
