@@ -91,3 +91,15 @@ def _register_flaky():
 
 
 _register_flaky()
+
+
+# -- a kind that reports the worker's numerical-thread settings -----------------------------
+def _env_run(payload):
+    import numba
+    trial_id, campaign, sid = payload
+    return {"records": [dict(campaign=campaign, trial_id=trial_id, scenario_id=sid, completed=True,
+                             termination="all_visited", omp=os.environ.get("OMP_NUM_THREADS", ""),
+                             numba_threads=int(numba.config.NUMBA_NUM_THREADS), pid=os.getpid(), error="")]}
+
+
+register_trial_kind("itest_env", _plan, _env_run, fail_fn=_fail)

@@ -113,3 +113,17 @@ def test_campaigns_and_plan_print_counts(capsys):
     assert "total: 112,500 simulations" in out and "estimated time" in out
     assert main(["plan", "core", "--limit", "25"]) == 0
     assert "total: 5,625 simulations" in capsys.readouterr().out
+
+
+def test_timed_campaign_workers_use_one_numerical_thread(tmp_path):
+    import os
+    path = write_config(tmp_path / "t.toml", name="timed", trials=4, shard_size=1, kind="itest_env",
+                        plugins=[PLUGIN], ideal_only=True)
+    text = path.read_text().replace("shard_size = 1", "shard_size = 1\ntiming = true\nworkers = 2")
+    path.write_text(text)
+    before = os.environ.get("OMP_NUM_THREADS")
+    run_campaign(load_config(path), tmp_path / "out", progress=False)
+    records = load_results(tmp_path / "out")
+    assert (records.omp == "1").all() and (records.numba_threads == 1).all()
+    assert records.pid.nunique() <= 2 and records.pid.ne(os.getpid()).all()
+    assert os.environ.get("OMP_NUM_THREADS") == before  # the runner restores its environment
