@@ -50,12 +50,15 @@ def test_stats_csv_has_one_row_per_test(smoke_dir, tmp_path, capsys):
     stats = pd.read_csv(out)
     assert list(stats.columns) == list(TEST_COLUMNS)
     omni = stats[(stats.analysis == "friedman") & (stats.view == "minmax") & (stats.outcome == "s_max")]
+    per_part = omni.groupby("part").size()
     # core: ideal + 24 degraded; scale: 4 scales x 2 channels; load: 2 target counts
-    assert len(omni) == 25 + 8 + 2
+    assert (per_part["core"], per_part["scale"], per_part["load"]) == (25, 8, 2)
+    assert omni.condition[omni.part == "core"].str.startswith("core/").all()
     assert set(stats.analysis) >= {"friedman", "wilcoxon", "prds", "prda"}
     pairs = stats[stats.analysis == "wilcoxon"]
     assert pairs.p_holm.ge(pairs.p - 1e-12).all() and pairs.p_holm.le(1.0).all()
     prds = stats[(stats.analysis == "prds") & (stats.view == "minmax") & (stats.outcome == "s_max")]
+    assert set(prds.part) == {"core"}
     assert set(prds.comm_model) == {"bernoulli", "gilbert_elliott", "rayleigh"}
     assert (prds.n_blocks == 2).all()
 

@@ -53,7 +53,7 @@ def test_holm_matches_hand_computation():
 
 def test_holm_agrees_with_statsmodels():
     rng = np.random.default_rng(3)
-    for size in range(1, 25):
+    for size in range(1, 25, 4):  # statsmodels runs gc.collect() per call: keep it short
         p = rng.random(size) ** 3
         np.testing.assert_allclose(holm(p), multipletests(p, method="holm")[1])
 
@@ -92,7 +92,7 @@ def test_pairwise_covers_every_pair_in_order():
 
 def test_vectorized_pairs_equal_pair_by_pair_tests_with_ties_and_zeros():
     rng = np.random.default_rng(7)
-    for n in (3, 12, 40, 70):
+    for n in (3, 9, 40, 70):  # n <= 13 with ties: SciPy runs an exact sign-flip permutation test
         x = np.round(rng.normal(size=(n, 5)) * 2)  # many ties and zero differences
         x[:, 4] = x[:, 3]  # one pair all tied
         for pr in pairwise_wilcoxon(x, list("abcde")):
