@@ -107,7 +107,7 @@ class DGA(Allocator):
         self.rerun = False
         ctx = self.context(view)
         if not ctx.candidates:
-            self.best, self.committed = TeamPlan(()), []
+            self.best, self.committed = TeamPlan((), 0.0, self.robot_id, self.solution_id), []
             return
         parts = [self._encoded_pool(ctx)]
         if self.best is not None:
