@@ -168,3 +168,12 @@ def test_full_synthetic_report_in_chromium(browser, tmp_path):
     images = _check_in_browser(browser, html_path, tmp_path / "synthetic_report.png")
     assert len(images) == len(page.figures) >= 8
     assert any("Viable/stable" in alt for *_, alt in images)
+
+
+@pytest.mark.browser
+def test_report_prints_to_pdf(browser, smoke_report, tmp_path):
+    from mrtabench.commands.analysis import print_pdf
+    pdf = print_pdf(smoke_report, tmp_path / "report.pdf")
+    data = pdf.read_bytes()
+    assert data.startswith(b"%PDF") and len(data) > 50_000
+    assert not list(smoke_report.parent.glob(".*.print.html"))  # the unfolded copy is removed

@@ -123,6 +123,10 @@ def _records_section(page: _Page, analysis: Analysis, manifests: list[dict]) -> 
     tr, pre = analysis.trials, analysis.prealloc
     page.p(f"{len(tr)} trial records, {len(pre)} pre-allocation records; report written by mrtabench "
            f"{__version__} with {analysis.config.n_boot} bootstrap resamples (seed {analysis.config.seed}).")
+    if not pre.empty and "termination" in pre.columns:
+        counts = pre.groupby(["algorithm", "objective", "termination"]).size().unstack(fill_value=0).reset_index()
+        counts.columns.name = None
+        page.table(counts, "prealloc_terminations", "Pre-allocation records by setting and termination")
     if not tr.empty:
         counts = tr.groupby(["algorithm", "objective", "termination"]).size().unstack(fill_value=0).reset_index()
         counts.columns.name = None

@@ -41,16 +41,22 @@ def find_chromium() -> str | None:
 
 
 def print_pdf(html_path: Path, pdf_path: Path, timeout_s: float = 120.0) -> Path:
-    """Print the report to PDF with headless Chromium (ValueError if none is installed)."""
+    """Print the report to PDF with headless Chromium, folded tables unfolded (ValueError without Chromium)."""
     import tempfile
     browser = find_chromium()
     if browser is None:
         raise ValueError("--pdf needs Chromium (apt-get install chromium)")
     with tempfile.TemporaryDirectory() as profile:
-        subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+        printable = html_path.with_name(f".{html_path.stem}.print.html")  # beside it: relative links resolve
+        printable.write_text(html_path.read_text(encoding="utf-8").replace("<details>", "<details open>"),
+                             encoding="utf-8")
+        try:
+            subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                        f"--user-data-dir={profile}", "--no-pdf-header-footer", f"--print-to-pdf={pdf_path}",
-                        html_path.resolve().as_uri()], check=True, capture_output=True, timeout=timeout_s)
+                            f"--user-data-dir={profile}", "--no-pdf-header-footer", f"--print-to-pdf={pdf_path}",
+                            printable.resolve().as_uri()], check=True, capture_output=True, timeout=timeout_s)
+        finally:
+            printable.unlink(missing_ok=True)
     return pdf_path
 
 
