@@ -23,7 +23,7 @@ from __future__ import annotations
 from ..geometry import Cell, manhattan
 from . import register
 from .base import Allocator, AllocatorMessage, RobotView
-from .dga_ops import KEY_SCALE, MINMAX, MINSUM
+from .dga_ops import KEY_SCALE, MINMAX, MINSUM, signature
 from .dga_plans import DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas, stack_raw
 from .dga_search import BACKENDS, DgaConfig, Population, search
 from .prediction import PredictionTracker
@@ -177,17 +177,26 @@ class DGA(Allocator):
             del self.pool[next(iter(self.pool))]
 
     def _consider(self, plan: TeamPlan, view: RobotView) -> bool:
-        """Adopt ``plan`` (repaired to the snapshot) if its local fitness beats the local best."""
+        """Adopt ``plan`` (repaired to the snapshot) if it ranks before the local best.
+
+        Plans rank by ``(fitness, deterministic plan signature)``, the GA's own order, so
+        two robots holding different plans of equal fitness settle on the same one
+        (comparing fitness alone left such ties unresolved for ever).
+        """
         ctx = self.context(view)
         if not ctx.candidates:
             return False
         plans = [plan] if self.best is None else [plan, self.best]
         evaluated = self._evaluate(plans, ctx)
-        if len(evaluated) == 2 and evaluated.keys[0] >= evaluated.keys[1]:
+        if len(evaluated) == 2 and self._rank_key(evaluated, 0) >= self._rank_key(evaluated, 1):
             return False
         self.best = ctx.team_plan(evaluated, 0, plan.source, plan.solution_id)
         self.rerun = True
         return True
+
+    @staticmethod
+    def _rank_key(population: Population, i: int):
+        return int(population.keys[i]), signature(population.plan_lists(i))
 
     def on_target_removed(self, cell: Cell, by_self: bool, view: RobotView) -> None:
         if cell in self.committed:
