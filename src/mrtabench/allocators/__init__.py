@@ -72,17 +72,8 @@ def resolve_setting(name: str, objective: str = "minmax", **overrides) -> Alloca
     return AllocatorSetting(name, objective, record_objective, base)
 
 
-def _load_builtin() -> None:
-    from . import cbaa  # noqa: F401  (registers on import)
-    for module in ("acbba", "pi", "hipc", "dmchba", "dga"):
-        try:
-            __import__(f"{__name__}.{module}")
-        except ModuleNotFoundError as exc:  # a method not built yet
-            if exc.name != f"{__name__}.{module}":
-                raise
-
-
-_load_builtin()
+# The six published methods register themselves on import.
+from . import acbba, cbaa, dga, dmchba, hipc, pi  # noqa: E402,F401
 
 __all__ = [
     "ALLOCATORS", "EPS", "REWARD", "Allocator", "AllocatorMessage", "AllocatorSetting",
