@@ -25,25 +25,16 @@ from __future__ import annotations
 import operator
 from typing import Callable, Iterable, NamedTuple, Sequence
 
-from ..geometry import Cell
+from ..geometry import Cell, manhattan, open_route_length
 from .base import REWARD
 
 #: Winner value of an unowned cell (no robot holds it).
 NO_WINNER = -1
 
 
-def _d1(a: Cell, b: Cell) -> int:
-    return abs(a[0] - b[0]) + abs(a[1] - b[1])
-
-
-def route_length(start: Cell, route: Sequence[Cell]) -> int:
-    """Open Manhattan route length from ``start`` through ``route`` (0 when empty)."""
-    total = 0
-    here = start
-    for cell in route:
-        total += abs(here[0] - cell[0]) + abs(here[1] - cell[1])
-        here = cell
-    return total
+#: Open Manhattan route length from ``start`` through ``route`` (0 when empty).
+route_length = open_route_length
+_d1 = manhattan
 
 
 def insertion_cost(start: Cell, route: Sequence[Cell], cell: Cell) -> tuple[int, int]:
