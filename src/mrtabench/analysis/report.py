@@ -36,6 +36,7 @@ table.data{border-collapse:collapse;font-size:.82em;margin:.5em 0 1em}
 table.data th,table.data td{border:1px solid #ddd;padding:2px 6px;text-align:right;white-space:nowrap}
 .scroll{overflow-x:auto}
 table.data th{background:#f0f3f6}table.data td:first-child,table.data th:first-child{text-align:left}
+table.data td{font-variant-numeric:tabular-nums}
 table.data tr:nth-child(even){background:#fafbfc}
 figure{margin:1em 0}figure img{max-width:100%;border:1px solid #eee}figcaption{font-size:.85em;color:#555}
 .note{background:#fff8e5;border-left:4px solid #e0b000;padding:.4em .8em;font-size:.9em}
@@ -179,7 +180,7 @@ def _summary_section(page: _Page, analysis: Analysis) -> None:
     for view in VIEWS:
         outcome = PRIMARY_OUTCOME[view]
         wide = tb.condition_means_wide(analysis, outcome, view, digits=1)
-        page.table(wide, f"condition_means_{view}_{outcome}", f"{outcome}, {view} view")
+        page.table(wide, f"condition_means_{view}_{outcome}", f"{outcome}, {view} view", fold_rows=120)
         long = pd.concat([tb.condition_means(analysis, o, view).assign(outcome=o)
                           for o in analysis.config.outcomes])
         if not long.empty:
