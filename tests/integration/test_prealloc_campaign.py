@@ -1,6 +1,5 @@
 """The prealloc campaign kind through the runner: counts, serial enforcement, records."""
 
-import pytest
 
 from mrtabench.campaigns import build_plan, load_config
 from mrtabench.campaigns.store import load_results

@@ -207,7 +207,7 @@ class HIPC(Allocator):
     def receive(self, message: AllocatorMessage, view: RobotView) -> bool:
         if not isinstance(message, HipcRecord) or message.sender == self.robot_id:
             return False
-        sender, cell, table, me = message.sender, message.cell, self.table, self.robot_id
+        sender, cell, table = message.sender, message.cell, self.table
         self.tracker.observe(sender, message.bundle)
         table.drop_stale(sender, message.bundle)
         if not message.release and cell is not None and cell not in self.removed:

@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from ..allocators.base import Allocator, AllocatorMessage, RobotView
+from ..allocators.base import Allocator, RobotView
 from ..comms.bus import ALLOC, INTENT, STATE, Bus, IntentMessage, StateMessage
 from ..geometry import STEPS, Cell, manhattan, quarter_turns
 from ..metrics.recorder import Recorder
