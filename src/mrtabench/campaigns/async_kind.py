@@ -12,7 +12,6 @@ from types import MappingProxyType
 from typing import Any
 
 from ..allocators import AllocatorSetting
-from ..metrics.record import EXTRA_COLUMNS, RECORD_COLUMNS
 from ..scenarios import Scenario
 from .kinds import register_trial_kind
 from .tasks import TrialContext
@@ -48,32 +47,25 @@ def plan_async(ctx: TrialContext) -> AsyncTrial:
                       s.params, c.channel, c.model, c.level, c.severity, ctx.timing)
 
 
-def run_async(trial: AsyncTrial) -> dict[str, list[dict]]:
-    from ..sim.engine import TrialSpec, run_trial  # imported in the worker only
-    spec = TrialSpec(trial.scenario, trial.allocator_setting(), trial.channel, severity=trial.severity,
+def _spec(trial: AsyncTrial):
+    from ..sim.engine import TrialSpec  # imported in the worker only
+    return TrialSpec(trial.scenario, trial.allocator_setting(), trial.channel, severity=trial.severity,
                      campaign=trial.campaign, trial_id=trial.trial_id, timing=trial.timing)
-    result = run_trial(spec)
+
+
+def run_async(trial: AsyncTrial) -> dict[str, list[dict]]:
+    from ..sim.engine import run_trial
+    result = run_trial(_spec(trial))
     return {"records": [dict(result.record)], "robots": [dict(r) for r in result.robots],
             "targets": [dict(t) for t in result.targets]}
 
 
 def fail_async(trial: AsyncTrial, message: str) -> dict[str, list[dict]]:
-    """An error record with the same columns and types as ``run_trial``'s error records.
-
-    Required count columns are 0, measured floats NaN, unknown extra columns empty
-    (``None``), exactly as ``run_trial`` fills a trial that raised.
-    """
-    scenario = trial.scenario
-    record: dict[str, Any] = dict.fromkeys(RECORD_COLUMNS, 0)
-    record.update(dict.fromkeys(EXTRA_COLUMNS))
-    record.update(
-        campaign=trial.campaign, trial_id=trial.trial_id, scenario_id=scenario.scenario_id,
-        algorithm=trial.algorithm, objective=trial.record_objective, comm_model=trial.model,
-        comm_level=float(trial.level), severity=float(trial.severity), grid_size=scenario.grid_size,
-        n_robots=scenario.n_robots, n_targets=scenario.n_targets, seed=int(scenario.seed),
-        completed=False, termination="error", params=trial.allocator_setting().params_text(),
-        channel=trial.channel, error=message[:2000])
-    record.update(dict.fromkeys(_NAN_COLUMNS, float("nan")))
+    """The record of a trial whose worker died: built exactly as ``run_trial`` builds one
+    for a trial that raised (same columns and types)."""
+    from ..sim.engine import error_record
+    record = error_record(_spec(trial), message)
+    record["comm_level"] = float(trial.level)
     return {"records": [record], "robots": [], "targets": []}
 
 

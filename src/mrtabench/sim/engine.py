@@ -123,16 +123,25 @@ def run_trial(spec: TrialSpec, tracer=None) -> TrialResult:
         sim = build_simulation(spec, tracer)
         termination = sim.run()
     except Exception as exc:  # recorded, never a crash of the campaign
-        record.update(completed=False, termination="error",
-                      error=f"{type(exc).__name__}: {exc} | {traceback.format_exc(limit=-3).strip()}"[:2000])
-        for name in RECORD_COLUMNS:
-            if record[name] is None:
-                record[name] = 0
-        record["s_max"] = record["s_sum"] = 0
-        record["m_step"] = record["completion_gini"] = record["mission_time_s"] = float("nan")
-        record["alloc_time_s"] = record["sim_time_s"] = float("nan")
-        return TrialResult(record, (), (), tracer)
+        message = f"{type(exc).__name__}: {exc} | {traceback.format_exc(limit=-3).strip()}"
+        return TrialResult(error_record(spec, message), (), (), tracer)
     return _finish(spec, sim, termination, record, tracer)
+
+
+def error_record(spec: TrialSpec, message: str) -> dict:
+    """The record of a trial that raised (or whose worker died): ``termination = "error"``.
+
+    Counts are 0, measured floats NaN, so error records have the same columns and types
+    as completed ones whichever process builds them.
+    """
+    record = _base_record(spec)
+    record.update(completed=False, termination="error", error=message[:2000])
+    for name in RECORD_COLUMNS + ("path_failures",):
+        if record[name] is None:
+            record[name] = 0
+    for name in ("m_step", "completion_gini", "mission_time_s", "alloc_time_s", "sim_time_s"):
+        record[name] = float("nan")
+    return record
 
 
 def _finish(spec: TrialSpec, sim: Simulation, termination: str, record: dict, tracer) -> TrialResult:
@@ -176,4 +185,4 @@ def _finish(spec: TrialSpec, sim: Simulation, termination: str, record: dict, tr
     return TrialResult(record, robots, targets, tracer)
 
 
-__all__ = ["TrialSpec", "build_simulation", "run_trial", "trial_streams", "__version__"]
+__all__ = ["TrialSpec", "build_simulation", "error_record", "run_trial", "trial_streams", "__version__"]
