@@ -16,7 +16,6 @@ from ..scenarios import Scenario
 from .kinds import register_trial_kind
 from .tasks import TrialContext
 
-_NAN_COLUMNS = ("m_step", "completion_gini", "mission_time_s", "alloc_time_s", "sim_time_s")
 
 
 @dataclass(frozen=True)
