@@ -17,7 +17,6 @@ from .kinds import register_trial_kind
 from .tasks import TrialContext
 
 
-
 @dataclass(frozen=True)
 class AsyncTrial:
     """Everything one asynchronous trial needs, in picklable form."""
