@@ -2,7 +2,7 @@
 
 Chromium reads NUL-terminated JSON commands from file descriptor 3 and writes replies
 and events to descriptor 4, so no websocket library or network port is needed. Used
-by the replay browser test only.
+by the replay and report browser tests.
 """
 
 from __future__ import annotations
@@ -185,3 +185,42 @@ class Browser:
                 os.close(fd)
             except OSError:
                 pass
+
+
+def launch_browser(tmp_path_factory, **size) -> Browser:
+    """A started browser with the Runtime, Page, Log and Network domains on (or a skip)."""
+    import pytest
+
+    binary, reason = ensure_chromium()
+    if binary is None:
+        pytest.skip(f"headless Chromium unavailable: {reason}")
+    browser = Browser(binary, str(tmp_path_factory.mktemp("chromium-profile")), **size)
+    for domain in ("Runtime.enable", "Page.enable", "Log.enable", "Network.enable"):
+        browser.call(domain)
+    return browser
+
+
+def page_problems(events, *, warnings: bool = False, external_requests: bool = False) -> list[str]:
+    """Uncaught exceptions, console/log errors and failed loads seen in ``events``.
+
+    ``warnings`` also reports console/log warnings; ``external_requests`` also reports
+    every request that did not stay on ``file://`` (a self-contained page makes none).
+    """
+    console_levels = ("error", "assert", "warning") if warnings else ("error", "assert")
+    log_levels = ("error", "warning") if warnings else ("error",)
+    out = []
+    for e in events:
+        method, params = e["method"], e.get("params", {})
+        if method == "Runtime.exceptionThrown":
+            out.append(f"exception: {params.get('exceptionDetails', {}).get('text')}")
+        elif method == "Runtime.consoleAPICalled" and params.get("type") in console_levels:
+            out.append(f"console.{params['type']}: {params.get('args')}")
+        elif method == "Log.entryAdded" and params.get("entry", {}).get("level") in log_levels:
+            out.append(f"log {params['entry']['level']}: {params['entry'].get('text')}")
+        elif method == "Network.loadingFailed":
+            out.append(f"failed load: {params.get('errorText')}")
+        elif external_requests and method == "Network.requestWillBeSent":
+            url = params.get("request", {}).get("url", "")
+            if not url.startswith("file://"):
+                out.append(f"network request: {url}")
+    return out

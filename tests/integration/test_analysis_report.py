@@ -22,7 +22,7 @@ from mrtabench.analysis.synthetic import synthetic_prealloc, synthetic_trials
 from mrtabench.analysis.trials import TEST_COLUMNS
 from mrtabench.cli import main
 
-from ._cdp import Browser, ensure_chromium
+from ._cdp import launch_browser, page_problems
 
 ALGORITHMS = "cbaa,acbba,dmchba,pi"
 N_BOOT = "1000"
@@ -94,29 +94,13 @@ def _png_size(path):
 
 @pytest.fixture(scope="module")
 def browser(tmp_path_factory):
-    binary, reason = ensure_chromium()
-    if binary is None:
-        pytest.skip(f"headless Chromium unavailable: {reason}")
-    browser = Browser(binary, str(tmp_path_factory.mktemp("chromium-profile")), width=1280, height=900)
-    for domain in ("Runtime.enable", "Page.enable", "Log.enable", "Network.enable"):
-        browser.call(domain)
+    browser = launch_browser(tmp_path_factory, width=1280, height=900)
     yield browser
     browser.close()
 
 
 def _problems(events):
-    out = []
-    for e in events:
-        method, params = e["method"], e.get("params", {})
-        if method == "Runtime.exceptionThrown":
-            out.append(f"exception: {params.get('exceptionDetails', {}).get('text')}")
-        elif method == "Runtime.consoleAPICalled" and params.get("type") in ("error", "assert", "warning"):
-            out.append(f"console.{params['type']}: {params.get('args')}")
-        elif method == "Log.entryAdded" and params.get("entry", {}).get("level") in ("error", "warning"):
-            out.append(f"log {params['entry']['level']}: {params['entry'].get('text')}")
-        elif method == "Network.loadingFailed":
-            out.append(f"failed load: {params.get('errorText')}")
-    return out
+    return page_problems(events, warnings=True)
 
 
 def _check_in_browser(browser, html_path, shot_path):

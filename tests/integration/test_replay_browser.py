@@ -17,44 +17,25 @@ from mrtabench.replay import render_html, traced_trial
 from mrtabench.scenarios import nominal_scenarios
 from mrtabench.sim.engine import TrialSpec
 
-from ._cdp import Browser, ensure_chromium
+from ._cdp import launch_browser, page_problems
 
 pytestmark = pytest.mark.browser
 
 COUNTERS = ("s_sum", "s_max", "duplicate_visits", "m_sum", "m_state", "m_intent", "m_alloc",
             "copies_delivered", "copies_dropped", "alloc_calls", "collision_preventions",
             "quarantines", "stall_recoveries")
-ERROR_EVENTS = ("Runtime.exceptionThrown",)
 
 
 @pytest.fixture(scope="module")
 def browser(tmp_path_factory):
-    binary, reason = ensure_chromium()
-    if binary is None:
-        pytest.skip(f"headless Chromium unavailable: {reason}")
-    browser = Browser(binary, str(tmp_path_factory.mktemp("chromium-profile")))
-    for domain in ("Runtime.enable", "Page.enable", "Log.enable", "Network.enable"):
-        browser.call(domain)
+    browser = launch_browser(tmp_path_factory)
     yield browser
     browser.close()
 
 
 def _problems(events):
-    """Console errors, uncaught exceptions and any request that left the file."""
-    out = []
-    for e in events:
-        method, params = e["method"], e.get("params", {})
-        if method in ERROR_EVENTS:
-            out.append(f"exception: {params.get('exceptionDetails', {}).get('text')}")
-        elif method == "Runtime.consoleAPICalled" and params.get("type") in ("error", "assert"):
-            out.append(f"console.{params['type']}: {params.get('args')}")
-        elif method == "Log.entryAdded" and params.get("entry", {}).get("level") == "error":
-            out.append(f"log error: {params['entry'].get('text')}")
-        elif method == "Network.requestWillBeSent":
-            url = params.get("request", {}).get("url", "")
-            if not url.startswith("file://"):
-                out.append(f"network request: {url}")
-    return out
+    """Console errors, uncaught exceptions, failed loads and any request that left the file."""
+    return page_problems(events, external_requests=True)
 
 
 def _png_size(path):

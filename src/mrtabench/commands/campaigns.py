@@ -6,16 +6,7 @@ from pathlib import Path
 
 from ..campaigns import build_plan, load_config, load_overrides_file, shipped_campaigns
 from ..campaigns.costs import cost_model, load_costs
-
-
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise ValueError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise ValueError(f"expected a positive integer, got {value}")
-    return value
+from .core import positive_int
 
 
 def _only(text: str | None):
@@ -120,7 +111,7 @@ def cmd_tune(args) -> int:
 
 def _add_plan_flags(p) -> None:
     p.add_argument("config", help="shipped campaign name (see 'mrtabench campaigns') or a .toml path")
-    p.add_argument("--limit", type=_positive, default=None,
+    p.add_argument("--limit", type=positive_int, default=None,
                    help="keep the first K scenario ids of every cell (a balanced quick look)")
     p.add_argument("--only", default=None, help="comma-separated algorithm names to keep")
     p.add_argument("--params-file", type=Path, default=None,
@@ -135,13 +126,13 @@ def register(sub) -> None:
 
     p = sub.add_parser("plan", help="print a campaign's simulation counts and estimated time")
     _add_plan_flags(p)
-    p.add_argument("--workers", type=_positive, default=2, help="workers assumed for the time estimate")
+    p.add_argument("--workers", type=positive_int, default=2, help="workers assumed for the time estimate")
     p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser("run", help="run or resume a campaign into a results directory")
     _add_plan_flags(p)
     p.add_argument("--out", type=Path, required=True, help="results directory (rerun to resume)")
-    p.add_argument("--workers", type=_positive, default=None, help="worker processes (default: CPU count)")
+    p.add_argument("--workers", type=positive_int, default=None, help="worker processes (default: CPU count)")
     p.add_argument("--backend", choices=("local", "dask"), default="local")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://10.0.0.5:8786")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

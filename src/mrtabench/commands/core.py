@@ -13,7 +13,7 @@ from ..sim.compute import parse_compute
 from ..sim.engine import TrialSpec, run_trial
 
 
-def _positive(text: str) -> int:
+def positive_int(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
@@ -29,9 +29,9 @@ def add_scenario_source(parser) -> None:
     src.add_argument("--scenario-id", type=int, help="id in the generated set (nominal: seed 20260630)")
     src.add_argument("--scenarios", type=Path, help="scenario CSV file")
     parser.add_argument("--row", type=int, help="trial_id within --scenarios")
-    parser.add_argument("--grid", type=_positive, default=19)
-    parser.add_argument("--robots", type=_positive, default=4)
-    parser.add_argument("--targets", type=_positive, default=10)
+    parser.add_argument("--grid", type=positive_int, default=19)
+    parser.add_argument("--robots", type=positive_int, default=4)
+    parser.add_argument("--targets", type=positive_int, default=10)
     parser.add_argument("--set-seed", type=int, default=20260630, help="scenario set seed")
 
 
@@ -53,7 +53,7 @@ def add_trial_flags(parser) -> None:
     parser.add_argument("--algorithm", required=True, help="allocator name (see --help of 'algorithms')")
     parser.add_argument("--comm", default="ideal", help="MODEL[:LEVEL], e.g. bernoulli:0.25, rayleigh:-50.66")
     parser.add_argument("--objective", default="minmax", choices=("minmax", "minsum"))
-    parser.add_argument("--depth", type=_positive, default=None, help="planning depth B (ACBBA, PI, HIPC)")
+    parser.add_argument("--depth", type=positive_int, default=None, help="planning depth B (ACBBA, PI, HIPC)")
     parser.add_argument("--seed", type=int, default=None, help="override the trial's simulator seed")
     parser.add_argument("--timing", action="store_true",
                         help="measure allocator wall time (alloc_time_s; otherwise NaN, keeping records bit-identical)")
@@ -136,10 +136,10 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_trial)
 
     p = sub.add_parser("scenarios", help="generate a scenario set and write it as CSV")
-    p.add_argument("--grid", type=_positive, default=19)
-    p.add_argument("--robots", type=_positive, default=4)
-    p.add_argument("--targets", type=_positive, default=10)
-    p.add_argument("--trials", type=_positive, default=500)
+    p.add_argument("--grid", type=positive_int, default=19)
+    p.add_argument("--robots", type=positive_int, default=4)
+    p.add_argument("--targets", type=positive_int, default=10)
+    p.add_argument("--trials", type=positive_int, default=500)
     p.add_argument("--seed", type=int, default=20260630)
     p.add_argument("--out", type=Path, required=True)
     p.set_defaults(func=cmd_scenarios)
@@ -148,5 +148,5 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_algorithms)
 
     p = sub.add_parser("demo", help="run a few nominal trials of every algorithm")
-    p.add_argument("--trials", type=_positive, default=3)
+    p.add_argument("--trials", type=positive_int, default=3)
     p.set_defaults(func=cmd_demo)
