@@ -7,40 +7,18 @@ record is the condition's channel text (e.g. ``bernoulli:0.25``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
-
-from ..allocators import AllocatorSetting
+from ..campaigns.async_kind import AsyncTrial, plan_async
 from ..campaigns.kinds import register_trial_kind
-from ..scenarios import Scenario
 from .protocol import PREALLOC_COLUMNS
 
-
-@dataclass(frozen=True)
-class PreallocTrial:
-    trial_id: str
-    campaign: str
-    scenario: Scenario
-    algorithm: str
-    objective: str
-    record_objective: str
-    params: tuple[tuple[str, Any], ...]
-    channel: str
-    level: float
-
-    def setting(self) -> AllocatorSetting:
-        return AllocatorSetting(self.algorithm, self.objective, self.record_objective, dict(self.params))
-
-
-def plan_prealloc(ctx) -> PreallocTrial:
-    s, c = ctx.setting, ctx.condition
-    return PreallocTrial(ctx.trial_id, ctx.campaign, ctx.scenario, s.algorithm, s.objective, s.record_objective,
-                         s.params, c.channel, c.level)
+#: A planned pre-allocation trial carries the same fields as an asynchronous one.
+PreallocTrial = AsyncTrial
+plan_prealloc = plan_async
 
 
 def run_prealloc_trial(trial: PreallocTrial) -> dict[str, list[dict]]:
     from .protocol import PreallocSpec, run_prealloc
-    spec = PreallocSpec(trial.scenario, trial.setting(), trial.channel, treatment=trial.channel,
+    spec = PreallocSpec(trial.scenario, trial.allocator_setting(), trial.channel, treatment=trial.channel,
                         campaign=trial.campaign, trial_id=trial.trial_id)
     return {"records": [run_prealloc(spec)]}
 
