@@ -87,3 +87,18 @@ def test_cell_left_is_protected_during_motion(safety_tracer):
     t0 = first_entry(tracer, (2, 2))
     follow = [t for t, r, c in tracer.entries if r == 1 and c == (1, 2)]
     assert not follow or follow[0] - t0[0] >= 1.5
+
+
+def test_strict_perception_reading_is_safe_and_deterministic(safety_tracer):
+    from mrtabench.allocators import resolve_setting
+    from mrtabench.scenarios import nominal_scenarios
+    from mrtabench.sim.config import ShellConfig
+    from mrtabench.sim.engine import TrialSpec, build_simulation, run_trial
+
+    scenario = nominal_scenarios(3).by_id(2)
+    spec = TrialSpec(scenario, resolve_setting("cbaa"), "bernoulli:0.3", shell=ShellConfig(sense_at_rest=False))
+    tracer = safety_tracer(scenario.starts)
+    assert build_simulation(spec, tracer).run() == "all_visited"
+    assert tracer.violations == []
+    a, b = run_trial(spec).record, run_trial(spec).record
+    assert {k: v for k, v in a.items() if k != "alloc_time_s"} == {k: v for k, v in b.items() if k != "alloc_time_s"}

@@ -30,6 +30,10 @@ class ShellConfig:
     planner: PlannerCosts = field(default_factory=PlannerCosts)
     #: Use the Numba-compiled A* (identical results to the reference planner).
     fast_planner: bool = True
+    #: Refresh the perception snapshot at every planning-phase wake (idle and back-off
+    #: wakes included, the robot being at rest). ``False``: only when a move completed
+    #: (and at the first wake), the strictest reading of SPEC 3.1.
+    sense_at_rest: bool = True
 
     def __post_init__(self):
         for name in ("turn_s", "settle_s", "motion_mean_s", "backoff_s", "idle_s", "stall_s"):

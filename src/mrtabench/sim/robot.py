@@ -22,7 +22,7 @@ class RobotState:
         "peer_live", "intent_live", "peer_seen", "protected_seen", "temp_blocked",
         "goal_blocks", "announced", "none_since", "goal_distance",
         "version", "view_key", "view_cache", "state_seq", "intent_seq", "peer_seq", "intent_seq_seen",
-        "active_sorted", "peer_seen_sorted",
+        "active_sorted", "peer_seen_sorted", "moved_since_sense",
     )
 
     def __init__(self, rid: int, cell: Cell, heading: int, targets):
@@ -50,6 +50,7 @@ class RobotState:
         self.announced: tuple[Cell, Cell | None] | None = None
         self.none_since: float | None = None
         self.goal_distance: int | None = None
+        self.moved_since_sense = True  # the first wake senses
         self.version = 0  # bumped when the perception snapshot or quarantine table changes
         self.view_key = None
         self.state_seq = 0  # own publication counters

@@ -173,7 +173,9 @@ class Simulation:
 
     def plan(self, robot: RobotState) -> float:
         cfg, now = self.cfg, self.now
-        robot.sense()
+        if cfg.sense_at_rest or robot.moved_since_sense:
+            robot.sense()
+            robot.moved_since_sense = False
         if robot.goal is not None and not robot.is_valid(robot.goal, now):
             robot.goal = None
         if robot.goal is None:
@@ -314,6 +316,7 @@ class Simulation:
         robot.cell = nxt
         self.positions[robot.rid] = nxt
         robot.visited.add(nxt)
+        robot.moved_since_sense = True
         if self.masks is not None:
             self.masks[robot.rid].visited[nxt[0] * self.g + nxt[1]] = 1
         robot.phase = PLAN
