@@ -33,6 +33,7 @@ class AsyncTrial:
     level: float
     severity: float
     timing: bool
+    compute: str = "off"
 
     def allocator_setting(self) -> AllocatorSetting:
         return AllocatorSetting(self.algorithm, self.objective, self.record_objective,
@@ -42,13 +43,15 @@ class AsyncTrial:
 def plan_async(ctx: TrialContext) -> AsyncTrial:
     s, c = ctx.setting, ctx.condition
     return AsyncTrial(ctx.trial_id, ctx.campaign, ctx.scenario, s.algorithm, s.objective, s.record_objective,
-                      s.params, c.channel, c.model, c.level, c.severity, ctx.timing)
+                      s.params, c.channel, c.model, c.level, c.severity, ctx.timing, ctx.compute)
 
 
 def _spec(trial: AsyncTrial):
-    from ..sim.engine import TrialSpec  # imported in the worker only
+    from ..sim.compute import parse_compute  # imported in the worker only
+    from ..sim.engine import TrialSpec
     return TrialSpec(trial.scenario, trial.allocator_setting(), trial.channel, severity=trial.severity,
-                     campaign=trial.campaign, trial_id=trial.trial_id, timing=trial.timing)
+                     campaign=trial.campaign, trial_id=trial.trial_id, timing=trial.timing,
+                     compute=parse_compute(trial.compute))
 
 
 def run_async(trial: AsyncTrial) -> dict[str, list[dict]]:

@@ -68,6 +68,7 @@ def parse_config(data: dict, source: str = "<config>", base_dir: Path | str = ".
             raise ctx.fail("campaign.plugins", f"cannot import plugin module {module!r}: {exc}") from None
     defaults = {k: data[k] for k in ("scenarios", "algorithms", "conditions") if k in data}
     defaults["timing"] = camp.get("timing", False)
+    defaults["compute"] = camp.get("compute", "off")
     if "parts" in data:
         if not isinstance(data["parts"], list) or not data["parts"]:
             raise ctx.fail("parts", "expected a non-empty array of tables ([[parts]])")

@@ -45,6 +45,7 @@ class Cell:
     condition: Condition
     scenario_ids: tuple[int, ...]
     timing: bool
+    compute: str = "off"
 
 
 @dataclass(frozen=True)
@@ -119,7 +120,7 @@ class Plan:
         for sid in shard.scenario_ids:
             trial_id = f"{cell.key}/{sid}"
             ctx = TrialContext(self.config.name, cell.part, trial_id, self.scenario(set_id, sid), cell.setting,
-                               cell.condition, cell.scenario_set, cell.timing)
+                               cell.condition, cell.scenario_set, cell.timing, cell.compute)
             trials.append(PlannedTrial(trial_id, extras, kind.plan_fn(ctx)))
         return ShardTask(shard.shard_id, self.config.kind, self.config.plugins, tuple(trials))
 
@@ -220,7 +221,8 @@ def build_plan(config: CampaignConfig, limit: int | None = None, strict: bool = 
                 for condition in part.conditions:
                     prefix = f"{part.name}/" if config.named_parts else ""
                     key = f"{prefix}{source.set_id}/{setting.key}/{condition.channel}"
-                    cells.append(Cell(key, len(cells), part.name, source, setting, condition, ids, part.timing))
+                    cells.append(Cell(key, len(cells), part.name, source, setting, condition, ids, part.timing,
+                                      part.compute))
     if only_set and not cells:
         raise ConfigError(f"--only {','.join(only_set)}: no such algorithm in campaign {config.name!r}")
     if len({c.key for c in cells}) != len(cells):
@@ -236,6 +238,7 @@ def build_plan(config: CampaignConfig, limit: int | None = None, strict: bool = 
             shards.append(Shard(f"c{cell.index:05d}-{k // config.shard_size:04d}", cell, ids, per_trial * len(ids)))
     identity: list[Any] = [config.kind, config.shard_size, limit, list(only_set), digest.hexdigest()]
     identity += [[c.key, c.setting.objective, list(map(list, c.setting.params)), list(c.setting.views),
-                  c.condition.channel, c.condition.severity, c.timing, list(c.scenario_ids)] for c in cells]
+                  c.condition.channel, c.condition.severity, c.timing, list(c.scenario_ids)]
+                 + ([c.compute] if c.compute != "off" else []) for c in cells]
     plan_hash = hashlib.sha256(json.dumps(identity, default=str).encode()).hexdigest()
     return Plan(config, tuple(cells), tuple(shards), limit, only_set, tuple(sorted(unregistered)), plan_hash, sets)

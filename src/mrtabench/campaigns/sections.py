@@ -13,14 +13,15 @@ from pathlib import Path
 from typing import Any
 
 from ..comms.models import LOSS_MODELS, parse_channel
+from ..sim.compute import parse_compute
 from ..scenarios import NOMINAL_SEED, ScenarioFileError, edge_even_starts, read_scenarios_csv
 from .spec import (OBJECTIVES, AlgorithmEntry, Condition, ConfigError, PartConfig, ScenarioSource,
                    canonical_channel)
 
 _NAME = re.compile(r"^[a-z0-9][a-z0-9_\-]*$")
 TOP_KEYS = ("campaign", "scenarios", "algorithms", "conditions", "parts", "tuning", "overrides")
-CAMPAIGN_KEYS = ("name", "description", "kind", "shard_size", "timing", "workers", "plugins")
-PART_KEYS = ("name", "scenarios", "algorithms", "conditions", "timing")
+CAMPAIGN_KEYS = ("name", "description", "kind", "shard_size", "timing", "compute", "workers", "plugins")
+PART_KEYS = ("name", "scenarios", "algorithms", "conditions", "timing", "compute")
 SCENARIO_KEYS = ("name", "grid", "robots", "density", "targets", "trials", "seed", "file")
 ALGORITHM_KEYS = ("name", "objectives", "params", "sweep", "views")
 CONDITION_KEYS = ("model", "severity", "level", "rho", "channel")
@@ -282,5 +283,13 @@ def part_config(ctx: Ctx, data: dict, defaults: dict, where: str, name: str) -> 
     timing = data.get("timing", defaults.get("timing", False))
     if not isinstance(timing, bool):
         raise ctx.fail(f"{where}.timing" if where else "campaign.timing", f"expected true/false, got {timing!r}")
+    compute = data.get("compute", defaults.get("compute", "off"))
+    compute_where = f"{where}.compute" if where else "campaign.compute"
+    if not isinstance(compute, str):
+        raise ctx.fail(compute_where, f"expected a string such as \"modeled:0.5,0.01\", got {compute!r}")
+    try:
+        compute = parse_compute(compute).label
+    except ValueError as exc:
+        raise ctx.fail(compute_where, str(exc)) from None
     return PartConfig(name, scenarios(ctx, *sections["scenarios"]), algorithms(ctx, *sections["algorithms"]),
-                      conditions(ctx, *sections["conditions"]), timing)
+                      conditions(ctx, *sections["conditions"]), timing, compute)

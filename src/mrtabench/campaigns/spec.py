@@ -77,6 +77,8 @@ class PartConfig:
     algorithms: tuple[AlgorithmEntry, ...]
     conditions: tuple[Condition, ...]
     timing: bool
+    #: Compute-aware timing of the part's trials (``off``, ``measured:F``, ``modeled:B,P``).
+    compute: str = "off"
 
 
 @dataclass(frozen=True)
@@ -114,7 +116,7 @@ class CampaignConfig:
 
     @property
     def timing(self) -> bool:
-        return any(part.timing for part in self.parts)
+        return any(part.timing or part.compute.startswith("measured") for part in self.parts)
 
     def overrides_for(self, algorithm: str, objective: str) -> dict[str, Any]:
         """Parameter overrides from ``[overrides]`` for one algorithm and objective."""

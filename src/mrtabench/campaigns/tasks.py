@@ -66,6 +66,7 @@ class TrialContext:
     condition: Any
     scenario_set: Any
     timing: bool
+    compute: str = "off"
 
 
 @dataclass(frozen=True)
