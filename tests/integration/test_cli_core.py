@@ -55,3 +55,12 @@ def test_bad_input_exits_2_with_one_line(args, fragment):
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in result.stderr
     assert fragment in lines[0]
+
+
+def test_param_overrides_reach_the_setting(capsys):
+    assert main(["trial", "--algorithm", "dga", "--param", "generations=5", "--param", "crossover=0.5",
+                 "--scenario-id", "2", "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert "generations=5" in record["params"] and "crossover=0.5" in record["params"]
+    assert main(["trial", "--algorithm", "dga", "--param", "gens=5", "--scenario-id", "2"]) == 2
+    assert "no parameter 'gens'" in capsys.readouterr().err

@@ -54,6 +54,8 @@ def add_trial_flags(parser) -> None:
     parser.add_argument("--comm", default="ideal", help="MODEL[:LEVEL], e.g. bernoulli:0.25, rayleigh:-50.66")
     parser.add_argument("--objective", default="minmax", choices=("minmax", "minsum"))
     parser.add_argument("--depth", type=positive_int, default=None, help="planning depth B (ACBBA, PI, HIPC)")
+    parser.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
+                        help="allocator parameter override, e.g. generations=10 (repeatable)")
     parser.add_argument("--seed", type=int, default=None, help="override the trial's simulator seed")
     parser.add_argument("--timing", action="store_true",
                         help="measure allocator wall time (alloc_time_s; otherwise NaN, keeping records bit-identical)")
@@ -62,8 +64,27 @@ def add_trial_flags(parser) -> None:
     add_scenario_source(parser)
 
 
+def parse_param(text: str) -> tuple[str, object]:
+    """``KEY=VALUE`` with VALUE read as an int, a float, true/false, or else text."""
+    key, sep, raw = text.partition("=")
+    key, raw = key.strip(), raw.strip()
+    if not sep or not key or not raw:
+        raise ValueError(f"--param expects KEY=VALUE, got {text!r}")
+    lowered = raw.lower()
+    if lowered in ("true", "false"):
+        return key, lowered == "true"
+    for convert in (int, float):
+        try:
+            return key, convert(raw)
+        except ValueError:
+            continue
+    return key, raw
+
+
 def trial_spec_from_args(args, campaign: str = "adhoc") -> TrialSpec:
-    overrides = {"depth": args.depth} if args.depth is not None else {}
+    overrides = dict(parse_param(p) for p in getattr(args, "param", []))
+    if args.depth is not None:
+        overrides["depth"] = args.depth
     setting = resolve_setting(args.algorithm.lower(), args.objective, **overrides)
     parse_channel(args.comm)  # validate early: a clear message, exit 2
     scenario = scenario_from_args(args)
