@@ -7,29 +7,16 @@ CPU time is reported beside wall time because a shared machine inflates wall tim
 
 from __future__ import annotations
 
-import statistics
 import sys
-import time
 
 from mrtabench.allocators import resolve_setting
 from mrtabench.scenarios import nominal_scenarios
-from mrtabench.sim.engine import TrialSpec, run_trial
+from trial_timing import median_ms
 
 
 def bench(algorithm: str = "cbaa", n: int = 100, objective: str = "minmax") -> dict[str, tuple[float, float]]:
-    scenarios = nominal_scenarios(n).scenarios
-    setting = resolve_setting(algorithm, objective)
-    run_trial(TrialSpec(scenarios[0], setting, "ideal"))  # warm-up (Numba cache load)
-    out = {}
-    for channel in ("ideal", "bernoulli:0.25"):
-        wall, cpu = [], []
-        for scenario in scenarios:
-            w0, c0 = time.perf_counter(), time.process_time()
-            run_trial(TrialSpec(scenario, setting, channel))
-            wall.append(time.perf_counter() - w0)
-            cpu.append(time.process_time() - c0)
-        out[channel] = (statistics.median(wall) * 1e3, statistics.median(cpu) * 1e3)
-    return out
+    return median_ms(resolve_setting(algorithm, objective), nominal_scenarios(n).scenarios,
+                     ("ideal", "bernoulli:0.25"))
 
 
 if __name__ == "__main__":

@@ -14,12 +14,11 @@ from __future__ import annotations
 import argparse
 import cProfile
 import pstats
-import statistics
-import time
 
 from mrtabench.allocators import get_allocator, resolve_setting
 from mrtabench.scenarios import nominal_scenarios
 from mrtabench.sim.engine import TrialSpec, run_trial
+from trial_timing import median_ms
 
 METHODS = ("acbba", "pi", "hipc")
 CHANNELS = ("ideal", "bernoulli:0.25")
@@ -33,17 +32,7 @@ def settings():
 
 
 def bench_setting(setting, scenarios) -> dict[str, tuple[float, float]]:
-    run_trial(TrialSpec(scenarios[0], setting, "ideal"))  # warm-up (Numba cache load)
-    out = {}
-    for channel in CHANNELS:
-        wall, cpu = [], []
-        for scenario in scenarios:
-            w0, c0 = time.perf_counter(), time.process_time()
-            run_trial(TrialSpec(scenario, setting, channel))
-            wall.append(time.perf_counter() - w0)
-            cpu.append(time.process_time() - c0)
-        out[channel] = (statistics.median(wall) * 1e3, statistics.median(cpu) * 1e3)
-    return out
+    return median_ms(setting, scenarios, CHANNELS)
 
 
 def main() -> None:

@@ -24,7 +24,7 @@ import numpy as np
 
 from mrtabench.allocators import make_view, resolve_setting
 from mrtabench.scenarios import generate_scenarios, nominal_scenarios
-from mrtabench.sim.engine import TrialSpec, run_trial
+from trial_timing import time_trials
 
 SETTINGS = (("dmchba", "minmax"), ("dga", "minmax"), ("dga", "minsum"))
 
@@ -34,15 +34,9 @@ def per_mission(n: int, channel: str = "ideal") -> dict:
     out = {}
     for name, objective in SETTINGS:
         setting = resolve_setting(name, objective)
-        run_trial(TrialSpec(scenarios[0], setting, channel))  # warm-up (Numba cache load)
-        wall, cpu, alloc, calls = [], [], [], []
-        for scenario in scenarios:
-            w0, c0 = time.perf_counter(), time.process_time()
-            record = run_trial(TrialSpec(scenario, setting, channel, timing=True)).record
-            wall.append(time.perf_counter() - w0)
-            cpu.append(time.process_time() - c0)
-            alloc.append(record["alloc_time_s"])
-            calls.append(record["alloc_calls"])
+        wall, cpu, records = time_trials(setting, scenarios, channel, timing=True)
+        alloc = [r["alloc_time_s"] for r in records]
+        calls = [r["alloc_calls"] for r in records]
         out[f"{name}/{setting.record_objective}"] = tuple(
             statistics.median(v) * 1e3 for v in (wall, cpu, alloc)) + (statistics.mean(calls),)
     return out
