@@ -89,7 +89,6 @@ class Bus:
         self.bytes_published = {c: 0 for c in CATEGORIES}  # wire bytes, once per publication
         self.delivered = 0
         self.dropped = 0
-        self.delivered_by_category = {c: 0 for c in CATEGORIES}
 
     def publish(self, time_s: float, sender: int, category: str, message: Any,
                 positions: list[Cell]) -> None:
@@ -126,12 +125,7 @@ class Bus:
             delivery = Delivery(*heapq.heappop(queue))
             if delivery.category != INTENT:
                 self.delivered += 1
-            self.delivered_by_category[delivery.category] += 1
             yield delivery
-
-    @property
-    def in_flight(self) -> int:
-        return len(self._queue)
 
     def in_flight_droppable(self) -> int:
         return sum(1 for d in self._queue if d[3] != INTENT)
