@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 from ..allocators import ALLOCATORS, resolve_setting
@@ -89,7 +90,6 @@ def trial_spec_from_args(args, campaign: str = "adhoc") -> TrialSpec:
     parse_channel(args.comm)  # validate early: a clear message, exit 2
     scenario = scenario_from_args(args)
     if args.seed is not None:
-        from dataclasses import replace
         scenario = replace(scenario, seed=int(args.seed))
     compute = parse_compute(getattr(args, "compute", "off"))
     return TrialSpec(scenario, setting, args.comm, campaign=campaign, timing=args.timing, compute=compute)

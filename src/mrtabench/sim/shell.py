@@ -199,8 +199,7 @@ class Simulation:
             self.tracer.path_planned(now, robot.rid, goal, path)
         if not path:
             self.recorder.path_failures[robot.rid] += 1
-            if self.count_goal_block(robot, goal):
-                return cfg.backoff_s
+            self.count_goal_block(robot, goal)  # may quarantine the goal (which clears it)
             self.clear_goal(robot)
             return cfg.backoff_s
         nxt = path[0]
