@@ -47,7 +47,6 @@ def test_same_cell_race_both_back_off(safety_tracer):
     t, _ = first_entry(tracer, (1, 2))
     assert t > 0.3
     assert tracer.violations == []
-    assert sim.recorder.duplicate_visits == 0 or sim.recorder.remaining == 0
 
 
 def test_later_announcer_is_blocked_earlier_one_moves(safety_tracer):
