@@ -128,6 +128,14 @@ def run_trial(spec: TrialSpec, tracer=None) -> TrialResult:
     return _finish(spec, sim, termination, record, tracer)
 
 
+def trial_result(spec: TrialSpec, sim: Simulation, tracer=None) -> TrialResult:
+    """The record of a simulation built from ``spec`` and driven to its end by someone else
+    (the learning environments step it with :meth:`Simulation.advance`)."""
+    if sim.termination is None:
+        raise ValueError("the simulation has not terminated yet")
+    return _finish(spec, sim, sim.termination, _base_record(spec), tracer)
+
+
 def error_record(spec: TrialSpec, message: str) -> dict:
     """The record of a trial that raised (or whose worker died): ``termination = "error"``.
 
@@ -185,4 +193,5 @@ def _finish(spec: TrialSpec, sim: Simulation, termination: str, record: dict, tr
     return TrialResult(record, robots, targets, tracer)
 
 
-__all__ = ["TrialSpec", "build_simulation", "error_record", "run_trial", "trial_streams", "__version__"]
+__all__ = ["TrialSpec", "build_simulation", "error_record", "run_trial", "trial_result", "trial_streams",
+           "__version__"]

@@ -29,6 +29,18 @@ class InvalidGoalError(RuntimeError):
     """An allocator returned a cell that is not one of its valid targets."""
 
 
+class DecisionPending(Exception):
+    """Raised from an allocator's ``plan`` to suspend the loop at this planning event.
+
+    :meth:`Simulation.advance` then returns ``None`` with the robot in ``paused``; the
+    next ``advance`` re-enters the same event (no new pop, no second delivery) and calls
+    ``plan`` again, which now answers. Everything the shell does before the call in a
+    planning event (sensing, dropping an invalid goal, leaving a cancelled move) is
+    idempotent, so the re-entered event is the event that would have run uninterrupted.
+    Used by :mod:`mrtabench.envs` to let an outside learner choose the goal.
+    """
+
+
 class Simulation:
     """One asynchronous trial. Build it, then call :meth:`run`.
 
@@ -66,6 +78,8 @@ class Simulation:
         self.compute = compute if compute is not None else ComputeModel()
         self.compute_delay_s = [0.0] * self.n  # simulated thinking time per robot
         self._think = [(0.0, False)] * self.n  # (cost, result was None) of the pending thought
+        self.paused: int | None = None  # robot whose planning event awaits a decision
+        self._stagnation = (0, None)  # (stagnant events, last progress key), kept across pauses
 
     # -- views ------------------------------------------------------------------------
     def view(self, robot: RobotState) -> RobotView:
@@ -348,6 +362,14 @@ class Simulation:
         ``first_wakes_s`` fixes the first wake times (hand-made tests); by default they
         are spread uniformly in ``[0, first_wake_max_s]``.
         """
+        self.start(first_wakes_s)
+        termination = self.advance()
+        if termination is None:
+            raise RuntimeError("an allocator suspended the loop (DecisionPending): drive it with advance()")
+        return termination
+
+    def start(self, first_wakes_s=None) -> None:
+        """Publish the initial state reports and intents and schedule the first wakes."""
         cfg = self.cfg
         if self.tracer is not None:
             self.tracer.start(self.g, [r.cell for r in self.robots], [r.heading for r in self.robots],
@@ -359,16 +381,27 @@ class Simulation:
             first = (float(self.rng.random()) * cfg.first_wake_max_s if first_wakes_s is None
                      else float(first_wakes_s[robot.rid]))
             self.queue.schedule(first, robot.rid)
-        recorder = self.recorder
-        stagnant = 0
-        last_key = (recorder.remaining, tuple(self.positions))
+        self.paused = None
+        self._stagnation = (0, (self.recorder.remaining, tuple(self.positions)))
+
+    def advance(self) -> str | None:
+        """Process events until termination (returned) or a :class:`DecisionPending` (``None``)."""
+        cfg, recorder = self.cfg, self.recorder
+        stagnant, last_key = self._stagnation
+        rid, now = self.paused, self.now
         while True:
-            now, _, rid = self.queue.pop()
-            self.now = now
-            recorder.events += 1
-            for delivery in self.bus.due(now):
-                self.deliver(delivery.receiver, delivery.category, delivery.message)
-            delay = self.act(self.robots[rid])
+            if rid is None:
+                now, _, rid = self.queue.pop()
+                self.now = now
+                recorder.events += 1
+                for delivery in self.bus.due(now):
+                    self.deliver(delivery.receiver, delivery.category, delivery.message)
+            try:
+                delay = self.act(self.robots[rid])
+            except DecisionPending:
+                self.paused = rid
+                self._stagnation = (stagnant, last_key)
+                return None
             if recorder.remaining == 0:
                 self.termination = "all_visited"
                 break
@@ -385,4 +418,6 @@ class Simulation:
                 self.termination = "event_cap"
                 break
             self.queue.schedule(now + delay, rid)
+            rid = None
+        self.paused = None
         return self.termination
