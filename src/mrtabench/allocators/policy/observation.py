@@ -1,0 +1,226 @@
+"""The fixed-size observation a learned policy sees at a planning event.
+
+One layout serves the learning environments (:mod:`mrtabench.envs`) and
+:class:`~mrtabench.allocators.policy.PolicyAllocator`, so a policy trained in one runs
+unchanged in the other. Everything is computed from the robot's own
+:class:`~mrtabench.allocators.base.RobotView` and the hooks the shell calls on its
+allocator: never from the world. The layout is documented in ``docs/learning.md``.
+
+Action indices: ``0`` is *wait* (no goal: the robot idles 0.5 s and decides again),
+``k >= 1`` is the ``k``-th mission target in ``(x, y)`` order. The mission's targets
+are all known at time zero (SPEC 1); the encoder rebuilds that set from the first view
+it sees plus every target removed before it (``on_target_removed`` reports those).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...geometry import Cell
+
+#: Ages and intervals are clipped at this many seconds before scaling to [0, 1].
+AGE_CLIP_S = 60.0
+#: Message counts are scaled by (team size - 1) and clipped at this many per peer.
+MESSAGES_CLIP = 4.0
+OWN_FEATURES = 6  # x, y, heading one-hot (N, E, S, W)
+TARGET_FEATURES = 5  # valid, active, x, y, Manhattan distance from the robot
+PEER_FEATURES = 5  # known, x, y, Manhattan distance from the robot, age
+SUMMARY_FEATURES = 5  # peer removals, own removals, messages, time since decision, active share
+
+
+@dataclass(frozen=True)
+class ObservationLayout:
+    """Sizes and offsets of the flat observation vector.
+
+    Attributes:
+        n_robots: team size ``N``.
+        n_targets: mission size ``M`` (the action space is ``M + 1``).
+        message_size: learned-message length ``K`` (0: learned communication off).
+        suggestion: append the companion protocol's choice as a one-hot over actions.
+    """
+
+    n_robots: int
+    n_targets: int
+    message_size: int = 0
+    suggestion: bool = False
+
+    @property
+    def n_actions(self) -> int:
+        return self.n_targets + 1
+
+    @property
+    def targets_at(self) -> int:
+        return OWN_FEATURES
+
+    @property
+    def peers_at(self) -> int:
+        return self.targets_at + TARGET_FEATURES * self.n_targets
+
+    @property
+    def summary_at(self) -> int:
+        return self.peers_at + PEER_FEATURES * (self.n_robots - 1)
+
+    @property
+    def payload_at(self) -> int:
+        return self.summary_at + SUMMARY_FEATURES
+
+    @property
+    def suggestion_at(self) -> int:
+        return self.payload_at + self.message_size
+
+    @property
+    def size(self) -> int:
+        return self.suggestion_at + (self.n_actions if self.suggestion else 0)
+
+    def targets(self, obs: np.ndarray) -> np.ndarray:
+        """``(M, 5)`` view: valid, active, x, y, distance per mission target."""
+        return obs[self.targets_at:self.peers_at].reshape(self.n_targets, TARGET_FEATURES)
+
+    def peers(self, obs: np.ndarray) -> np.ndarray:
+        """``(N-1, 5)`` view: known, x, y, distance, age per peer (next id first, cyclic)."""
+        return obs[self.peers_at:self.summary_at].reshape(self.n_robots - 1, PEER_FEATURES)
+
+    def summary(self, obs: np.ndarray) -> np.ndarray:
+        return obs[self.summary_at:self.payload_at]
+
+    def payload(self, obs: np.ndarray) -> np.ndarray:
+        """Mean learned-message payload received since the last decision (``K`` values)."""
+        return obs[self.payload_at:self.suggestion_at]
+
+    def suggested(self, obs: np.ndarray) -> np.ndarray:
+        return obs[self.suggestion_at:self.size]
+
+
+def observation_dict(observation: np.ndarray, mask: np.ndarray, message_size: int = 0) -> dict:
+    """The dict an agent receives. With learned messages the action is a dict
+    ``{target, message}`` and the mask is named ``target_mask`` (the environments put a
+    ``{target, message}`` mask in ``info["action_mask"]``, PettingZoo's place for it)."""
+    return {"observation": observation, "target_mask" if message_size else "action_mask": mask}
+
+
+def action_mask(obs: dict) -> np.ndarray:
+    """The target mask of an observation dict, whichever its mode."""
+    mask = obs.get("action_mask")
+    return obs["target_mask"] if mask is None else mask
+
+
+class ObservationEncoder:
+    """One robot's encoder: its mission slots, peer ages and inbox since the last decision.
+
+    The encoder is driven by the allocator's hooks (:meth:`note_view`,
+    :meth:`note_removed`, :meth:`note_payload`); :meth:`encode` reads that state without
+    changing it, and :meth:`commit` closes a decision (empties the inbox), so encoding
+    the same planning event twice (a suspended and resumed event) gives the same vector.
+    """
+
+    def __init__(self, n_robots: int, message_size: int = 0, suggestion: bool = False,
+                 n_targets: int | None = None):
+        self._shape = (n_robots, message_size, suggestion, n_targets)
+        self.layout: ObservationLayout | None = None
+        self.mission: tuple[Cell, ...] | None = None
+        self.slot: dict[Cell, int] = {}
+        self._removed_early: list[Cell] = []
+        self._peer_seen: dict[int, tuple[Cell, float]] = {}
+        self.last_decision_s = 0.0
+        self.peer_removals = 0
+        self.own_removals = 0
+        self.messages = 0
+        self.payload_sum = np.zeros(message_size)
+
+    def note_view(self, view) -> None:
+        """Learn the mission targets (first view) and refresh the peer sighting times."""
+        if self.mission is None:
+            cells = set(view.active_targets) | set(self._removed_early)
+            n_robots, message_size, suggestion, n_targets = self._shape
+            if n_targets is not None and len(cells) != n_targets:
+                raise ValueError(f"the policy was built for {n_targets} targets, the mission has {len(cells)}")
+            self.mission = tuple(sorted(cells))
+            self.slot = {cell: k for k, cell in enumerate(self.mission)}
+            self.layout = ObservationLayout(n_robots, len(cells), message_size, suggestion)
+        seen = self._peer_seen
+        for peer, cell in view.peer_positions.items():
+            old = seen.get(peer)
+            if old is None or old[0] != cell:
+                seen[peer] = (cell, view.time_s)
+
+    def note_removed(self, cell: Cell, by_self: bool, view) -> None:
+        if self.mission is None:
+            self._removed_early.append(cell)
+        self.note_view(view)
+        if by_self:
+            self.own_removals += 1
+        else:
+            self.peer_removals += 1
+
+    def note_payload(self, payload) -> None:
+        self.messages += 1
+        if len(self.payload_sum) and payload is not None:
+            self.payload_sum += payload
+
+    def commit(self, time_s: float) -> None:
+        """A decision was taken: the next observation summarises what arrives from now on."""
+        self.last_decision_s = time_s
+        self.peer_removals = self.own_removals = self.messages = 0
+        self.payload_sum[:] = 0.0
+
+    def encode(self, view, suggestion: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The observation vector (float32) and action mask (int8) of ``view``."""
+        self.note_view(view)
+        layout = self.layout
+        n, m = layout.n_robots, layout.n_targets
+        s = float(max(view.grid_size - 1, 1))
+        two_s = 2.0 * s
+        x, y = view.cell
+        out = [0.0] * layout.size
+        out[0], out[1] = x / s, y / s
+        out[2 + view.heading] = 1.0
+        mask = [1] + [0] * m
+        slot = self.slot
+        valid = set(view.valid_targets)
+        base = OWN_FEATURES
+        for cell in view.active_targets:
+            k = slot[cell]
+            at = base + TARGET_FEATURES * k
+            tx, ty = cell
+            if cell in valid:
+                out[at] = 1.0
+                mask[k + 1] = 1
+            out[at + 1] = 1.0
+            out[at + 2] = tx / s
+            out[at + 3] = ty / s
+            out[at + 4] = (abs(tx - x) + abs(ty - y)) / two_s
+        now = view.time_s
+        at = layout.peers_at
+        seen = self._peer_seen
+        for offset in range(1, n):
+            peer = (view.robot_id + offset) % n
+            known = seen.get(peer)
+            if known is not None:
+                (px, py), since = known
+                out[at] = 1.0
+                out[at + 1] = px / s
+                out[at + 2] = py / s
+                out[at + 3] = (abs(px - x) + abs(py - y)) / two_s
+                out[at + 4] = min(now - since, AGE_CLIP_S) / AGE_CLIP_S
+            at += PEER_FEATURES
+        peers = max(n - 1, 1)
+        out[at] = self.peer_removals / m
+        out[at + 1] = self.own_removals / m
+        out[at + 2] = min(self.messages / peers, MESSAGES_CLIP) / MESSAGES_CLIP
+        out[at + 3] = min(now - self.last_decision_s, AGE_CLIP_S) / AGE_CLIP_S
+        out[at + 4] = len(view.active_targets) / m
+        obs = np.array(out, dtype=np.float32)
+        if layout.message_size and self.messages:
+            obs[layout.payload_at:layout.suggestion_at] = self.payload_sum / self.messages
+        if layout.suggestion and suggestion is not None:
+            obs[layout.suggestion_at + suggestion] = 1.0
+        return obs, np.array(mask, dtype=np.int8)
+
+    def action_of(self, goal: Cell | None) -> int:
+        """The action index that means ``goal`` (``None``: wait)."""
+        return 0 if goal is None else self.slot[goal] + 1
+
+    def goal_of(self, action: int) -> Cell | None:
+        return None if action == 0 else self.mission[action - 1]
