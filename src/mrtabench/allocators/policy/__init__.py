@@ -144,8 +144,8 @@ class PolicyAllocator(Allocator):
             raise ValueError(f"policy {self.policy_ref!r} chose action {action}, which the mask forbids "
                              f"(valid: {np.flatnonzero(mask).tolist()})")
         if self.message_size:
-            if message is None:
-                raise ValueError(f"policy {self.policy_ref!r} must return a message of {self.message_size} values")
+            if message is None:  # a bare target index: the message is all zeros
+                message = np.zeros(self.message_size)
             self.outbox = LearnedMessage(self.robot_id, None, message_payload(message, self.message_size))
         encoder.commit(view.time_s)
         self.goal = encoder.goal_of(action)

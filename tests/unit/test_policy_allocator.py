@@ -1,0 +1,134 @@
+"""PolicyAllocator: the observation encoder, policies and the allocator in real trials."""
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mrtabench.allocators import ALLOCATORS, make_view, resolve_setting
+from mrtabench.allocators.policy import LearnedMessage, PolicyAllocator
+from mrtabench.allocators.policy.observation import ObservationEncoder, ObservationLayout
+from mrtabench.allocators.policy.policies import SlotPolicy, load_policy
+from mrtabench.comms.encoding import encoded_size
+from mrtabench.scenarios import nominal_scenarios
+from mrtabench.sim.engine import TrialSpec, run_trial
+from mrtabench.testing import check_allocator
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "greedy_nearest.py"
+IDENTITY = {"algorithm", "params", "trial_id", "objective", "campaign"}
+
+
+@pytest.fixture
+def greedy():
+    spec = importlib.util.spec_from_file_location("greedy_nearest_example", EXAMPLE)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    yield module
+    ALLOCATORS.remove("greedy_nearest")
+    sys.modules.pop(spec.name, None)
+
+
+def outcome(record: dict) -> dict:
+    """Every outcome column, as text (bit-for-bit, NaN equal to NaN)."""
+    return {k: repr(v) for k, v in record.items() if k not in IDENTITY}
+
+
+def view(**changes):
+    fields = dict(robot_id=0, n_robots=3, grid_size=11, time_s=2.0, cell=(0, 0), heading=1, start_cell=(0, 0),
+                  active_targets=((2, 3), (5, 5)), quarantined=(), valid_targets=((2, 3), (5, 5)),
+                  peer_positions={1: (4, 4)})
+    fields.update(changes)
+    return make_view(**fields)
+
+
+def test_following_greedy_nearest_reproduces_its_records_bit_for_bit(greedy):
+    for channel in ("ideal", "bernoulli:0.25", "gilbert_elliott:0.4"):
+        for scenario in nominal_scenarios(4).scenarios:
+            expected = run_trial(TrialSpec(scenario, resolve_setting("greedy_nearest"), channel)).record
+            setting = resolve_setting("policy", policy="follow", protocol="greedy_nearest")
+            got = run_trial(TrialSpec(scenario, setting, channel)).record
+            assert got["error"] == "" and outcome(got) == outcome(expected)
+            assert got["params"] == "message_size=0;policy=follow;protocol=greedy_nearest"
+
+
+def test_policy_allocator_passes_conformance():
+    check_allocator("policy")
+
+
+def test_encoder_layout_and_mask():
+    layout = ObservationLayout(3, 3, message_size=2, suggestion=True)
+    encoder = ObservationEncoder(3, 2, True)
+    # a target removed (peer report) before the robot's first view still owns its slot
+    encoder.note_removed((1, 0), False, view(active_targets=((2, 3), (5, 5))))
+    obs, mask = encoder.encode(view(quarantined=((5, 5),), valid_targets=((2, 3),)), suggestion=2)
+    assert encoder.mission == ((1, 0), (2, 3), (5, 5)) and obs.shape == (layout.size,)
+    assert mask.tolist() == [1, 0, 1, 0]  # wait, (1,0) gone, (2,3) valid, (5,5) quarantined
+    targets = layout.targets(obs)
+    assert targets[1].tolist() == pytest.approx([1, 1, 0.2, 0.3, 5 / 20])
+    assert targets[2][:2].tolist() == [0, 1] and targets[0].tolist() == [0] * 5
+    assert layout.peers(obs)[0].tolist() == pytest.approx([1, 0.4, 0.4, 8 / 20, 0.0])
+    assert layout.summary(obs)[0] == pytest.approx(1 / 3)
+    assert layout.suggested(obs).tolist() == [0, 0, 1, 0]
+    encoder.note_payload(np.array([1.0, -0.5]))
+    encoder.note_payload(np.array([0.0, 0.5]))
+    later, _ = encoder.encode(view(time_s=32.0))
+    assert layout.payload(later).tolist() == pytest.approx([0.5, 0.0])
+    assert layout.peers(later)[0][4] == pytest.approx(0.5)  # peer unchanged for 30 s of 60
+    again, _ = encoder.encode(view(time_s=32.0))
+    assert np.array_equal(later, again)  # encoding does not change the encoder
+    encoder.commit(32.0)
+    assert layout.payload(encoder.encode(view(time_s=33.0))[0]).tolist() == [0, 0]
+
+
+def test_learned_messages_travel_through_the_bus_and_the_loss_model():
+    scenario = nominal_scenarios(1).scenarios[0]
+    setting = resolve_setting("policy", policy="random", message_size=3)
+    ideal = run_trial(TrialSpec(scenario, setting, "ideal")).record
+    assert ideal["completed"] and ideal["m_alloc"] == ideal["alloc_calls"]
+    assert ideal["bytes_alloc"] == ideal["m_alloc"] * encoded_size(LearnedMessage(0, None, (0.0, 0.0, 0.0)))
+    lossy = run_trial(TrialSpec(scenario, setting, "bernoulli:0.5")).record
+    assert lossy["copies_dropped"] > 0 and lossy["m_alloc"] > 0
+    plain = run_trial(TrialSpec(scenario, resolve_setting("policy"), "ideal")).record
+    assert plain["m_alloc"] == 0
+
+
+def test_slot_policy_saves_loads_and_picks_a_valid_target(tmp_path):
+    layout = ObservationLayout(4, 10)
+    params = np.zeros(SlotPolicy.n_params(0))
+    params[0] = -5.0  # prefer near targets
+    params[-1] = -10.0  # never wait
+    path = tmp_path / "p.npz"
+    SlotPolicy(layout, params).save(path)
+    policy = load_policy(str(path))
+    assert policy.layout == layout and np.array_equal(policy.params, params)
+    setting = resolve_setting("policy", policy=str(path))
+    record = run_trial(TrialSpec(nominal_scenarios(1).scenarios[0], setting, "bernoulli:0.25")).record
+    assert record["error"] == "" and record["completed"]
+    with pytest.raises(ValueError, match="parameters"):
+        SlotPolicy(layout, np.zeros(3))
+
+
+@pytest.mark.parametrize("params, message", [
+    (dict(message_size=-1), "message_size"),
+    (dict(protocol="policy"), "itself"),
+    (dict(protocol="nosuch"), "unknown allocator"),
+    (dict(policy="nosuch"), "unknown policy"),
+    (dict(policy="missing.npz"), "does not exist"),
+    (dict(policy="math:pi"), "not callable"),
+])
+def test_validate_params_names_the_problem(params, message):
+    with pytest.raises(ValueError, match=message):
+        PolicyAllocator.validate_params(**params)
+
+
+def test_a_policy_choosing_a_masked_action_is_an_error_record():
+    setting = resolve_setting("policy", policy="tests.unit.test_policy_allocator:always_first_target")
+    record = run_trial(TrialSpec(nominal_scenarios(1).scenarios[0], setting, "ideal")).record
+    assert record["termination"] == "error" and "mask forbids" in record["error"]
+
+
+def always_first_target(obs):
+    return 1
