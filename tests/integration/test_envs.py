@@ -16,6 +16,7 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 from pettingzoo.test import parallel_api_test, parallel_seed_test  # noqa: E402
 
 from mrtabench.allocators import ALLOCATORS, resolve_setting  # noqa: E402
+from mrtabench.allocators.policy import ensure_registered  # noqa: E402
 from mrtabench.allocators.policy.policies import RandomPolicy, follow_suggestion  # noqa: E402
 from mrtabench.envs import GYM_ID, gym_env, parallel_env  # noqa: E402
 from mrtabench.scenarios import nominal_scenarios  # noqa: E402
@@ -23,6 +24,18 @@ from mrtabench.sim.engine import TrialSpec, run_trial  # noqa: E402
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "greedy_nearest.py"
 IDENTITY = {"algorithm", "params", "trial_id", "objective", "campaign"}
+
+
+# Importing the package registered "policy"; keep it registered only while these tests
+# run, so modules collected later (which list the registered allocators) do not see it.
+ALLOCATORS.remove("policy")
+
+
+@pytest.fixture(autouse=True, scope="module")
+def policy_registered():
+    ensure_registered()
+    yield
+    ALLOCATORS.remove("policy")
 
 
 @pytest.fixture

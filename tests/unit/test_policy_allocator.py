@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from mrtabench.allocators import ALLOCATORS, make_view, resolve_setting
-from mrtabench.allocators.policy import LearnedMessage, PolicyAllocator
+from mrtabench.allocators.policy import LearnedMessage, PolicyAllocator, ensure_registered
 from mrtabench.allocators.policy.observation import ObservationEncoder, ObservationLayout
 from mrtabench.allocators.policy.policies import SlotPolicy, load_policy
 from mrtabench.comms.encoding import encoded_size
@@ -18,6 +18,18 @@ from mrtabench.testing import check_allocator
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "greedy_nearest.py"
 IDENTITY = {"algorithm", "params", "trial_id", "objective", "campaign"}
+
+
+# Importing the package registered "policy"; keep it registered only while these tests
+# run, so modules collected later (which list the registered allocators) do not see it.
+ALLOCATORS.remove("policy")
+
+
+@pytest.fixture(autouse=True, scope="module")
+def policy_registered():
+    ensure_registered()
+    yield
+    ALLOCATORS.remove("policy")
 
 
 @pytest.fixture

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 import math
 from dataclasses import replace
 from pathlib import Path
 
-from ..allocators import ALLOCATORS, resolve_setting
+from ..allocators import ALLOCATORS, get_allocator, resolve_setting
 from ..comms.models import parse_channel
 from ..scenarios import generate_scenarios, read_scenarios_csv, write_scenarios_csv
 from ..sim.compute import parse_compute
@@ -52,6 +53,8 @@ def scenario_from_args(args):
 
 def add_trial_flags(parser) -> None:
     parser.add_argument("--algorithm", required=True, help="allocator name (see --help of 'algorithms')")
+    parser.add_argument("--plugin", action="append", default=[], metavar="MODULE",
+                        help="import MODULE first (registers its allocators, e.g. mrtabench.allocators.policy)")
     parser.add_argument("--comm", default="ideal", help="MODEL[:LEVEL], e.g. bernoulli:0.25, rayleigh:-50.66")
     parser.add_argument("--objective", default="minmax", choices=("minmax", "minsum"))
     parser.add_argument("--depth", type=positive_int, default=None, help="planning depth B (ACBBA, PI, HIPC)")
@@ -82,11 +85,23 @@ def parse_param(text: str) -> tuple[str, object]:
     return key, raw
 
 
+def import_plugins(modules) -> None:
+    for module in modules:
+        try:
+            importlib.import_module(module)
+        except Exception as exc:  # any failure to import a plugin is a usage problem
+            raise ValueError(f"--plugin {module}: cannot import it: {exc}") from None
+
+
 def trial_spec_from_args(args, campaign: str = "adhoc") -> TrialSpec:
+    import_plugins(getattr(args, "plugin", []))
     overrides = dict(parse_param(p) for p in getattr(args, "param", []))
     if args.depth is not None:
         overrides["depth"] = args.depth
     setting = resolve_setting(args.algorithm.lower(), args.objective, **overrides)
+    validate = getattr(get_allocator(setting.name), "validate_params", None)
+    if validate is not None:
+        validate(**setting.params)
     parse_channel(args.comm)  # validate early: a clear message, exit 2
     scenario = scenario_from_args(args)
     if args.seed is not None:

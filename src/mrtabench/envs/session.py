@@ -13,7 +13,7 @@ PettingZoo import here: the two environment classes are thin faces on this.
 from __future__ import annotations
 
 from ..allocators import resolve_setting
-from ..allocators.policy import PolicyAllocator  # noqa: F401  (registers "policy")
+from ..allocators.policy import ensure_registered
 from ..metrics.record import TrialResult
 from ..scenarios import Scenario
 from ..sim.config import ShellConfig
@@ -53,6 +53,7 @@ class AllocationSession:
 
     def __init__(self, scenario: Scenario, channel: str = "ideal", message_size: int = 0, protocol: str = "",
                  shell: ShellConfig = ShellConfig(), objective: str = "minmax"):
+        ensure_registered()
         setting = resolve_setting("policy", objective, policy="external", message_size=message_size,
                                   protocol=protocol)
         self.spec = TrialSpec(scenario, setting, channel, campaign="env", shell=shell)

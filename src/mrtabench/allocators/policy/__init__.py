@@ -183,6 +183,12 @@ class PolicyAllocator(Allocator):
         return (self.goal,) if self.goal is not None else ()
 
 
+def ensure_registered() -> None:
+    """(Re-)register ``policy`` (idempotent; the environments call it, tests may unregister it)."""
+    from .. import ALLOCATORS
+    ALLOCATORS.add(PolicyAllocator.name, PolicyAllocator)
+
+
 register(PolicyAllocator)
 
-__all__ = ["LearnedMessage", "PolicyAllocator", "message_payload"]
+__all__ = ["LearnedMessage", "PolicyAllocator", "ensure_registered", "message_payload"]
