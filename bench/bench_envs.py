@@ -100,6 +100,9 @@ plugins = ["mrtabench.allocators.policy"]
 [[algorithms]]
 name = "policy"
 [[scenarios]]
+grid = 19
+robots = 4
+targets = 10
 trials = {trials}
 [[conditions]]
 model = "ideal"
