@@ -4,9 +4,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mrtabench.allocators import dga_ops
-from mrtabench.allocators.dga_ops import GaProblem
-from mrtabench.allocators.dga_search import BACKENDS
+from mrtabench.allocators.dga import ops as dga_ops
+from mrtabench.allocators.dga.ops import GaProblem
+from mrtabench.allocators.dga.search import BACKENDS
 
 
 @st.composite

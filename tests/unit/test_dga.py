@@ -5,9 +5,9 @@ import pytest
 
 from mrtabench.allocators import make_view, resolve_setting
 from mrtabench.allocators.dga import DGA
-from mrtabench.allocators.dga_ops import KEY_SCALE, MINMAX, MINSUM, GaProblem
-from mrtabench.allocators.dga_plans import DgaPrefixDelta, PeerPlanMirror, TeamPlan, prefix_deltas
-from mrtabench.allocators.dga_search import DgaConfig, search
+from mrtabench.allocators.dga.ops import KEY_SCALE, MINMAX, MINSUM, GaProblem
+from mrtabench.allocators.dga.plans import DgaPrefixDelta, PeerPlanMirror, TeamPlan, prefix_deltas
+from mrtabench.allocators.dga.search import DgaConfig, search
 from mrtabench.geometry import open_route_length
 from mrtabench.scenarios import nominal_scenarios
 from mrtabench.sim.engine import TrialSpec, run_trial

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from mrtabench.allocators import AllocatorSetting, resolve_setting
-from mrtabench.allocators import dga_ops
-from mrtabench.allocators.dga_ops import MINMAX, MINSUM, GaProblem, child_stride
-from mrtabench.allocators.dga_search import BACKENDS, DgaConfig, Population, search
+from mrtabench.allocators.dga import ops as dga_ops
+from mrtabench.allocators.dga.ops import MINMAX, MINSUM, GaProblem, child_stride
+from mrtabench.allocators.dga.search import BACKENDS, DgaConfig, Population, search
 from mrtabench.scenarios import nominal_scenarios
 from mrtabench.sim.engine import TrialSpec, build_simulation, run_trial
 
@@ -87,7 +87,7 @@ def test_evolve_matches_reference_from_the_same_draws(params):
 
 
 def test_mutation_operators_match_reference_on_raw_children():
-    from mrtabench.allocators import dga_fast
+    from mrtabench.allocators.dga import fast as dga_fast
     for seed in range(300):
         rng = np.random.default_rng(seed)
         n_slots, n_cand = int(rng.integers(1, 5)), int(rng.integers(1, 9))

@@ -7,7 +7,7 @@ import pytest
 from mrtabench.allocators.acbba import AcbbaRecord
 from mrtabench.allocators.base import AllocatorMessage
 from mrtabench.allocators.cbaa import CbaaDelta
-from mrtabench.allocators.dga_plans import DgaPrefixDelta
+from mrtabench.allocators.dga.plans import DgaPrefixDelta
 from mrtabench.allocators.hipc import HipcRecord
 from mrtabench.allocators.pi import PiRecord
 from mrtabench.comms.bus import IntentMessage, StateMessage

@@ -14,7 +14,7 @@ pytestmark = pytest.mark.skipif("dga" not in ALLOCATORS, reason="DGA not registe
 
 
 def _plan():
-    from mrtabench.allocators.dga_plans import TeamPlan
+    from mrtabench.allocators.dga.plans import TeamPlan
     return TeamPlan(((0, ((1, 1), (2, 2), (3, 3))), (1, ((5, 5),)), (2, ()), (3, ((9, 9), (8, 8)))))
 
 
@@ -58,7 +58,7 @@ def test_fragment_loss_prevents_adoption():
     a.update(views[0])
     b.update(views[1])
     # make b's plan worse than a's so that a's complete frame would be adopted
-    from mrtabench.allocators.dga_plans import TeamPlan
+    from mrtabench.allocators.dga.plans import TeamPlan
     worst = TeamPlan(((0, ()), (1, tuple(sorted(scenario.targets)))), fitness=1e9)
     b.allocator.best = worst
     before = b.allocator.export_plan()

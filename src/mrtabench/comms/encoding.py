@@ -55,7 +55,7 @@ DOCUMENTED_TAGS: dict[str, int] = {
     "mrtabench.allocators.acbba:AcbbaRecord": 4,
     "mrtabench.allocators.pi:PiRecord": 5,
     "mrtabench.allocators.hipc:HipcRecord": 6,
-    "mrtabench.allocators.dga_plans:DgaPrefixDelta": 7,
+    "mrtabench.allocators.dga.plans:DgaPrefixDelta": 7,
     "mrtabench.prealloc.frames:PlanFragment": 8,
 }
 PLUGIN_TAGS = range(128, 255)

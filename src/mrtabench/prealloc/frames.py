@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..allocators.base import AllocatorMessage
-from ..allocators.dga_plans import TeamPlan
+from ..allocators.dga.plans import TeamPlan
 from ..geometry import Cell
 
 Entry = tuple[int, int, Cell]  # (owner, order, cell)

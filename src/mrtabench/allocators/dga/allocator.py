@@ -8,7 +8,7 @@ generations) runs only when triggered: a collision-avoidance event, a better rec
 solution, or an empty own route (so an idle robot re-runs at each idle wake).
 
 After an update the robot sends, for each owner, only the changed slots of that
-owner's committed prefix (:class:`~.dga_plans.DgaPrefixDelta`). Receivers rebuild the
+owner's committed prefix (:class:`~.plans.DgaPrefixDelta`). Receivers rebuild the
 sender's prefix plan, keep up to 30 received plans in a pool that seeds the next
 update, and adopt a plan whose locally recomputed fitness beats the local best, which
 clears the goal so the robot re-runs at its next wake.
@@ -20,16 +20,17 @@ plan, recomputes its fitness locally, pools it and adopts it when better.
 
 from __future__ import annotations
 
-from ..geometry import Cell, manhattan
-from . import register
-from .base import Allocator, AllocatorMessage, RobotView
-from .dga_ops import KEY_SCALE, MINMAX, MINSUM, signature
-from .dga_plans import DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas, stack_raw
-from .dga_search import BACKENDS, DgaConfig, Population, search
-from .prediction import PredictionTracker
+from ...geometry import Cell, manhattan
+from .. import register
+from ..base import Allocator, AllocatorMessage, RobotView
+from ..prediction import PredictionTracker
+from .ops import KEY_SCALE, MINMAX, MINSUM, signature
+from .plans import DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas, stack_raw
+from .search import BACKENDS, DgaConfig, Population, search
 
-_DEFAULTS = {"generations": 25, "population": 30, "elites": 2, "tournament": 3, "crossover": 0.70,
-             "mutation": 0.30, "commit_depth": 3, "pool_size": 30, "prediction_limit": 3}
+#: The published settings (SPEC 5.6), stated once in :class:`DgaConfig`; ``backend`` is
+#: an implementation choice with identical results, not a setting.
+_DEFAULTS = DgaConfig().settings()
 
 
 @register

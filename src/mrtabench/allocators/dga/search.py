@@ -2,8 +2,8 @@
 
 :func:`search` seeds a population (greedy, current-path, repaired previous and received
 plans, random balanced fill) and runs the generational loop. The operators come from a
-*backend*: ``"fast"`` (:mod:`.dga_fast`, Numba on arrays) or ``"reference"``
-(:mod:`.dga_ops`, plain Python). Both exchange populations as :class:`Population`
+*backend*: ``"fast"`` (:mod:`.fast`, Numba on arrays) or ``"reference"``
+(:mod:`.ops`, plain Python). Both exchange populations as :class:`Population`
 arrays and consume the same uniform draws, so a search gives identical results with
 either; the allocator uses the fast one.
 """
@@ -14,8 +14,8 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from . import dga_fast, dga_ops
-from .dga_ops import GaProblem, child_stride
+from . import fast, ops
+from .ops import GaProblem, child_stride
 
 
 @dataclass(frozen=True)
@@ -70,6 +70,10 @@ class DgaConfig:
         if self.backend not in BACKENDS:
             raise ValueError(f"DGA backend must be one of {sorted(BACKENDS)}, got {self.backend!r}")
 
+    def settings(self) -> dict[str, object]:
+        """The allocator parameters of this configuration (every field but ``backend``)."""
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name != "backend"}
+
     @classmethod
     def from_params(cls, params) -> "DgaConfig":
         known = {f.name for f in fields(cls)}
@@ -116,7 +120,7 @@ class Population:
             for r, route in enumerate(plan):
                 routes[i, r, :len(route)] = route
                 lens[i, r] = len(route)
-            keys[i] = dga_ops.plan_key(plan, problem)
+            keys[i] = ops.plan_key(plan, problem)
         return Population(routes, lens, keys)
 
 
@@ -125,39 +129,39 @@ def _raw_lists(raw: np.ndarray, raw_lens: np.ndarray, i: int) -> list[list[int]]
 
 
 class ReferenceBackend:
-    """The operators of :mod:`.dga_ops` behind the array interface (readable, slow)."""
+    """The operators of :mod:`.ops` behind the array interface (readable, slow)."""
 
     name = "reference"
 
     def repair(self, problem, raw, raw_lens) -> Population:
-        plans = [dga_ops.repair(_raw_lists(raw, raw_lens, i), problem) for i in range(raw.shape[0])]
+        plans = [ops.repair(_raw_lists(raw, raw_lens, i), problem) for i in range(raw.shape[0])]
         return Population.from_lists(plans, problem)
 
     def greedy(self, problem, forced) -> Population:
-        return Population.from_lists([dga_ops.greedy_seed(problem, [int(c) for c in forced])], problem)
+        return Population.from_lists([ops.greedy_seed(problem, [int(c) for c in forced])], problem)
 
     def random_seeds(self, problem, n_seeds, draws) -> Population:
         c = problem.n_candidates
         return Population.from_lists(
-            [dga_ops.random_balanced_seed(problem, draws[i * c:(i + 1) * c]) for i in range(n_seeds)], problem)
+            [ops.random_balanced_seed(problem, draws[i * c:(i + 1) * c]) for i in range(n_seeds)], problem)
 
     def rank(self, problem, population: Population) -> Population:
         plans = [population.plan_lists(i) for i in range(len(population))]
-        return Population.from_lists(dga_ops.rank(plans, problem), problem)
+        return Population.from_lists(ops.rank(plans, problem), problem)
 
     def evolve(self, problem, population: Population, config: DgaConfig, draws) -> Population:
         plans = [population.plan_lists(i) for i in range(len(population))]
-        ranked = dga_ops.evolve(plans, problem, config.generations, config.elites, config.tournament,
+        ranked = ops.evolve(plans, problem, config.generations, config.elites, config.tournament,
                                 config.crossover, config.mutation, draws.tolist())
         return Population.from_lists(ranked, problem)
 
     def prepare(self, problem, raw, raw_lens, forced, size: int) -> Population:
-        plans = [dga_ops.greedy_seed(problem)]
+        plans = [ops.greedy_seed(problem)]
         if len(forced):
-            plans.append(dga_ops.greedy_seed(problem, [int(c) for c in forced]))
-        plans += [dga_ops.repair(_raw_lists(raw, raw_lens, i), problem) for i in range(raw.shape[0])]
+            plans.append(ops.greedy_seed(problem, [int(c) for c in forced]))
+        plans += [ops.repair(_raw_lists(raw, raw_lens, i), problem) for i in range(raw.shape[0])]
         kept: list = []
-        for plan in dga_ops.rank(plans, problem):
+        for plan in ops.rank(plans, problem):
             if len(kept) == size:
                 break
             if not kept or plan != kept[-1]:
@@ -172,38 +176,38 @@ class ReferenceBackend:
 
 
 class FastBackend:
-    """The Numba kernels of :mod:`.dga_fast`."""
+    """The Numba kernels of :mod:`.fast`."""
 
     name = "fast"
 
     def repair(self, problem, raw, raw_lens) -> Population:
-        return Population(*dga_fast.repair_batch(raw, raw_lens, problem.start_dist, problem.cell_dist,
+        return Population(*fast.repair_batch(raw, raw_lens, problem.start_dist, problem.cell_dist,
                                                  problem.objective))
 
     def greedy(self, problem, forced) -> Population:
-        return Population(*dga_fast.greedy_seed(problem.start_dist, problem.cell_dist, problem.objective,
+        return Population(*fast.greedy_seed(problem.start_dist, problem.cell_dist, problem.objective,
                                                 problem.own_slot, np.asarray(forced, np.int64)))
 
     def random_seeds(self, problem, n_seeds, draws) -> Population:
-        return Population(*dga_fast.random_seeds(problem.start_dist, problem.cell_dist, problem.objective,
+        return Population(*fast.random_seeds(problem.start_dist, problem.cell_dist, problem.objective,
                                                  n_seeds, draws))
 
     def rank(self, problem, population: Population) -> Population:
-        return population.take(dga_fast.rank_order(population.routes, population.lens, population.keys))
+        return population.take(fast.rank_order(population.routes, population.lens, population.keys))
 
     def evolve(self, problem, population: Population, config: DgaConfig, draws) -> Population:
-        return Population(*dga_fast.evolve(
+        return Population(*fast.evolve(
             population.routes, population.lens, population.keys, problem.start_dist, problem.cell_dist,
             problem.objective, config.generations, config.elites, config.tournament,
             float(config.crossover), float(config.mutation), draws))
 
     def prepare(self, problem, raw, raw_lens, forced, size: int) -> Population:
-        return Population(*dga_fast.prepare(raw, raw_lens, problem.start_dist, problem.cell_dist,
+        return Population(*fast.prepare(raw, raw_lens, problem.start_dist, problem.cell_dist,
                                             problem.objective, problem.own_slot, np.asarray(forced, np.int64),
                                             size))
 
     def finish(self, problem, pool: Population, n_random: int, config: DgaConfig, draws) -> Population:
-        return Population(*dga_fast.finish(
+        return Population(*fast.finish(
             pool.routes, pool.lens, pool.keys, problem.start_dist, problem.cell_dist, problem.objective,
             n_random, config.generations, config.elites, config.tournament, float(config.crossover),
             float(config.mutation), draws))

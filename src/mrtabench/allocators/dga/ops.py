@@ -1,7 +1,7 @@
 """Reference GA operators of DGA (Patel et al. 2020), SPEC 5.6: plain, readable Python.
 
 This module is the executable definition of what DGA's search computes. The fast path
-(:mod:`mrtabench.allocators.dga_fast`) must produce bit-identical results from the same
+(:mod:`mrtabench.allocators.dga.fast`) must produce bit-identical results from the same
 inputs and the same random draws; ``tests/unit/test_dga_fast_equivalence.py`` checks it.
 
 Encoding. A *plan* is a list of ``R`` routes (one per team slot, slots in robot-id

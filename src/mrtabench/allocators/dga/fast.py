@@ -1,4 +1,4 @@
-"""Numba fast path of DGA's GA operators: the same computation as :mod:`.dga_ops` on arrays.
+"""Numba fast path of DGA's GA operators: the same computation as :mod:`.ops` on arrays.
 
 A population is three arrays: ``routes[n, R, C]`` (candidate indices, padded with -1),
 ``lens[n, R]`` and ``keys[n]`` (the integer fitness key). Raw (unrepaired) plans use
@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .dga_ops import KEY_SCALE, MINMAX, MUTATION_DRAWS, N_OPERATORS
+from .ops import KEY_SCALE, MINMAX, MUTATION_DRAWS, N_OPERATORS
 
 _MOVE, _SWAP, _REINSERT, _REVERSE, _DROP_INVALID = 0, 1, 2, 3, 4
 
@@ -45,7 +45,7 @@ def _route_length(route, n, start_row, dist):
 
 @njit(cache=True, inline="always")
 def _repair_into(raw, raw_len, start, dist, objective, seen, lengths, out_routes, out_lens, pad=True):
-    """:func:`.dga_ops.repair` of one raw plan into ``out_routes``/``out_lens``; returns the key.
+    """:func:`.ops.repair` of one raw plan into ``out_routes``/``out_lens``; returns the key.
 
     With ``pad`` the unused tail of each route row is set to -1 (the search loop skips it
     and pads its final population once).
@@ -114,7 +114,7 @@ def repair_batch(raw, raw_lens, start, dist, objective):
 
 @njit(cache=True)
 def _nn_order(route, n, keep, start_row, dist):
-    """:func:`.dga_ops.nearest_neighbour_order` in place (selection of the nearest, ties lower index)."""
+    """:func:`.ops.nearest_neighbour_order` in place (selection of the nearest, ties lower index)."""
     for k in range(keep, n):
         best_m, best_c, best_d = -1, -1, 0
         for m in range(k, n):
@@ -128,7 +128,7 @@ def _nn_order(route, n, keep, start_row, dist):
 
 @njit(cache=True)
 def greedy_seed(start, dist, objective, own_slot, forced):
-    """:func:`.dga_ops.greedy_seed`; returns ``(routes[1], lens[1], keys[1])``."""
+    """:func:`.ops.greedy_seed`; returns ``(routes[1], lens[1], keys[1])``."""
     n_slots, n_cand = start.shape[0], dist.shape[0]
     routes = np.full((1, n_slots, n_cand), -1, np.int64)
     lens = np.zeros((1, n_slots), np.int64)
@@ -192,7 +192,7 @@ def _plan_key(routes, lens, start, dist, objective):
 
 @njit(cache=True)
 def random_seeds(start, dist, objective, n_seeds, draws):
-    """``n_seeds`` × :func:`.dga_ops.random_balanced_seed`, seed ``i`` using ``draws[i*C:]``."""
+    """``n_seeds`` × :func:`.ops.random_balanced_seed`, seed ``i`` using ``draws[i*C:]``."""
     n_slots, n_cand = start.shape[0], dist.shape[0]
     routes = np.full((n_seeds, n_slots, n_cand), -1, np.int64)
     lens = np.zeros((n_seeds, n_slots), np.int64)
@@ -251,7 +251,7 @@ def rank_order(routes, lens, keys):
 
 @njit(cache=True, inline="always")
 def _crossover(routes_a, lens_a, routes_b, lens_b, draws, base, p_cross, raw, raw_len, mark):
-    """:func:`.dga_ops.crossover` into ``raw``/``raw_len``."""
+    """:func:`.ops.crossover` into ``raw``/``raw_len``."""
     for r in range(routes_a.shape[0]):
         la = lens_a[r]
         if draws[base + 3 * r] < p_cross:
@@ -317,7 +317,7 @@ def _count_slots(raw_len, min_len):
 
 @njit(cache=True, inline="always")
 def _mutate(raw, raw_len, draws, base, p_mut, n_cand):
-    """:func:`.dga_ops.mutate` on ``raw``/``raw_len`` (draws ``base .. base+5``)."""
+    """:func:`.ops.mutate` on ``raw``/``raw_len`` (draws ``base .. base+5``)."""
     if draws[base] >= p_mut:
         return
     n_slots = raw_len.shape[0]
@@ -387,7 +387,7 @@ def _mutate(raw, raw_len, draws, base, p_mut, n_cand):
 @njit(cache=True)
 def evolve(routes, lens, keys, start, dist, objective, generations, elites, tournament, p_cross, p_mut,
            draws):
-    """:func:`.dga_ops.evolve` on arrays; returns the final ranked ``(routes, lens, keys)``.
+    """:func:`.ops.evolve` on arrays; returns the final ranked ``(routes, lens, keys)``.
 
     Two population buffers alternate; each generation is ranked by an index order, so
     plans are never copied except the elites.
@@ -436,7 +436,7 @@ def evolve(routes, lens, keys, start, dist, objective, generations, elites, tour
 
 @njit(cache=True)
 def encode_genes(genes, counts, slot_lookup, cell_lookup, grid_size, n_slots):
-    """Index-encode team plans given as gene tables (see :meth:`.dga_plans.TeamPlan.genes`).
+    """Index-encode team plans given as gene tables (see :meth:`.plans.TeamPlan.genes`).
 
     ``genes`` stacks the ``(owner, x, y)`` rows of all plans, ``counts[i]`` rows for plan
     ``i``, each owner's route contiguous and in order. Owners outside the team
@@ -495,7 +495,7 @@ def _same_plan(i, j, routes, lens, keys):
 
 @njit(cache=True)
 def prepare(raw, raw_lens, start, dist, objective, own_slot, forced, size):
-    """:func:`.dga_search.prepare_seeds`: repair seeds, add greedy plans, rank, dedupe, truncate."""
+    """:func:`.search.prepare_seeds`: repair seeds, add greedy plans, rank, dedupe, truncate."""
     n_raw, n_slots, n_cand = raw.shape[0], start.shape[0], dist.shape[0]
     n_all = n_raw + (2 if forced.shape[0] else 1)
     routes = np.empty((n_all, n_slots, n_cand), np.int64)
@@ -530,7 +530,7 @@ def prepare(raw, raw_lens, start, dist, objective, own_slot, forced, size):
 @njit(cache=True)
 def finish(routes, lens, keys, start, dist, objective, n_random, generations, elites, tournament, p_cross,
            p_mut, draws):
-    """:func:`.dga_search.finish_search`: fill with random balanced plans, then evolve."""
+    """:func:`.search.finish_search`: fill with random balanced plans, then evolve."""
     n_cand = dist.shape[0]
     if n_random:
         s_r, s_l, s_k = random_seeds(start, dist, objective, n_random, draws[:n_random * n_cand])

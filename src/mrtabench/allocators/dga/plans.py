@@ -7,7 +7,7 @@
   prefix plan from the deltas that arrived (Patel et al. 2020 share the best solution;
   SPEC 5.6 sends only the changed committed-prefix slots).
 * :class:`PlanningContext` maps cells and robots to the index encoding of the GA
-  (:mod:`.dga_ops`) for one snapshot of candidates and team positions.
+  (:mod:`.ops`) for one snapshot of candidates and team positions.
 """
 
 from __future__ import annotations
@@ -17,11 +17,11 @@ from functools import cached_property
 
 import numpy as np
 
-from ..geometry import Cell
-from .base import AllocatorMessage
-from .dga_ops import KEY_SCALE, GaProblem
-from .dga_fast import encode_genes, remap_population
-from .dga_search import Population
+from ...geometry import Cell
+from ..base import AllocatorMessage
+from .ops import KEY_SCALE, GaProblem
+from .fast import encode_genes, remap_population
+from .search import Population
 
 
 @dataclass(frozen=True)

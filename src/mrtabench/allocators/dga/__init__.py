@@ -1,0 +1,14 @@
+"""DGA, the Decentralized Genetic Algorithm (Patel et al. 2020), SPEC 5.6, as a subpackage.
+
+Modules: :mod:`.allocator` (the allocator and its protocol), :mod:`.plans` (team plans,
+prefix-delta messages, the receiver's mirror, the planning snapshot), :mod:`.search`
+(configuration and its defaults, the two backends, one update), :mod:`.ops` (the plain
+reference GA operators) and :mod:`.fast` (the Numba fast path, tested equal to
+:mod:`.ops`).
+"""
+
+from .allocator import DGA
+from .plans import DgaPrefixDelta, TeamPlan
+from .search import DgaConfig
+
+__all__ = ["DGA", "DgaConfig", "DgaPrefixDelta", "TeamPlan"]
