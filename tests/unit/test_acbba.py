@@ -2,6 +2,7 @@
 
 import pytest
 
+from mrtabench.allocators import resolve_setting
 from mrtabench.allocators.acbba import LEAVE, REFRESH, RESET, UPDATE, AcbbaRecord, decide
 from mrtabench.allocators.routes import NO_WINNER
 
@@ -254,7 +255,9 @@ def test_recover_releases_and_forgets_peer_claims():
 
 
 def test_depth_is_validated():
-    with pytest.raises(ValueError, match="depth"):
+    with pytest.raises(ValueError, match=r"depth must be an integer in \[1, 1000\], got 0"):
         make("acbba", 0, depth=0)
-    with pytest.raises(ValueError, match="no parameter"):
+    with pytest.raises(ValueError, match="no parameter 'horizon'"):
+        resolve_setting("acbba", horizon=3)
+    with pytest.raises(TypeError):  # explicit keyword constructor: no **params
         make("acbba", 0, depth=2, horizon=3)

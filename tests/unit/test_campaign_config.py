@@ -26,12 +26,12 @@ def with_(**sections):
     ("depth_tuning", 15_000), ("dga_iterations", 1_600),
 ])
 def test_shipped_campaign_counts(name, expected):
-    plan = build_plan(load_config(name), strict=False)
+    plan = build_plan(load_config(name))
     assert plan.n_trials == expected
 
 
 def test_core_split_is_shared_plus_objective_specific():
-    counts = build_plan(load_config("core"), strict=False).counts_by_setting()
+    counts = build_plan(load_config("core")).counts_by_setting()
     shared = {k: v for k, v in counts.items() if "/shared" in k}
     assert sorted(k.split("/")[0] for k in shared) == ["acbba", "cbaa", "dmchba"]
     assert sum(shared.values()) == 37_500
@@ -103,12 +103,10 @@ def test_unknown_parameter_is_refused_when_planning():
         build_plan(config)
 
 
-def test_unregistered_published_name_counts_but_cannot_run(monkeypatch):
+def test_unregistered_name_is_refused_when_planning(monkeypatch):
     from mrtabench.allocators import ALLOCATORS
     monkeypatch.delitem(ALLOCATORS._items, "cbaa")
     config = parse_config(BASE, "t.toml")
-    plan = build_plan(config, strict=False)
-    assert plan.unregistered == ("cbaa",) and plan.n_trials == 10
     with pytest.raises(ConfigError, match="unknown allocator 'cbaa'"):
         build_plan(config)
 

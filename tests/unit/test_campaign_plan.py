@@ -77,7 +77,7 @@ def test_expensive_cells_cost_more():
 
 
 def test_shared_methods_run_once_objective_specific_twice():
-    plan = build_plan(load_config("core"), strict=False)
+    plan = build_plan(load_config("core"))
     settings = {c.setting.key: c.setting for c in plan.cells}
     assert settings["cbaa/shared"].views == ("minmax", "minsum")
     assert settings["dga/minmax"].views == ("minmax",)
@@ -86,8 +86,8 @@ def test_shared_methods_run_once_objective_specific_twice():
 
 
 def test_target_team_dga_serves_both_views():
-    plan = build_plan(load_config("target_team"), strict=False)
-    dga = [c.setting for c in plan.cells if c.setting.algorithm == "dga"]
+    plan = build_plan(load_config("target_team"))
+    dga = [c.setting for c in plan.cells if c.setting.name == "dga"]
     assert {s.key for s in dga} == {"dga/minmax"} and dga[0].views == ("minmax", "minsum")
     assert len(plan.views()["minsum"]) == 6
 
@@ -108,7 +108,7 @@ def test_depth_sweep_of_shared_method_runs_once_per_value():
 
 def test_star_expands_to_registered_allocators():
     data = dict(DATA, algorithms=[{"name": "*"}])
-    names = {c.setting.algorithm for c in plan_of(data).cells}
+    names = {c.setting.name for c in plan_of(data).cells}
     assert names == set(ALLOCATORS.names())
 
 

@@ -4,7 +4,7 @@ import numpy as np
 
 from mrtabench.allocators import Allocator
 from mrtabench.comms.bus import Bus
-from mrtabench.comms.models import parse_channel
+from mrtabench.comms.channel import parse_channel
 from mrtabench.geometry import EAST, WEST, manhattan
 from mrtabench.sim.shell import Simulation
 
@@ -21,7 +21,7 @@ class Nearest(Allocator):
 def make_sim(starts, headings, targets, tracer=None, channel="ideal", g=5):
     n = len(starts)
     streams = [np.random.Generator(np.random.PCG64(k)) for k in range(3 + n)]
-    loss = parse_channel(channel)
+    loss = parse_channel(channel).build()
     loss.bind(n, streams[2])
     bus = Bus(n, loss, streams[1], observer=None)
     allocators = []

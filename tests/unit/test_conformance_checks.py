@@ -57,6 +57,40 @@ class SendsLooseMessages(Nearest):
         return [LooseMessage(self.robot_id)]
 
 
+class WritesPeerPositions(Nearest):
+    """Tries to write into the shared peer snapshot (the shell's own dict before issue 12)."""
+
+    name = "t_writes_peers"
+
+    def plan(self, view):
+        view.peer_positions[self.robot_id] = view.cell
+        return super().plan(view)
+
+
+class RebindsViewField(Nearest):
+    """Goes around the frozen dataclass and rebinds a field of a cached view."""
+
+    name = "t_rebinds_view"
+
+    def plan(self, view):
+        object.__setattr__(view, "valid_targets", ())
+        return None
+
+
+class KeywordParams(Nearest):
+    name = "t_kwargs"
+
+    def __init__(self, **params):
+        self.params_seen = params
+
+
+class UndeclaredParam(Nearest):
+    name = "t_undeclared"
+
+    def __init__(self, *, radius: int = 3):
+        self.radius = radius
+
+
 @pytest.fixture
 def registered():
     names = []
@@ -80,8 +114,28 @@ def test_well_behaved_allocator_passes(registered):
     (InvalidGoal, cf.check_valid_goals_and_completion, "not a valid target"),
     (Unpicklable, cf.check_picklable, "does not pickle"),
     (SendsLooseMessages, cf.check_messages_frozen, "frozen"),
+    (WritesPeerPositions, cf.check_view_untouched, "tried to modify its RobotView"),
+    (RebindsViewField, cf.check_view_untouched, r"changed its RobotView \(valid_targets\)"),
+    (KeywordParams, cf.check_registered_class, r"no \*args / \*\*params"),
+    (UndeclaredParam, cf.check_registered_class, "declares"),
 ])
 def test_broken_allocator_is_caught(registered, cls, check, fragment):
     setting = registered(cls)
     with pytest.raises(ConformanceError, match=fragment):
         check(setting)
+
+
+def test_views_are_read_only():
+    from dataclasses import FrozenInstanceError
+
+    from mrtabench.allocators import make_view
+    peers = {1: (2, 2)}
+    view = make_view(robot_id=0, n_robots=2, grid_size=5, time_s=0.0, cell=(0, 0), heading=1, start_cell=(0, 0),
+                     active_targets=[(1, 1)], quarantined=[], valid_targets=[(1, 1)], peer_positions=peers)
+    with pytest.raises(TypeError):
+        view.peer_positions[1] = (0, 0)
+    with pytest.raises(FrozenInstanceError):
+        view.cell = (1, 1)
+    assert view.valid_targets == ((1, 1),) and isinstance(view.active_targets, tuple)
+    peers[1] = (4, 4)  # the caller's dict is copied, not shared
+    assert view.peer_positions[1] == (2, 2)

@@ -27,7 +27,7 @@ def test_default_depth_and_record_objective(name, objective, depth, record_objec
 @pytest.mark.parametrize("name", ["acbba", "pi", "hipc"])
 def test_explicit_depth_overrides_the_default(name):
     setting = resolve_setting(name, "minsum", depth=3)
-    assert setting.params["depth"] == 3
+    assert setting.param_dict["depth"] == 3
     record = run_trial(TrialSpec(nominal_scenarios(3).by_id(2), setting, "bernoulli:0.25")).record
     assert record["params"] == "depth=3" and record["completed"]
     allocator = setting.build()

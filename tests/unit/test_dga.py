@@ -39,10 +39,10 @@ def independent_fitness(plan: TeamPlan, positions, objective):
 
 def test_settings_are_objective_specific_and_overridable():
     setting = resolve_setting("dga", "minmax", generations=10)
-    assert setting.params["generations"] == 10 and setting.record_objective == "minmax"
+    assert setting.param_dict["generations"] == 10 and setting.record_objective == "minmax"
     assert resolve_setting("dga", "minsum").record_objective == "minsum"
     for key in ("generations", "population", "elites", "tournament", "crossover", "mutation"):
-        assert key in setting.params
+        assert key in setting.param_dict
     with pytest.raises(ValueError):
         resolve_setting("dga", "minmax", generation=10)
 
@@ -52,9 +52,10 @@ def test_settings_are_objective_specific_and_overridable():
 def test_invalid_parameters_raise_value_error(bad):
     with pytest.raises(ValueError):
         DgaConfig(**bad)
-    allocator = DGA(**{**resolve_setting("dga").params, **bad})
     with pytest.raises(ValueError):
-        allocator.setup(0, 4, "minmax", np.random.default_rng(0))
+        DGA(**{**resolve_setting("dga").param_dict, **bad})
+    with pytest.raises(ValueError, match=next(iter(bad))):  # at plan/parse time, naming the parameter
+        resolve_setting("dga", "minmax", **bad)
 
 
 @pytest.mark.parametrize("objective", ["minmax", "minsum"])

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from mrtabench.allocators import AllocatorSetting, resolve_setting
+from mrtabench.allocators import resolve_setting, with_params
 from mrtabench.allocators.dga import ops as dga_ops
 from mrtabench.allocators.dga.ops import MINMAX, MINSUM, GaProblem, child_stride
 from mrtabench.allocators.dga.search import BACKENDS, DgaConfig, Population, search
@@ -129,7 +129,7 @@ def test_search_draws_one_block_from_the_given_stream():
 def test_a_nominal_trial_is_identical_with_the_reference_backend():
     scenario = nominal_scenarios(3).by_id(2)
     fast = resolve_setting("dga", "minmax", generations=8)
-    ref = AllocatorSetting("dga", "minmax", "minmax", {**fast.params, "backend": "reference"})
+    ref = with_params(fast, {"backend": "reference"})
     a = run_trial(TrialSpec(scenario, fast, "bernoulli:0.3")).record
     b = run_trial(TrialSpec(scenario, ref, "bernoulli:0.3")).record
     assert a["completed"] and b["completed"]

@@ -136,9 +136,9 @@ def test_recover_plans_alone_until_predictions_match():
 
 def test_objective_selects_default_depth():
     from mrtabench.allocators import resolve_setting
-    assert resolve_setting("hipc", "minsum").params["depth"] == 8
-    assert resolve_setting("hipc", "minmax").params["depth"] == 2
-    assert resolve_setting("hipc", "minsum", depth=12).params["depth"] == 12
+    assert resolve_setting("hipc", "minsum").param_dict["depth"] == 8
+    assert resolve_setting("hipc", "minmax").param_dict["depth"] == 2
+    assert resolve_setting("hipc", "minsum", depth=12).param_dict["depth"] == 12
 
 
 def test_idle_replan_shortcut_is_exact():

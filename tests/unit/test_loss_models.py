@@ -3,7 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from mrtabench.comms.models import Bernoulli, GilbertElliott, Rayleigh, parse_channel
+from mrtabench.comms.channel import ChannelSpec, parse_channel
+from mrtabench.comms.models import Bernoulli, GilbertElliott, Rayleigh
 
 
 def _rng(seed=1):
@@ -78,9 +79,13 @@ def test_rayleigh_matches_closed_form(p_sens, distance):
     ("gilbert_elliott:pgg=0.95,pbb=0.85", "GilbertElliott", 0.25),
 ])
 def test_parse_channel(text, cls, level):
-    model = parse_channel(text)
+    spec = parse_channel(text)
+    assert isinstance(spec, ChannelSpec) and spec.text == text
+    assert spec.level == pytest.approx(level)
+    model = spec.build()
     assert type(model).__name__ == cls
-    assert model.level == pytest.approx(level)
+    assert model.level == spec.level
+    assert spec.build() is not model  # a fresh model (per-link state) for every run
 
 
 @pytest.mark.parametrize("text,fragment", [

@@ -152,9 +152,9 @@ def test_completed_task_is_removed_at_the_next_plan_without_truncation():
 
 def test_objective_selects_default_depth():
     from mrtabench.allocators import resolve_setting
-    assert resolve_setting("pi", "minsum").params["depth"] == 5
-    assert resolve_setting("pi", "minmax").params["depth"] == 2
-    assert resolve_setting("pi", "minsum", depth=3).params["depth"] == 3
+    assert resolve_setting("pi", "minsum").param_dict["depth"] == 5
+    assert resolve_setting("pi", "minmax").param_dict["depth"] == 2
+    assert resolve_setting("pi", "minsum", depth=3).param_dict["depth"] == 3
     assert resolve_setting("pi", "minsum").record_objective == "minsum"
 
 

@@ -40,7 +40,7 @@ def test_depth_is_lifted_to_the_target_count():
     if "acbba" not in ALLOCATORS:
         pytest.skip("ACBBA not registered")
     lifted = non_binding(resolve_setting("acbba", "minmax"), 25)
-    assert lifted.params["depth"] == 25
+    assert lifted.param_dict["depth"] == 25
 
 
 def test_total_loss_is_recorded_not_raised():

@@ -18,10 +18,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..geometry import Cell
-from . import register
+from .spec import register
 from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView
 from .cbaa import outbids
-from .routes import NO_WINNER, ClaimTable, first_broken, insertion_cost, validate_depth
+from .routes import DEPTH, NO_WINNER, ClaimTable, first_broken, insertion_cost
 
 #: Decision-table actions (Johnson et al. 2010, Table 1).
 UPDATE, LEAVE, RESET, REFRESH = "update", "leave", "reset", "refresh"
@@ -125,9 +125,10 @@ class ACBBA(Allocator):
     objective_specific = False
     default_params = {"shared": {"depth": 2}}
 
-    def __init__(self, **params):
-        super().__init__(**params)
-        self.depth = validate_depth(self.params, self.name)
+    parameters = (DEPTH,)
+
+    def __init__(self, *, depth: int = 2):
+        self.depth = depth
 
     def setup(self, robot_id, n_robots, objective, rng):
         super().setup(robot_id, n_robots, objective, rng)

@@ -20,19 +20,23 @@ Lifecycle, driven by the robot shell:
   clear the assignment (the methods that release their bundle on it).
 * ``recover(view)`` when the shell's stall recovery fires (reset tables).
 
-Constructors only store parameters (scikit-learn style) so ``(name, params)`` rebuilds
-any allocator; per-robot state is created in ``setup``.
+Constructors take explicit keyword parameters and only store them (scikit-learn
+style), so an :class:`~.spec.AllocatorSpec` ``(name, params)`` rebuilds any allocator;
+per-robot state is created in ``setup``. Each class declares its parameters once, as a
+table of :class:`~mrtabench.params.Param` (type and allowed range); the class method
+:meth:`Allocator.validate_params` checks a setting against it at parse/plan time.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import ClassVar, Mapping, Sequence
+from typing import Any, ClassVar, Mapping, Sequence
 
 import numpy as np
 
 from ..geometry import Cell
+from ..params import Param, check_params
 
 #: Float comparison tolerance shared by all allocators (SPEC 5 conventions).
 EPS = 1e-9
@@ -61,6 +65,16 @@ class AllocatorMessage:
 @dataclass(frozen=True, slots=True)
 class RobotView:
     """Read-only view of one robot's local mission state at a planning event.
+
+    Frozen: fields cannot be rebound, sequences are tuples and ``peer_positions`` is a
+    read-only mapping over a snapshot the shell never mutates in place. The conformance
+    suite (:func:`mrtabench.testing.check_view_untouched`) fails an allocator that
+    changes a view it was given.
+
+    Extending the view (maps, dynamic tasks, heterogeneous robots): add a field *with a
+    default* at the end, or a method that answers from such a field (e.g. a distance
+    oracle), so existing allocators, the pre-allocation protocol and tests that build
+    views by keyword keep working; build views only through keyword arguments.
 
     Attributes:
         robot_id: this robot's id (0-based).
@@ -92,8 +106,21 @@ class RobotView:
     peer_positions: Mapping[int, Cell]
     current_goal: Cell | None = None
 
+    def __post_init__(self):
+        # Frozen all the way down: an allocator can neither rebind a field nor write into
+        # the peer snapshot or a target tuple that the shell (or a caller) still holds.
+        if type(self.peer_positions) is not MappingProxyType:
+            object.__setattr__(self, "peer_positions", MappingProxyType(dict(self.peer_positions)))
+        for name in _TUPLE_FIELDS:
+            value = getattr(self, name)
+            if type(value) is not tuple:
+                object.__setattr__(self, name, tuple(value))
+
     def is_valid(self, cell: Cell) -> bool:
         return cell in self.valid_targets
+
+
+_TUPLE_FIELDS = ("active_targets", "quarantined", "valid_targets")
 
 
 def make_view(**fields) -> RobotView:
@@ -108,23 +135,58 @@ class Allocator:
 
     Class attributes:
         name: registry name (lower case, e.g. ``"cbaa"``).
+        version: implementation version; bump it when a change alters the records the
+            class produces (records carry ``implementation = "name/version"``).
         objective_specific: ``False`` when one implementation serves both objectives
             (its records carry ``objective = "shared"``), ``True`` when the objective
             selects behaviour or settings (records carry ``minmax``/``minsum``).
-        default_params: per-objective default parameters, keyed ``"minmax"``,
-            ``"minsum"`` (or ``"shared"``).
+        parameters: the keyword parameters of ``__init__`` with their type and allowed
+            range (:class:`~mrtabench.params.Param`), stated once.
+        default_params: per-objective default values, keyed ``"minmax"``, ``"minsum"``
+            (or ``"shared"``); every key names an entry of ``parameters``.
     """
 
     name: ClassVar[str] = ""
+    version: ClassVar[int] = 1
     objective_specific: ClassVar[bool] = False
+    parameters: ClassVar[tuple[Param, ...]] = ()
     default_params: ClassVar[Mapping[str, Mapping[str, object]]] = {"shared": {}}
 
-    def __init__(self, **params):
-        self.params = dict(params)
+    def __init__(self) -> None:
+        """No parameters. A subclass names its own as keyword-only arguments and only stores them."""
+
+    @classmethod
+    def implementation_id(cls) -> str:
+        """``name/version``, the record's ``implementation`` column."""
+        return f"{cls.name}/{cls.version}"
+
+    @classmethod
+    def defaults_for(cls, objective: str) -> dict[str, Any]:
+        """The default parameters under ``objective`` (the ``shared`` entry otherwise)."""
+        defaults = cls.default_params
+        return dict(defaults.get(objective, defaults.get("shared", {})))
+
+    @classmethod
+    def validate_params(cls, params: Mapping[str, Any]) -> dict[str, Any]:
+        """Check a setting's parameters against :attr:`parameters`; return them converted.
+
+        Subclasses with constraints across parameters extend this (call ``super()``).
+
+        Raises:
+            ParamError: an unknown parameter or a value outside its declared range; the
+                one-line message names the parameter and the allowed range.
+        """
+        return check_params(cls.parameters, params, f"allocator {cls.name!r}")
+
+    @property
+    def params(self) -> dict[str, Any]:
+        """The constructor parameters as stored (the same names as :attr:`parameters`)."""
+        return {p.name: getattr(self, p.name) for p in self.parameters}
 
     # -- construction ---------------------------------------------------------------
     def setup(self, robot_id: int, n_robots: int, objective: str, rng: np.random.Generator) -> None:
         """Create per-robot state. ``rng`` is this robot's own stream (trial seed + id)."""
+        type(self).validate_params(self.params)
         self.robot_id = robot_id
         self.n_robots = n_robots
         self.objective = objective

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..geometry import Cell, manhattan
-from . import register
+from .spec import register
 from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView
 
 

@@ -24,7 +24,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from ..geometry import Cell
-from . import register
+from .spec import register
 from .base import REWARD, Allocator, RobotView
 
 #: Targets committed from the ordered own assignment (SPEC 5.5).

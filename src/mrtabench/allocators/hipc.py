@@ -15,11 +15,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..geometry import Cell
-from . import register
+from .spec import register
 from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView
 from .cbaa import outbids
 from .prediction import PredictionTracker
-from .routes import NO_WINNER, ClaimTable, appended_bids, first_broken, validate_depth
+from .routes import DEPTH, NO_WINNER, ClaimTable, appended_bids, first_broken
 
 #: Bad predictions after which a peer leaves the planning neighbourhood (SPEC 5.4).
 BAD_PREDICTION_LIMIT = 3
@@ -114,9 +114,10 @@ class HIPC(Allocator):
     objective_specific = True
     default_params = {"minmax": {"depth": 2}, "minsum": {"depth": 8}}
 
-    def __init__(self, **params):
-        super().__init__(**params)
-        self.depth = validate_depth(self.params, self.name)
+    parameters = (DEPTH,)
+
+    def __init__(self, *, depth: int = 2):
+        self.depth = depth
 
     def setup(self, robot_id, n_robots, objective, rng):
         super().setup(robot_id, n_robots, objective, rng)

@@ -19,9 +19,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..geometry import Cell
-from . import register
+from .spec import register
 from .base import EPS, Allocator, AllocatorMessage, RobotView
-from .routes import NO_WINNER, ClaimTable, insertion_cost, removal_significances, validate_depth
+from .routes import DEPTH, NO_WINNER, ClaimTable, insertion_cost, removal_significances
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,9 +61,10 @@ class PI(Allocator):
     objective_specific = True
     default_params = {"minmax": {"depth": 2}, "minsum": {"depth": 5}}
 
-    def __init__(self, **params):
-        super().__init__(**params)
-        self.depth = validate_depth(self.params, self.name)
+    parameters = (DEPTH,)
+
+    def __init__(self, *, depth: int = 2):
+        self.depth = depth
 
     def setup(self, robot_id, n_robots, objective, rng):
         super().setup(robot_id, n_robots, objective, rng)

@@ -22,10 +22,10 @@ Distances are integers, so costs stay exact; bids are floats compared with ``EPS
 
 from __future__ import annotations
 
-import operator
 from typing import Callable, Iterable, NamedTuple, Sequence
 
 from ..geometry import Cell, manhattan, open_route_length
+from ..params import Param
 from .base import REWARD
 
 #: Winner value of an unowned cell (no robot holds it).
@@ -192,20 +192,6 @@ class ClaimTable:
         return len(self.entries)
 
 
-def validate_depth(params: dict, name: str) -> int:
-    """Check the ``depth`` parameter (B) of a bundle method; return it as an int.
-
-    Raises:
-        ValueError: missing, non-integer or non-positive depth, or an unknown parameter.
-    """
-    unknown = sorted(set(params) - {"depth"})
-    if unknown:
-        raise ValueError(f"allocator {name!r} has no parameter(s) {', '.join(unknown)} (parameters: depth)")
-    depth = params.get("depth", 2)
-    try:
-        value = operator.index(depth)
-    except TypeError:
-        value = None
-    if value is None or isinstance(depth, bool) or value < 1:
-        raise ValueError(f"allocator {name!r}: depth must be a positive integer, got {depth!r}")
-    return int(value)
+#: The planning depth ``B`` of the bundle methods (ACBBA, PI, HIPC; SPEC 5, 6): the most
+#: targets a robot holds. The depth-tuning campaign sweeps 2..12.
+DEPTH = Param("depth", "int", 1, 1000, doc="planning depth B (targets held at most)")

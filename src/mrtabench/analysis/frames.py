@@ -21,13 +21,11 @@ from typing import Iterator
 import numpy as np
 import pandas as pd
 
+from ..comms.channel import channel_label, model_rank
 from .config import CONDITION_COLUMNS, VIEWS
 
 TRIAL_REQUIRED: tuple[str, ...] = ("scenario_id", "algorithm", "objective", "comm_model", "comm_level",
                                    "grid_size", "n_robots", "n_targets", "completed")
-_MODEL_ORDER = ("ideal", "bernoulli", "gilbert_elliott", "rayleigh")
-_CHANNEL_NAMES = {"ideal": "ideal", "bernoulli": "Bernoulli", "gilbert_elliott": "Gilbert-Elliott",
-                  "rayleigh": "Rayleigh"}
 
 
 def require_columns(df: pd.DataFrame, columns, what: str) -> None:
@@ -109,19 +107,8 @@ def iter_conditions(df: pd.DataFrame, columns=CONDITION_COLUMNS) -> Iterator[tup
 def condition_sort_key(condition: dict) -> tuple:
     """Order conditions as a reader expects: ideal first, then families by severity, then scale."""
     model = str(condition.get("comm_model", ""))
-    rank = _MODEL_ORDER.index(model) if model in _MODEL_ORDER else len(_MODEL_ORDER)
     level = float(condition.get("comm_level", 0.0))  # p_drop, or P_sens: both grow with severity
-    return (rank, model, level) + tuple(int(condition.get(c, 0)) for c in ("grid_size", "n_robots", "n_targets"))
-
-
-def channel_label(model: str, level: float) -> str:
-    """Readable channel, e.g. ``Bernoulli 0.25`` or ``Rayleigh -50.66 dBm``."""
-    name = _CHANNEL_NAMES.get(str(model), str(model))
-    if model == "ideal":
-        return name
-    if model == "rayleigh":
-        return f"{name} {float(level):.2f} dBm"
-    return f"{name} {float(level):g}"
+    return model_rank(model) + (level,) + tuple(int(condition.get(c, 0)) for c in ("grid_size", "n_robots", "n_targets"))
 
 
 def condition_label(condition: dict) -> str:

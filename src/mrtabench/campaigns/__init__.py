@@ -17,10 +17,10 @@ from .kinds import TRIAL_KINDS, TrialKind, get_trial_kind, register_trial_kind
 from . import async_kind  # noqa: F401  (registers the "async" kind)
 from ..prealloc import kind as _prealloc_kind  # noqa: F401,E402  (registers the "prealloc" kind)
 from .plan import Plan, build_plan
-from .tasks import PlannedTrial, Setting, ShardResult, ShardTask, TrialContext
+from .tasks import PlannedTrial, ShardResult, ShardTask, TrialContext
 
 __all__ = [
-    "CampaignConfig", "Condition", "ConfigError", "Plan", "PlannedTrial", "ScenarioSource", "Setting",
+    "CampaignConfig", "Condition", "ConfigError", "Plan", "PlannedTrial", "ScenarioSource",
     "ShardResult", "ShardTask", "TRIAL_KINDS", "TrialContext", "TrialKind", "build_plan", "get_trial_kind",
     "load_config", "load_overrides_file", "parse_config", "register_trial_kind", "shipped_campaigns",
 ]

@@ -20,19 +20,15 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Sequence
 
-from ..allocators import ALLOCATORS, resolve_setting
+from ..allocators import ALLOCATORS, AllocatorSpec, resolve_setting
 from ..scenarios import ScenarioSet
 from .config import AlgorithmEntry, CampaignConfig, Condition, ConfigError, ScenarioSource
 from .costs import CostModel, cost_model
 from .kinds import get_trial_kind
-from .tasks import PlannedTrial, Setting, ShardTask, TrialContext
-
-# SPEC 6: which of the six published methods share one implementation for both objectives.
-# Used only to *count* a plan naming published methods that are not registered yet.
-PUBLISHED_SHARED = {"cbaa": True, "acbba": True, "dmchba": True, "hipc": False, "pi": False, "dga": False}
+from .tasks import PlannedTrial, ShardTask, TrialContext
 
 
 @dataclass(frozen=True)
@@ -41,7 +37,7 @@ class Cell:
     index: int
     part: str
     scenario_set: ScenarioSource
-    setting: Setting
+    setting: AllocatorSpec
     condition: Condition
     scenario_ids: tuple[int, ...]
     timing: bool
@@ -65,7 +61,6 @@ class Plan:
     shards: tuple[Shard, ...]
     limit: int | None
     only: tuple[str, ...]
-    unregistered: tuple[str, ...]
     plan_hash: str
     scenario_sets: dict[str, ScenarioSet] = field(repr=False, compare=False, default_factory=dict)
     _by_id: dict = field(repr=False, compare=False, default_factory=dict)
@@ -106,9 +101,6 @@ class Plan:
 
     def task(self, shard: Shard) -> ShardTask:
         """The picklable task of one shard (payloads built by the trial kind)."""
-        if self.unregistered:
-            raise ConfigError(f"{self.config.source}: cannot run: allocators not registered: "
-                              f"{', '.join(self.unregistered)}")
         kind = get_trial_kind(self.config.kind)
         cell = shard.cell
         set_id = cell.scenario_set.set_id
@@ -125,15 +117,18 @@ class Plan:
         return ShardTask(shard.shard_id, self.config.kind, self.config.plugins, tuple(trials))
 
 
-def _entry_settings(config: CampaignConfig, entry: AlgorithmEntry, strict: bool) -> list[Setting]:
+def _entry_settings(config: CampaignConfig, entry: AlgorithmEntry) -> list[AllocatorSpec]:
+    """The settings of one ``[[algorithms]]`` entry, every parameter validated here.
+
+    Shared methods (``objective_specific = False``) become one setting serving both
+    views when both objectives resolve to the same parameters.
+    """
     names = ALLOCATORS.names() if entry.name == "*" else [entry.name]
-    out: list[Setting] = []
+    out: list[AllocatorSpec] = []
     for name in names:
-        registered = name in ALLOCATORS
-        if not registered and (strict or name not in PUBLISHED_SHARED):
+        if name not in ALLOCATORS:
             import difflib
-            close = difflib.get_close_matches(name, list(ALLOCATORS.names()) + list(PUBLISHED_SHARED), n=2,
-                                              cutoff=0.5)
+            close = difflib.get_close_matches(name, list(ALLOCATORS.names()), n=2, cutoff=0.5)
             hint = f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
             raise ConfigError(f"{config.source}: {entry.where}.name: unknown allocator {name!r}{hint} "
                               f"(registered: {', '.join(ALLOCATORS.names()) or 'none'})")
@@ -144,27 +139,21 @@ def _entry_settings(config: CampaignConfig, entry: AlgorithmEntry, strict: bool)
             for objective in entry.objectives:
                 params = {**config.overrides_for(name, objective), **dict(entry.params), **combo}
                 explicit = tuple(sorted(params))
-                if registered:
-                    try:
-                        s = resolve_setting(name, objective, **params)
-                    except ValueError as exc:
-                        raise ConfigError(f"{config.source}: {entry.where}: {exc}") from None
-                    resolved.append((objective, s.record_objective, tuple(sorted(s.params.items())), explicit))
-                else:
-                    rec = "shared" if PUBLISHED_SHARED[name] else objective
-                    resolved.append((objective, rec, tuple(sorted(params.items())), explicit))
-            shared = [r for r in resolved if r[1] == "shared"]
-            if shared and len({r[2] for r in shared}) == 1:
+                try:
+                    resolved.append(resolve_setting(name, objective, explicit=explicit, **params))
+                except ValueError as exc:
+                    raise ConfigError(f"{config.source}: {entry.where}: {exc}") from None
+            shared = [s for s in resolved if s.record_objective == "shared"]
+            if shared and len({s.params for s in shared}) == 1:
                 views = entry.views or tuple(sorted({"minmax", "minsum"}))
-                out.append(Setting(name, shared[0][0], "shared", shared[0][2], views, registered,
-                                   tuple(sorted({k for r in shared for k in r[3]}))))
+                explicit = tuple(sorted({k for s in shared for k in s.explicit}))
+                out.append(replace(shared[0], views=views, explicit=explicit))
             else:  # a shared method with objective-dependent params records its run objective
-                for objective, _, params, keys in shared:
-                    out.append(Setting(name, objective, objective, params, entry.views or (objective,),
-                                       registered, keys))
-            for objective, rec, params, keys in resolved:
-                if rec != "shared":
-                    out.append(Setting(name, objective, rec, params, entry.views or (objective,), registered, keys))
+                for s in shared:
+                    out.append(replace(s, record_objective=s.objective, views=entry.views or (s.objective,)))
+            for s in resolved:
+                if s.record_objective != "shared":
+                    out.append(replace(s, views=entry.views or (s.objective,)))
     return out
 
 
@@ -175,15 +164,12 @@ def _layout_digest(scenario_set: ScenarioSet) -> str:
     return h.hexdigest()
 
 
-def build_plan(config: CampaignConfig, limit: int | None = None, strict: bool = True,
-               only: Sequence[str] | None = None, costs: dict[str, CostModel] | None = None) -> Plan:
+def build_plan(config: CampaignConfig, limit: int | None = None, only: Sequence[str] | None = None,
+               costs: dict[str, CostModel] | None = None) -> Plan:
     """Expand a config into cells and shards.
 
     Args:
         limit: keep only the first ``limit`` scenario ids of every cell.
-        strict: require every allocator to be registered (needed to run). With
-            ``strict=False`` the six published names may be unregistered; they are counted
-            with the SPEC 6 shared/objective-specific split (for ``mrtabench plan``).
         only: keep only these algorithm names.
         costs: cost table for estimates and shard ordering (default :data:`.costs.COSTS`).
 
@@ -200,18 +186,16 @@ def build_plan(config: CampaignConfig, limit: int | None = None, strict: bool = 
     cells: list[Cell] = []
     sets: dict[str, ScenarioSet] = {}
     digest = hashlib.sha256()
-    unregistered: set[str] = set()
     for part in config.parts:
-        settings: list[Setting] = []
+        settings: list[AllocatorSpec] = []
         for entry in part.algorithms:
-            settings.extend(_entry_settings(config, entry, strict))
+            settings.extend(_entry_settings(config, entry))
         if only_set:
-            settings = [s for s in settings if s.algorithm in only_set]
+            settings = [s for s in settings if s.name in only_set]
         keys = [s.key for s in settings]
         for key in keys:
             if keys.count(key) > 1:
                 raise ConfigError(f"{config.source}: algorithms: setting {key!r} is listed twice")
-        unregistered.update(s.algorithm for s in settings if not s.registered)
         for source in part.scenarios:
             if source.set_id not in sets:
                 sets[source.set_id] = source.load()
@@ -230,7 +214,7 @@ def build_plan(config: CampaignConfig, limit: int | None = None, strict: bool = 
     shards = []
     for cell in cells:
         s = cell.scenario_set
-        model = cost_model(cell.setting.algorithm, costs, cell.setting.record_objective)
+        model = cost_model(cell.setting.name, costs, cell.setting.record_objective)
         per_trial = model.trial_s(s.grid_size, s.n_robots, s.n_targets)
         per_trial *= kind.cost_factor
         for k in range(0, len(cell.scenario_ids), config.shard_size):
@@ -241,4 +225,4 @@ def build_plan(config: CampaignConfig, limit: int | None = None, strict: bool = 
                   c.condition.channel, c.condition.severity, c.timing, list(c.scenario_ids)]
                  + ([c.compute] if c.compute != "off" else []) for c in cells]
     plan_hash = hashlib.sha256(json.dumps(identity, default=str).encode()).hexdigest()
-    return Plan(config, tuple(cells), tuple(shards), limit, only_set, tuple(sorted(unregistered)), plan_hash, sets)
+    return Plan(config, tuple(cells), tuple(shards), limit, only_set, plan_hash, sets)

@@ -102,7 +102,7 @@ def run_campaign(config: CampaignConfig, out_dir: str | Path, *, workers: int | 
         raise ConfigError("--scheduler needs --backend dask")
     import_plugins(config.plugins)
     kind = get_trial_kind(config.kind)
-    plan = build_plan(config, limit=limit, strict=True, only=only, costs=costs)
+    plan = build_plan(config, limit=limit, only=only, costs=costs)
     n_workers = resolve_workers(config, workers, kind.serial)
     thread_env = single_thread_env() if (config.timing or kind.serial) else {}
     if executor is None:

@@ -12,11 +12,11 @@ import re
 from pathlib import Path
 from typing import Any
 
-from ..comms.models import LOSS_MODELS, parse_channel
+from ..comms.channel import ChannelSpec, parse_channel
+from ..comms.models import LOSS_MODELS
 from ..sim.compute import parse_compute
 from ..scenarios import NOMINAL_SEED, ScenarioFileError, edge_even_starts, read_scenarios_csv
-from .spec import (OBJECTIVES, AlgorithmEntry, Condition, ConfigError, PartConfig, ScenarioSource,
-                   canonical_channel)
+from .spec import OBJECTIVES, AlgorithmEntry, Condition, ConfigError, PartConfig, ScenarioSource
 
 _NAME = re.compile(r"^[a-z0-9][a-z0-9_\-]*$")
 TOP_KEYS = ("campaign", "scenarios", "algorithms", "conditions", "parts", "tuning", "overrides")
@@ -24,7 +24,7 @@ CAMPAIGN_KEYS = ("name", "description", "kind", "shard_size", "timing", "compute
 PART_KEYS = ("name", "scenarios", "algorithms", "conditions", "timing", "compute")
 SCENARIO_KEYS = ("name", "grid", "robots", "density", "targets", "trials", "seed", "file")
 ALGORITHM_KEYS = ("name", "objectives", "params", "sweep", "views")
-CONDITION_KEYS = ("model", "severity", "level", "rho", "channel")
+CONDITION_KEYS = ("model", "severity", "level", "channel")  # plus each model's declared extra_keys
 TUNING_KEYS = ("parameter", "conditions", "part")
 
 
@@ -201,59 +201,70 @@ def conditions(ctx: Ctx, entries: Any, where: str) -> tuple[Condition, ...]:
     return tuple(out)
 
 
-def _validated(ctx: Ctx, channel: str, where: str) -> float:
+def _validated(ctx: Ctx, channel: str, where: str) -> ChannelSpec:
     try:
-        return float(parse_channel(channel).level)
+        return parse_channel(channel)
     except ValueError as exc:  # unknown model or bad level: one clear line
         raise ctx.fail(where, f"bad condition {channel!r}: {exc}") from None
 
 
+def _condition_keys() -> tuple[str, ...]:
+    extra = sorted({k for name in LOSS_MODELS.names() for k in LOSS_MODELS.get(name).extra_keys})
+    return CONDITION_KEYS + tuple(k for k in extra if k not in CONDITION_KEYS)
+
+
 def _condition_entry(ctx: Ctx, entry: Any, where: str) -> list[Condition]:
-    entry = check_keys(ctx, entry, CONDITION_KEYS, where)
+    """One ``[[conditions]]`` entry: ``channel = "MODEL:LEVEL"`` or ``model`` with severities.
+
+    What a model accepts comes from its own declarations (:class:`~mrtabench.comms.LossModel`):
+    ``severity_level`` maps ``q`` to a level when no ``level`` list is given, ``extra_keys``
+    names further keys (``rho``), ``channel_text`` builds the canonical text.
+    """
+    entry = check_keys(ctx, entry, _condition_keys(), where)
     if "channel" in entry:
-        if "model" in entry or "level" in entry or "rho" in entry:
+        if set(entry) - {"channel", "severity"}:
             raise ctx.fail(where, "give either channel = \"MODEL:LEVEL\" or model/severity/level, not both")
         text = entry["channel"]
         if not isinstance(text, str):
             raise ctx.fail(f"{where}.channel", f"expected a string, got {text!r}")
-        model = text.partition(":")[0].strip().lower()
-        level = _validated(ctx, text.strip(), f"{where}.channel")
-        if model != "ideal" and "severity" not in entry:
+        spec = _validated(ctx, text.strip(), f"{where}.channel")
+        if spec.model_class.example_level is not None and "severity" not in entry:
             raise ctx.fail(where, "a channel condition needs severity = q (the nominal severity)")
         severity = number_value(ctx, entry.get("severity", 0), f"{where}.severity")
-        return [Condition(text.strip(), model, level, severity)]
+        return [Condition(spec, severity)]
     if "model" not in entry:
         raise ctx.fail(where, "missing key 'model' (or give channel = \"MODEL:LEVEL\")")
     model = entry["model"]
     if not isinstance(model, str) or model not in LOSS_MODELS:
         known = ", ".join(LOSS_MODELS.names())
         raise ctx.fail(f"{where}.model", f"unknown communication model {model!r} (known: {known})")
-    if model == "ideal":
+    cls = LOSS_MODELS.get(model)
+    extra = {k: entry[k] for k in entry if k not in CONDITION_KEYS}
+    for key in extra:
+        if key not in cls.extra_keys:
+            owners = [n for n in LOSS_MODELS.names() if key in LOSS_MODELS.get(n).extra_keys]
+            raise ctx.fail(f"{where}.{key}", f"only {' / '.join(owners)} takes {key}")
+    if cls.example_level is None:
         if set(entry) - {"model"}:
-            raise ctx.fail(where, "ideal takes no severity, level or rho")
-        return [Condition("ideal", "ideal", 0.0, 0.0)]
+            raise ctx.fail(where, f"{model} takes no severity or level")
+        return [Condition(_validated(ctx, cls.channel_text(None), where), 0.0)]
     severities = [number_value(ctx, q, f"{where}.severity") for q in list_value(entry.get("severity", []))]
     levels = entry.get("level")
     if levels is None:
-        if model not in ("bernoulli", "gilbert_elliott"):
+        levels = [cls.severity_level(q) for q in severities]
+        if any(level is None for level in levels):
             raise ctx.fail(where, f"{model} needs level = [...] (one per severity)")
-        levels = [q / 100.0 for q in severities]
     else:
         levels = [number_value(ctx, v, f"{where}.level") for v in list_value(levels)]
     if not severities or len(severities) != len(levels):
         raise ctx.fail(where, f"expected one severity per level (got {len(severities)} severities, "
                               f"{len(levels)} levels)")
-    rho = entry.get("rho")
-    if rho is not None:
-        if model != "gilbert_elliott":
-            raise ctx.fail(f"{where}.rho", "only gilbert_elliott takes rho")
-        rho = number_value(ctx, rho, f"{where}.rho")
+    extra = {k: number_value(ctx, v, f"{where}.{k}") for k, v in extra.items()}
     out = []
     for j, (q, level) in enumerate(zip(severities, levels)):
-        channel = canonical_channel(model, level, rho)
+        channel = cls.channel_text(level, **extra)
         key = f"{where}.level[{j}]" if "level" in entry else f"{where}.severity[{j}]"
-        _validated(ctx, channel, key)
-        out.append(Condition(channel, model, level, q))
+        out.append(Condition(_validated(ctx, channel, key), q))
     return out
 
 

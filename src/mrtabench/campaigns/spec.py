@@ -6,6 +6,8 @@ import json
 from dataclasses import dataclass
 from typing import Any
 
+from ..comms.channel import ChannelSpec
+from ..comms.models import LOSS_MODELS
 from ..scenarios import ScenarioSet, generate_scenarios, read_scenarios_csv
 
 OBJECTIVES = ("minmax", "minsum")
@@ -60,12 +62,23 @@ class AlgorithmEntry:
 
 @dataclass(frozen=True)
 class Condition:
-    """A communication condition: canonical channel text, model, level and severity ``q``."""
+    """A communication condition: the parsed channel and the nominal severity ``q``."""
 
-    channel: str
-    model: str
-    level: float
+    spec: ChannelSpec
     severity: float
+
+    @property
+    def channel(self) -> str:
+        """The canonical channel text (cell keys, trial ids, the record's ``channel``)."""
+        return self.spec.text
+
+    @property
+    def model(self) -> str:
+        return self.spec.model
+
+    @property
+    def level(self) -> float:
+        return self.spec.level
 
 
 @dataclass(frozen=True)
@@ -127,9 +140,7 @@ class CampaignConfig:
 
 
 def canonical_channel(model: str, level: float | None = None, rho: float | None = None) -> str:
-    """The channel text used in trial ids and records, e.g. ``bernoulli:0.05``."""
-    if level is None:
-        return model
-    if rho is not None:
-        return f"{model}:p={float(level)!r},rho={float(rho)!r}"
-    return f"{model}:{float(level)!r}"
+    """The channel text used in trial ids and records, e.g. ``bernoulli:0.05`` (the model's
+    own :meth:`~mrtabench.comms.LossModel.channel_text`)."""
+    extra = {} if rho is None else {"rho": rho}
+    return LOSS_MODELS.get(model).channel_text(level, **extra)

@@ -214,7 +214,7 @@ def _new_manifest(plan: Plan, tables: tuple[str, ...]) -> dict:
         cell = shard.cell
         shards[shard.shard_id] = dict(
             cell=cell.key, part=cell.part, scenario_set=cell.scenario_set.set_id,
-            algorithm=cell.setting.algorithm, objective=cell.setting.record_objective,
+            algorithm=cell.setting.name, objective=cell.setting.record_objective,
             channel=cell.condition.channel, first_scenario=shard.scenario_ids[0], n_trials=len(shard.scenario_ids),
             est_cost_s=round(shard.cost_s, 3), status="pending", errors=0, incomplete=0, crashed=0)
     return dict(format=FORMAT, campaign=config.name, description=config.description, kind=config.kind,

@@ -11,43 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..allocators.spec import AllocatorSpec
 from ..scenarios import Scenario
-
-
-@dataclass(frozen=True)
-class Setting:
-    """One allocator setting of a campaign.
-
-    Attributes:
-        algorithm: registry name.
-        objective: the route objective the robots optimise in the run.
-        record_objective: the record's ``objective`` (``shared`` when one run serves both
-            objective views, SPEC 6).
-        params: resolved parameters, sorted by name.
-        views: the objective views (``minmax``/``minsum``) this setting's records belong to.
-        registered: ``False`` only in a counting plan built before the allocator exists.
-        explicit: names of the parameters the config sets (sweep, params, overrides); only
-            these appear in the setting key (all resolved values are in the ``params`` column).
-    """
-
-    algorithm: str
-    objective: str
-    record_objective: str
-    params: tuple[tuple[str, Any], ...]
-    views: tuple[str, ...]
-    registered: bool = True
-    explicit: tuple[str, ...] = ()
-
-    @property
-    def params_text(self) -> str:
-        """Same ``k=v;k=v`` text as :meth:`AllocatorSetting.params_text` (the ``params`` column)."""
-        return ";".join(f"{k}={v}" for k, v in sorted(self.params))
-
-    @property
-    def key(self) -> str:
-        """``algorithm/record_objective[/k=v;...]`` with the explicitly set parameters."""
-        text = ";".join(f"{k}={v}" for k, v in sorted(self.params) if k in self.explicit)
-        return f"{self.algorithm}/{self.record_objective}" + (f"/{text}" if text else "")
 
 
 @dataclass(frozen=True)
@@ -62,7 +27,7 @@ class TrialContext:
     part: str
     trial_id: str
     scenario: Scenario
-    setting: Setting
+    setting: AllocatorSpec
     condition: Any
     scenario_set: Any
     timing: bool

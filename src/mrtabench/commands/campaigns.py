@@ -30,7 +30,7 @@ def cmd_campaigns(args) -> int:
     print(f"{'campaign':<15} {'sims':>8}  description")
     for name in shipped_campaigns():
         config = load_config(name)
-        plan = build_plan(config, strict=False)
+        plan = build_plan(config)
         print(f"{name:<15} {plan.n_trials:>8,}  {config.description}")
     return 0
 
@@ -38,7 +38,7 @@ def cmd_campaigns(args) -> int:
 def cmd_plan(args) -> int:
     config = _config(args)
     costs = load_costs(args.costs) if args.costs else None
-    plan = build_plan(config, limit=args.limit, strict=False, only=_only(args.only), costs=costs)
+    plan = build_plan(config, limit=args.limit, only=_only(args.only), costs=costs)
     workers = config.workers or args.workers
     print(f"campaign {config.name} ({config.source}, kind {config.kind}): {config.description}")
     print(f"config hash {config.config_hash[:16]}  plan hash {plan.plan_hash[:16]}"
@@ -61,9 +61,6 @@ def cmd_plan(args) -> int:
           f"of <= {config.shard_size}")
     print(f"estimated time: {_duration(plan.estimated_cpu_s())} CPU, about "
           f"{_duration(plan.estimated_wall_s(workers))} with {workers} worker(s)")
-    if plan.unregistered:
-        print(f"note: not registered yet: {', '.join(plan.unregistered)} (counted with the SPEC 6 "
-              f"shared/objective-specific split); 'mrtabench run' needs them registered")
     return 0
 
 

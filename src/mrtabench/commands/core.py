@@ -8,7 +8,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ..allocators import ALLOCATORS, resolve_setting
-from ..comms.models import parse_channel
+from ..comms.channel import parse_channel
 from ..scenarios import generate_scenarios, read_scenarios_csv, write_scenarios_csv
 from ..sim.compute import parse_compute
 from ..sim.engine import TrialSpec, run_trial
@@ -87,12 +87,12 @@ def trial_spec_from_args(args, campaign: str = "adhoc") -> TrialSpec:
     if args.depth is not None:
         overrides["depth"] = args.depth
     setting = resolve_setting(args.algorithm.lower(), args.objective, **overrides)
-    parse_channel(args.comm)  # validate early: a clear message, exit 2
+    channel = parse_channel(args.comm)
     scenario = scenario_from_args(args)
     if args.seed is not None:
         scenario = replace(scenario, seed=int(args.seed))
     compute = parse_compute(getattr(args, "compute", "off"))
-    return TrialSpec(scenario, setting, args.comm, campaign=campaign, timing=args.timing, compute=compute)
+    return TrialSpec(scenario, setting, channel, campaign=campaign, timing=args.timing, compute=compute)
 
 
 def json_safe(record: dict) -> dict:
@@ -131,7 +131,9 @@ def cmd_algorithms(args) -> int:
     for name in ALLOCATORS.names():
         cls = get_allocator(name)
         kind = "objective-specific" if cls.objective_specific else "shared"
-        print(f"{name:<8} {kind:<19} {dict(cls.default_params)}")
+        print(f"{name:<8} {cls.implementation_id():<9} {kind:<19} {dict(cls.default_params)}")
+        for param in cls.parameters:
+            print(f"{'':<8}   {param.name:<17} {param.allowed:<28} {param.doc}")
     return 0
 
 

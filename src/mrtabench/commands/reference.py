@@ -55,7 +55,7 @@ def cmd_references(args) -> int:
     if not out.is_dir():
         raise ValueError(f"results directory {out} does not exist")
     config = load_config(args.config)
-    plan = build_plan(config, strict=False)
+    plan = build_plan(config)
     planned = {(c.scenario_set.set_id, sid) for c in plan.cells for sid in c.scenario_ids}
     written = write_references(out, plan.scenario_sets, planned, exact_limit=args.exact_limit,
                                heuristic=args.heuristic, overwrite=args.overwrite, iterations=args.iterations)

@@ -6,7 +6,12 @@ e.g. the Gilbert-Elliott chains) and draws only from the generator it is bound t
 
 Write a new model by subclassing :class:`LossModel`, implementing ``deliver`` and
 decorating it with :func:`register_loss_model`; ``from_level`` maps the CLI's
-``MODEL:LEVEL`` text to constructor parameters.
+``MODEL:LEVEL`` text to constructor parameters. The class also declares what the rest
+of the package needs to know about it, so nothing else names a model: its display
+``label`` (analysis), an ``example_level`` (conformance), how a campaign severity ``q``
+maps to its level (:meth:`LossModel.severity_level`), its extra campaign keys and its
+canonical channel text (:meth:`LossModel.channel_text`). Channels are parsed once into a
+frozen :class:`~.channel.ChannelSpec`.
 """
 
 from __future__ import annotations
@@ -29,9 +34,48 @@ def register_loss_model(cls):
 
 
 class LossModel:
-    """Base class. ``level`` is the scalar the trial record stores as ``comm_level``."""
+    """Base class. ``level`` is the scalar the trial record stores as ``comm_level``.
+
+    Class attributes:
+        name: registry name, the ``MODEL`` of ``MODEL[:LEVEL]``.
+        label: readable name for tables and figures (``Bernoulli``).
+        example_level: a level text ``from_level`` accepts (``"0.3"``), ``None`` for a
+            model without a level; the conformance suite runs trials with it.
+        level_unit: unit appended to a displayed level (``dBm``), ``""`` for none.
+        extra_keys: campaign condition keys besides ``model``/``severity``/``level``
+            that :meth:`channel_text` accepts (``rho`` for Gilbert-Elliott).
+        rank: position among the families in reports (lower first; ties by name).
+    """
 
     name: ClassVar[str] = ""
+    label: ClassVar[str] = ""
+    example_level: ClassVar[str | None] = None
+    level_unit: ClassVar[str] = ""
+    extra_keys: ClassVar[tuple[str, ...]] = ()
+    rank: ClassVar[int] = 100
+
+    @classmethod
+    def severity_level(cls, severity: float) -> float | None:
+        """The level of nominal severity ``q`` (0..100), or ``None`` when a campaign must
+        give ``level = [...]`` explicitly (e.g. Rayleigh's calibrated sensitivities)."""
+        return None
+
+    @classmethod
+    def channel_text(cls, level: float | None, **extra) -> str:
+        """The canonical ``MODEL[:LEVEL]`` text of a campaign condition (trial ids, records)."""
+        if extra:
+            raise ValueError(f"loss model {cls.name!r} takes no {', '.join(sorted(extra))}")
+        return cls.name if level is None else f"{cls.name}:{float(level)!r}"
+
+    @classmethod
+    def display(cls, level: float) -> str:
+        """Readable channel, e.g. ``Bernoulli 0.25`` or ``Rayleigh -50.66 dBm``."""
+        label = cls.label or cls.name
+        if cls.example_level is None:
+            return label
+        if cls.level_unit:
+            return f"{label} {float(level):.2f} {cls.level_unit}"
+        return f"{label} {float(level):g}"
 
     def bind(self, n_robots: int, rng: np.random.Generator) -> None:
         """Start a trial: ``rng`` is the channel's own stream."""
@@ -71,6 +115,8 @@ class Ideal(LossModel):
     """Every copy is delivered."""
 
     name = "ideal"
+    label = "ideal"
+    rank = 0
     #: The bus may skip calling ``deliver`` for a lossless model (no state, no draws).
     lossless = True
 
@@ -83,6 +129,13 @@ class Bernoulli(LossModel):
     """Independent loss: each directed copy is dropped with probability ``p_drop``."""
 
     name = "bernoulli"
+    label = "Bernoulli"
+    example_level = "0.3"
+    rank = 1
+
+    @classmethod
+    def severity_level(cls, severity):
+        return severity / 100.0
 
     def __init__(self, p_drop: float):
         self.p_drop = _probability(p_drop, "bernoulli p_drop")
@@ -113,6 +166,20 @@ class GilbertElliott(LossModel):
     """
 
     name = "gilbert_elliott"
+    label = "Gilbert-Elliott"
+    example_level = "0.3"
+    extra_keys = ("rho",)
+    rank = 2
+
+    @classmethod
+    def severity_level(cls, severity):
+        return severity / 100.0
+
+    @classmethod
+    def channel_text(cls, level, rho: float | None = None):
+        if rho is None or level is None:
+            return super().channel_text(level)
+        return f"{cls.name}:p={float(level)!r},rho={float(rho)!r}"
 
     def __init__(self, p_drop: float | None = None, rho: float = 0.8,
                  p_gg: float | None = None, p_bb: float | None = None):
@@ -180,6 +247,10 @@ class Rayleigh(LossModel):
     """
 
     name = "rayleigh"
+    label = "Rayleigh"
+    example_level = "-45"
+    level_unit = "dBm"
+    rank = 3
 
     def __init__(self, p_sens_dbm: float, l0_db: float = 40.0, eta: float = 3.0,
                  d0_m: float = 1.0, cell_m: float = 1.0, p_tx_dbm: float = 30.0):
@@ -211,14 +282,3 @@ class Rayleigh(LossModel):
         if not text:
             raise ValueError("rayleigh needs a receiver sensitivity in dBm, e.g. rayleigh:-50.66")
         return cls(_parse_float(text, "rayleigh P_sens"))
-
-
-def parse_channel(text: str) -> LossModel:
-    """Parse ``MODEL[:LEVEL]`` (e.g. ``bernoulli:0.25``, ``rayleigh:-50.66``) into a model.
-
-    Raises:
-        ValueError: unknown model or a level out of range, with a message naming it.
-    """
-    model, _, level = text.strip().partition(":")
-    cls = LOSS_MODELS.get(model.strip().lower())
-    return cls.from_level(level.strip() or None)

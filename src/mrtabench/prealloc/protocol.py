@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..allocators import AllocatorSetting, get_allocator, resolve_setting
+from ..allocators import AllocatorSpec, with_params
 from ..allocators.base import RobotView
-from ..comms.models import parse_channel
+from ..comms.channel import ChannelSpec, parse_channel
 from ..geometry import EAST, open_route_length
 from ..scenarios.layout import Scenario
 from .adapters import adapter_for
@@ -43,14 +43,15 @@ class PreallocSpec:
     Attributes:
         scenario: layout (starts and targets); its seed seeds the channel and allocators.
         setting: allocator setting; depth-like limits are lifted by :func:`non_binding`.
-        channel: ``MODEL[:LEVEL]``; loss applies to allocator messages only.
+        channel: the parsed channel (text is parsed on construction); loss applies to
+            allocator messages only.
         treatment: label stored in the record (e.g. ``ideal``, ``bernoulli_0.25``).
         max_rounds, confirm, validate: stopping and stability rule (500, 3, 10).
     """
 
     scenario: Scenario
-    setting: AllocatorSetting
-    channel: str = "ideal"
+    setting: AllocatorSpec
+    channel: ChannelSpec = "ideal"  # type: ignore[assignment]  (text is parsed in __post_init__)
     treatment: str = "ideal"
     campaign: str = "prealloc"
     trial_id: str = ""
@@ -59,6 +60,8 @@ class PreallocSpec:
     validate: int = 10
 
     def __post_init__(self):
+        if not isinstance(self.channel, ChannelSpec):
+            object.__setattr__(self, "channel", parse_channel(self.channel))
         if self.max_rounds < 1:
             raise ValueError(f"max_rounds must be positive, got {self.max_rounds}")
 
@@ -67,12 +70,12 @@ class PreallocSpec:
 NON_BINDING_PARAMS = ("depth", "commit_depth")
 
 
-def non_binding(setting: AllocatorSetting, n_targets: int) -> AllocatorSetting:
+def non_binding(setting: AllocatorSpec, n_targets: int) -> AllocatorSpec:
     """The same setting with its depth/commitment limits raised to ``n_targets``."""
-    lifted = {k: n_targets for k in NON_BINDING_PARAMS if k in setting.params}
+    lifted = {k: n_targets for k in NON_BINDING_PARAMS if k in setting.param_dict}
     if not lifted:
         return setting
-    return resolve_setting(setting.name, setting.objective, **{**dict(setting.params), **lifted})
+    return with_params(setting, lifted)
 
 
 def _views(scenario: Scenario, round_no: int) -> list[RobotView]:
@@ -89,9 +92,8 @@ def run_prealloc(spec: PreallocSpec, clock=time.perf_counter) -> dict:
     """Run one pre-allocation trial and return its record (never raises for trial errors)."""
     scenario, setting = spec.scenario, spec.setting
     record = dict.fromkeys(PREALLOC_COLUMNS)
-    model = spec.channel.split(":", 1)[0].strip().lower()
     record.update(campaign=spec.campaign, algorithm=setting.name, objective=setting.record_objective,
-                  treatment=spec.treatment, comm_model=model, n_targets=scenario.n_targets,
+                  treatment=spec.treatment, comm_model=spec.channel.model, n_targets=scenario.n_targets,
                   scenario_id=scenario.scenario_id, seed=int(scenario.seed), error="",
                   trial_id=spec.trial_id or f"{setting.name}/{setting.record_objective}/{spec.treatment}/"
                                             f"{scenario.n_targets}/{scenario.scenario_id}")
@@ -107,16 +109,16 @@ def _run(spec: PreallocSpec, record: dict, clock) -> None:
     scenario = spec.scenario
     n = scenario.n_robots
     setting = non_binding(spec.setting, scenario.n_targets)
-    record["params"] = setting.params_text()
-    loss = parse_channel(spec.channel)
-    record["comm_level"] = float(loss.level)
+    record["params"] = setting.params_text
+    loss = spec.channel.build()
+    record["comm_level"] = float(spec.channel.level)
     streams = [np.random.Generator(np.random.PCG64(c))
                for c in np.random.SeedSequence(int(scenario.seed)).spawn(_ROBOT_STREAMS + n)]
     loss.bind(n, streams[_CHANNEL_STREAM])
     adapter_cls = adapter_for(setting.name)
     adapters = []
     for rid in range(n):
-        allocator = get_allocator(setting.name)(**dict(setting.params))
+        allocator = setting.build()
         allocator.setup(rid, n, setting.objective, streams[_ROBOT_STREAMS + rid])
         adapters.append(adapter_cls(allocator, rid, n))
     observer = StabilityObserver(scenario.targets, spec.confirm, spec.validate)

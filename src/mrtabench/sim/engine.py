@@ -9,63 +9,17 @@ from __future__ import annotations
 
 import time
 import traceback
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from .. import __version__
-from ..allocators import AllocatorSetting
 from ..comms.bus import ALLOC, INTENT, STATE, Bus
-from ..comms.models import parse_channel
 from ..metrics.record import EXTRA_COLUMNS, RECORD_COLUMNS, TrialResult, gini
-from ..scenarios.layout import Scenario
-from .compute import ComputeModel
-from .config import ShellConfig
 from .shell import Simulation
+from .spec import TrialSpec
 
 # Spawn keys of a trial's streams: shell, bus delays, channel, then one per robot.
 _SHELL, _BUS, _CHANNEL, _ROBOTS = 0, 1, 2, 3
-
-
-@dataclass(frozen=True)
-class TrialSpec:
-    """Everything that determines one simulation.
-
-    Attributes:
-        scenario: the layout (its ``seed`` is the trial's simulator seed).
-        setting: the resolved allocator setting.
-        channel: ``MODEL[:LEVEL]`` text, parsed into a fresh loss model per run.
-        severity: nominal severity ``q`` (0 for ideal), stored in the record.
-        campaign: campaign name for the record.
-        trial_id: unique id within the campaign (default derived from the other fields).
-        shell: shell constants.
-        timing: measure allocator wall time. Off by default: ``alloc_time_s`` is then NaN
-            and every column of the record is bit-identical across runs and machines.
-        compute: compute-aware timing (:mod:`.compute`): ``off`` (default), ``measured``
-            (implies timing, not reproducible) or ``modeled`` (deterministic).
-    """
-
-    scenario: Scenario
-    setting: AllocatorSetting
-    channel: str = "ideal"
-    severity: float = 0.0
-    campaign: str = "adhoc"
-    trial_id: str = ""
-    shell: ShellConfig = field(default_factory=ShellConfig)
-    timing: bool = False
-    compute: ComputeModel = field(default_factory=ComputeModel)
-
-    @property
-    def timed(self) -> bool:
-        """Whether allocator wall time is measured (asked for, or needed by measured compute)."""
-        return self.timing or self.compute.measures_wall_time
-
-    @property
-    def resolved_trial_id(self) -> str:
-        if self.trial_id:
-            return self.trial_id
-        s = self.setting
-        return f"{s.name}/{s.record_objective}/{self.channel}/{self.scenario.scenario_id}"
 
 
 def trial_streams(seed: int, n_robots: int) -> list[np.random.Generator]:
@@ -78,7 +32,7 @@ def build_simulation(spec: TrialSpec, tracer=None) -> Simulation:
     scenario = spec.scenario
     n = scenario.n_robots
     streams = trial_streams(scenario.seed, n)
-    loss = parse_channel(spec.channel)
+    loss = spec.channel.build()
     loss.bind(n, streams[_CHANNEL])
     observer = tracer.published if tracer is not None else None
     bus = Bus(n, loss, streams[_BUS], spec.shell.delay_s, spec.shell.delay_jitter_s, observer)
@@ -97,19 +51,14 @@ def _no_clock() -> float:
 
 
 def _base_record(spec: TrialSpec) -> dict:
-    scenario = spec.scenario
-    try:
-        level = parse_channel(spec.channel).level
-        model = spec.channel.split(":", 1)[0].strip().lower()
-    except ValueError:
-        level, model = float("nan"), spec.channel
+    scenario, channel = spec.scenario, spec.channel
     record = dict.fromkeys(RECORD_COLUMNS + EXTRA_COLUMNS)
     record.update(
         campaign=spec.campaign, trial_id=spec.resolved_trial_id, scenario_id=scenario.scenario_id,
         algorithm=spec.setting.name, objective=spec.setting.record_objective,
-        comm_model=model, comm_level=float(level), severity=float(spec.severity),
+        comm_model=channel.model, comm_level=float(channel.level), severity=float(spec.severity),
         grid_size=scenario.grid_size, n_robots=scenario.n_robots, n_targets=scenario.n_targets,
-        seed=int(scenario.seed), params=spec.setting.params_text(), channel=spec.channel,
+        seed=int(scenario.seed), params=spec.setting.params_text, channel=channel.text,
         error="", compute_mode=spec.compute.label, compute_delay_s=0.0,
         bytes_sent=0, bytes_alloc=0, bytes_per_step=float("nan"),
     )

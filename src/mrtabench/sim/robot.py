@@ -9,6 +9,9 @@ and the perception snapshot the allocator and the plan-time check see. The engin
 
 from __future__ import annotations
 
+from types import MappingProxyType
+from typing import Mapping
+
 from ..geometry import Cell
 
 # Action-cycle phases: plan -> (turning)* -> announce -> move.
@@ -43,7 +46,8 @@ class RobotState:
         self.peer_live: dict[int, Cell] = {}
         self.intent_live: dict[int, tuple[Cell, Cell | None]] = {}
         self.peer_seen: dict[int, Cell] = {}
-        self.peer_seen_sorted: dict[int, Cell] = {}  # the snapshot in id order, shared by views
+        #: The snapshot in id order, read-only and shared by views (replaced, never mutated).
+        self.peer_seen_sorted: Mapping[int, Cell] = MappingProxyType({})
         self.protected_seen: frozenset[Cell] = frozenset()
         self.temp_blocked: set[Cell] = set()
         self.goal_blocks: dict[Cell, int] = {}
@@ -72,7 +76,7 @@ class RobotState:
         """Take the perception snapshot (a robot senses when it stops, SPEC 3.1)."""
         if self.peer_seen != self.peer_live:
             self.peer_seen = dict(self.peer_live)
-            self.peer_seen_sorted = dict(sorted(self.peer_seen.items()))
+            self.peer_seen_sorted = MappingProxyType(dict(sorted(self.peer_seen.items())))
             self.version += 1
         self.protected_seen = frozenset(self.protected_live())
 

@@ -7,7 +7,7 @@ Run them on your own plugin::
 """
 
 from .conformance import (ALLOCATOR_CHECKS, LOSS_MODEL_CHECKS, ConformanceError, check_allocator,
-                          check_loss_model)
+                          check_loss_model, check_view_untouched)
 
 __all__ = ["ALLOCATOR_CHECKS", "LOSS_MODEL_CHECKS", "ConformanceError", "check_allocator",
-           "check_loss_model"]
+           "check_loss_model", "check_view_untouched"]

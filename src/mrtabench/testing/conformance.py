@@ -16,15 +16,15 @@ from typing import Callable
 
 import numpy as np
 
-from ..allocators import Allocator, AllocatorSetting, get_allocator, resolve_setting
+from ..allocators import Allocator, AllocatorSpec, get_allocator, resolve_setting
 from ..allocators.base import AllocatorMessage, RobotView
+from ..comms.channel import parse_channel
 from ..comms.models import LOSS_MODELS, LossModel
 from ..scenarios import generate_scenarios
 from ..sim.engine import TrialSpec, build_simulation, run_trial
 
 # Small, quick layouts: 11x11, 3 robots, 6 targets.
 _GRID, _ROBOTS, _TARGETS, _SEED = 11, 3, 6, 424242
-_CHANNELS = ("ideal", "bernoulli:0.3", "gilbert_elliott:0.3", "rayleigh:-45")
 _FORBIDDEN_MODULES = ("mrtabench.sim", "mrtabench.comms.bus", "mrtabench.metrics")
 
 
@@ -36,26 +36,50 @@ def _scenarios(n: int = 3):
     return generate_scenarios(_GRID, _ROBOTS, _TARGETS, n, _SEED).scenarios
 
 
-def _setting(allocator: str | AllocatorSetting) -> AllocatorSetting:
-    return allocator if isinstance(allocator, AllocatorSetting) else resolve_setting(allocator, "minmax")
+def _channels() -> tuple[str, ...]:
+    """Every registered loss model at its declared example level (ideal first)."""
+    names = sorted(LOSS_MODELS.names(), key=lambda n: (LOSS_MODELS.get(n).rank, n))
+    return tuple(_example_channel(name) for name in names)
+
+
+def _example_channel(name: str) -> str:
+    level = LOSS_MODELS.get(name).example_level
+    return name if level is None else f"{name}:{level}"
+
+
+def _setting(allocator: str | AllocatorSpec) -> AllocatorSpec:
+    return allocator if isinstance(allocator, AllocatorSpec) else resolve_setting(allocator, "minmax")
 
 
 def _record_without_timing(record: dict) -> dict:
     return {k: v for k, v in record.items() if k != "alloc_time_s"}
 
 
-def check_registered_class(setting: AllocatorSetting) -> None:
+def check_registered_class(setting: AllocatorSpec) -> None:
     cls = get_allocator(setting.name)
     if not issubclass(cls, Allocator):
         raise ConformanceError(f"{cls!r} must subclass mrtabench.allocators.Allocator")
     if cls.name != setting.name:
         raise ConformanceError(f"{cls.__name__}.name is {cls.name!r} but it is registered as {setting.name!r}")
     init = inspect.signature(cls.__init__)
-    if any(p.kind is p.VAR_POSITIONAL for p in init.parameters.values()):
-        raise ConformanceError(f"{cls.__name__}.__init__ must take keyword parameters only")
+    args = [p for name, p in init.parameters.items() if name != "self"]
+    if any(p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD) for p in args):
+        raise ConformanceError(f"{cls.__name__}.__init__ must name its parameters (no *args / **params)")
+    declared = {p.name for p in cls.parameters}
+    if {p.name for p in args} != declared:
+        raise ConformanceError(f"{cls.__name__}.__init__ takes {sorted(p.name for p in args)} but "
+                               f"{cls.__name__}.parameters declares {sorted(declared)}; declare each "
+                               f"constructor parameter once as a mrtabench.params.Param")
+    for scope, defaults in cls.default_params.items():
+        try:
+            cls.validate_params(defaults)
+        except ValueError as exc:
+            raise ConformanceError(f"{cls.__name__}.default_params[{scope!r}] fails validation: {exc}") from None
+    if not isinstance(cls.version, int) or isinstance(cls.version, bool) or cls.version < 1:
+        raise ConformanceError(f"{cls.__name__}.version must be a positive integer (records carry name/version)")
 
 
-def check_deterministic(setting: AllocatorSetting) -> None:
+def check_deterministic(setting: AllocatorSpec) -> None:
     """Same spec and seed -> identical records, even with global random state disturbed."""
     for scenario in _scenarios(2):
         spec = TrialSpec(scenario, setting, "bernoulli:0.3")
@@ -74,10 +98,10 @@ def check_deterministic(setting: AllocatorSetting) -> None:
                 f"from the generator passed to setup() and never iterate sets of strings")
 
 
-def check_valid_goals_and_completion(setting: AllocatorSetting) -> None:
+def check_valid_goals_and_completion(setting: AllocatorSpec) -> None:
     """Every returned goal is a valid target (the shell raises otherwise); trials finish."""
     for scenario in _scenarios(3):
-        for channel in _CHANNELS:
+        for channel in _channels():
             record = run_trial(TrialSpec(scenario, setting, channel)).record
             if record["termination"] == "error":
                 raise ConformanceError(f"{setting.name} under {channel}: trial raised: {record['error']}")
@@ -86,7 +110,7 @@ def check_valid_goals_and_completion(setting: AllocatorSetting) -> None:
                                        f"trial ended {record['termination']} (not all targets visited)")
 
 
-def check_total_loss(setting: AllocatorSetting) -> None:
+def check_total_loss(setting: AllocatorSpec) -> None:
     """No crash and mission completion when every droppable copy is lost."""
     for scenario in _scenarios(2):
         record = run_trial(TrialSpec(scenario, setting, "bernoulli:1.0")).record
@@ -118,7 +142,7 @@ def _walk(obj, seen: set[int], depth: int = 0):
         yield from _walk(child, seen, depth + 1)
 
 
-def check_decentralized(setting: AllocatorSetting) -> None:
+def check_decentralized(setting: AllocatorSpec) -> None:
     """The allocator holds no reference to the engine, the world, the bus or a peer allocator."""
     module = inspect.getmodule(get_allocator(setting.name))
     for value in (list(vars(module).values()) if module else []):
@@ -140,7 +164,7 @@ def check_decentralized(setting: AllocatorSetting) -> None:
                 raise ConformanceError(f"{setting.name} (robot {rid}) holds another robot's allocator")
 
 
-def check_picklable(setting: AllocatorSetting) -> None:
+def check_picklable(setting: AllocatorSpec) -> None:
     """Fresh and used allocators, their settings and their messages pickle (process pools)."""
     pickle.loads(pickle.dumps(setting))
     sim = build_simulation(TrialSpec(_scenarios(1)[0], setting, "ideal"))
@@ -154,7 +178,7 @@ def check_picklable(setting: AllocatorSetting) -> None:
             raise ConformanceError(f"{setting.name}: unpickled allocator has the wrong type")
 
 
-def check_messages_frozen(setting: AllocatorSetting) -> None:
+def check_messages_frozen(setting: AllocatorSpec) -> None:
     """Every message an allocator emits is a frozen AllocatorMessage naming its sender."""
     sent: list = []
     sim = build_simulation(TrialSpec(_scenarios(1)[0], setting, "ideal"))
@@ -178,7 +202,7 @@ def check_messages_frozen(setting: AllocatorSetting) -> None:
                                    f"frozen dataclass (@dataclass(frozen=True))")
 
 
-def check_recover_and_reset(setting: AllocatorSetting) -> None:
+def check_recover_and_reset(setting: AllocatorSpec) -> None:
     """``recover`` (stall recovery) leaves an allocator that still plans valid goals."""
     sim = build_simulation(TrialSpec(_scenarios(1)[0], setting, "ideal"))
     robot = sim.robots[0]
@@ -195,7 +219,50 @@ def check_recover_and_reset(setting: AllocatorSetting) -> None:
                                f"although valid targets remain")
 
 
-ALLOCATOR_CHECKS: tuple[Callable[[AllocatorSetting], None], ...] = (
+_VIEW_CALLS = ("plan", "receive", "flush", "on_target_removed", "on_collision_event", "recover")
+
+
+def _fingerprint(view: RobotView) -> tuple:
+    return tuple((name, tuple(getattr(view, name).items()) if name == "peer_positions" else getattr(view, name))
+                 for name in RobotView.__dataclass_fields__)
+
+
+def check_view_untouched(setting: AllocatorSpec) -> None:
+    """An allocator never changes a view it was given (views are shared and cached).
+
+    Every call that receives a view is wrapped: the view's contents are compared before
+    and after, and an attempt to write into it (which the frozen view refuses) is
+    reported as such instead of as an anonymous trial error.
+    """
+    for channel in ("ideal", "bernoulli:0.3"):
+        sim = build_simulation(TrialSpec(_scenarios(1)[0], setting, channel))
+        for allocator in sim.allocators:
+            for name in _VIEW_CALLS:
+                setattr(allocator, name, _guarded(setting.name, name, getattr(allocator, name)))
+        sim.run()
+
+
+def _guarded(allocator_name: str, method: str, call):
+    def guarded(*args):
+        view = args[-1]
+        before = _fingerprint(view)
+        try:
+            result = call(*args)
+        except (TypeError, AttributeError) as exc:
+            text = str(exc)
+            if "mappingproxy" in text or "cannot assign to field" in text or "does not support item" in text:
+                raise ConformanceError(f"{allocator_name}.{method} tried to modify its RobotView ({exc}); "
+                                       f"views are read-only: copy what you need to keep") from None
+            raise
+        if _fingerprint(view) != before:
+            changed = [a for (a, x), (_, y) in zip(before, _fingerprint(view)) if x != y]
+            raise ConformanceError(f"{allocator_name}.{method} changed its RobotView ({', '.join(changed)}); "
+                                   f"views are read-only: copy what you need to keep")
+        return result
+    return guarded
+
+
+ALLOCATOR_CHECKS: tuple[Callable[[AllocatorSpec], None], ...] = (
     check_registered_class,
     check_deterministic,
     check_valid_goals_and_completion,
@@ -204,10 +271,11 @@ ALLOCATOR_CHECKS: tuple[Callable[[AllocatorSetting], None], ...] = (
     check_picklable,
     check_messages_frozen,
     check_recover_and_reset,
+    check_view_untouched,
 )
 
 
-def check_allocator(allocator: str | AllocatorSetting, checks=ALLOCATOR_CHECKS) -> None:
+def check_allocator(allocator: str | AllocatorSpec, checks=ALLOCATOR_CHECKS) -> None:
     """Run every allocator check; raise :class:`ConformanceError` on the first failure."""
     setting = _setting(allocator)
     for check in checks:
@@ -217,12 +285,32 @@ def check_allocator(allocator: str | AllocatorSetting, checks=ALLOCATOR_CHECKS) 
 # -- loss models -------------------------------------------------------------------------
 def _sample_model(name: str) -> LossModel:
     cls = LOSS_MODELS.get(name)
-    for level in (None, "0.3", "-45", "pgg=0.9,pbb=0.6"):
-        try:
-            return cls.from_level(level)
-        except ValueError:
-            continue
-    raise ConformanceError(f"loss model {name!r}: from_level accepts none of the sample levels")
+    try:
+        return cls.from_level(cls.example_level)
+    except ValueError as exc:
+        raise ConformanceError(f"loss model {name!r}: from_level rejects its own example_level "
+                               f"{cls.example_level!r}: {exc}") from None
+
+
+def check_loss_declarations(name: str) -> None:
+    """What campaigns, analysis and conformance read from the class: label, example level,
+    severity mapping and canonical channel text (docs/extending.md)."""
+    cls = LOSS_MODELS.get(name)
+    if not isinstance(cls.label, str) or not cls.label:
+        raise ConformanceError(f"loss model {name!r}: declare label (a readable name, e.g. 'Bernoulli')")
+    spec = parse_channel(_example_channel(name))
+    if spec.model != name:
+        raise ConformanceError(f"loss model {name!r}: its example channel parses as {spec.model!r}")
+    if not isinstance(cls.display(spec.level), str):
+        raise ConformanceError(f"loss model {name!r}: display(level) must return text")
+    if cls.example_level is not None:
+        text = cls.channel_text(spec.level)
+        if parse_channel(text).level != spec.level:
+            raise ConformanceError(f"loss model {name!r}: channel_text({spec.level!r}) = {text!r} does not "
+                                   f"parse back to the same level")
+        level = cls.severity_level(10.0)
+        if level is not None:
+            parse_channel(cls.channel_text(level))
 
 
 def check_loss_deterministic(name: str) -> None:
@@ -245,7 +333,7 @@ def check_loss_level(name: str) -> None:
     pickle.loads(pickle.dumps(model))
 
 
-LOSS_MODEL_CHECKS = (check_loss_deterministic, check_loss_level)
+LOSS_MODEL_CHECKS = (check_loss_declarations, check_loss_deterministic, check_loss_level)
 
 
 def check_loss_model(name: str, checks=LOSS_MODEL_CHECKS) -> None:

@@ -21,8 +21,9 @@ plan, recomputes its fitness locally, pools it and adopts it when better.
 from __future__ import annotations
 
 from ...geometry import Cell, manhattan
-from .. import register
+from ..spec import register
 from ..base import Allocator, AllocatorMessage, RobotView
+from ...params import Param, ParamError
 from ..prediction import PredictionTracker
 from .ops import KEY_SCALE, MINMAX, MINSUM, signature
 from .plans import DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas, stack_raw
@@ -31,6 +32,7 @@ from .search import BACKENDS, DgaConfig, Population, search
 #: The published settings (SPEC 5.6), stated once in :class:`DgaConfig`; ``backend`` is
 #: an implementation choice with identical results, not a setting.
 _DEFAULTS = DgaConfig().settings()
+_CAP = 10_000  # generous upper bounds: a typo such as generations=1000000000 fails at parse time
 
 
 @register
@@ -38,10 +40,47 @@ class DGA(Allocator):
     name = "dga"
     objective_specific = True
     default_params = {"minmax": dict(_DEFAULTS), "minsum": dict(_DEFAULTS)}
+    parameters = (
+        Param("generations", "int", 0, _CAP, doc="generations per triggered update"),
+        Param("population", "int", 2, 1000, doc="plans kept"),
+        Param("elites", "int", 0, 999, doc="plans copied unchanged (< population)"),
+        Param("tournament", "int", 1, 1000, doc="tournament size"),
+        Param("crossover", "float", 0.0, 1.0, doc="per-robot crossover probability"),
+        Param("mutation", "float", 0.0, 1.0, doc="per-child mutation probability"),
+        Param("commit_depth", "int", 1, 1000, doc="own-route targets committed"),
+        Param("pool_size", "int", 0, 1000, doc="received plans kept for seeding"),
+        Param("prediction_limit", "int", 1, 1000, doc="bad predictions that exclude a peer"),
+        Param("backend", "str", choices=tuple(sorted(BACKENDS)), doc="fast or reference (same results)"),
+    )
+
+    def __init__(self, *, generations: int = _DEFAULTS["generations"], population: int = _DEFAULTS["population"],
+                 elites: int = _DEFAULTS["elites"], tournament: int = _DEFAULTS["tournament"],
+                 crossover: float = _DEFAULTS["crossover"], mutation: float = _DEFAULTS["mutation"],
+                 commit_depth: int = _DEFAULTS["commit_depth"], pool_size: int = _DEFAULTS["pool_size"],
+                 prediction_limit: int = _DEFAULTS["prediction_limit"], backend: str = DgaConfig.backend):
+        self.config = DgaConfig(generations, population, elites, tournament, crossover, mutation, commit_depth,
+                                pool_size, prediction_limit, backend)
+
+    @classmethod
+    def validate_params(cls, params):
+        """The per-parameter ranges, then :class:`DgaConfig`'s cross checks (elites < population)."""
+        checked = super().validate_params(params)
+        try:
+            DgaConfig.from_params(checked)
+        except ValueError as exc:
+            raise ParamError(f"allocator 'dga': {exc}") from None
+        return checked
+
+    @property
+    def params(self):
+        """The stored settings; ``backend`` only when it is not the default (it is no setting)."""
+        out = self.config.settings()
+        if self.config.backend != DgaConfig.backend:
+            out["backend"] = self.config.backend
+        return out
 
     def setup(self, robot_id, n_robots, objective, rng):
         super().setup(robot_id, n_robots, objective, rng)
-        self.config = DgaConfig.from_params(self.params)
         if objective not in ("minmax", "minsum"):
             raise ValueError(f"DGA objective must be minmax or minsum, got {objective!r}")
         self.objective_code = MINMAX if objective == "minmax" else MINSUM
