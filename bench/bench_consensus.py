@@ -56,7 +56,7 @@ def main() -> None:
     for setting in settings():
         for channel, (wall_ms, cpu_ms) in bench_setting(setting, scenarios).items():
             worst = max(worst, wall_ms)
-            print(f"{setting.name:<6}{setting.record_objective:<8}depth={setting.params['depth']:<3}"
+            print(f"{setting.name:<6}{setting.record_objective:<8}depth={setting.param_dict['depth']:<3}"
                   f"{channel:<16}median wall {wall_ms:6.2f} ms  median cpu {cpu_ms:6.2f} ms  (n={args.n})",
                   flush=True)
     verdict = "meets" if worst < TARGET_MS else "misses"

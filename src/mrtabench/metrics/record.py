@@ -29,7 +29,7 @@ RECORD_COLUMNS: tuple[str, ...] = (
 )
 EXTRA_COLUMNS: tuple[str, ...] = ("params", "channel", "sim_time_s", "path_failures", "error",
                                   "bytes_sent", "bytes_alloc", "bytes_per_step",
-                                  "compute_mode", "compute_delay_s")
+                                  "compute_mode", "compute_delay_s", "implementation")
 TIMING_COLUMNS: tuple[str, ...] = ("alloc_time_s",)
 ROBOT_COLUMNS: tuple[str, ...] = ("trial_id", "robot", "steps", "first_completions", "alloc_calls",
                                   "alloc_time_s", "collision_preventions", "quarantines",

@@ -27,7 +27,8 @@ def fail_prealloc(trial: TrialSpec, message: str) -> dict[str, list[dict]]:
     record = dict.fromkeys(PREALLOC_COLUMNS)
     channel = trial.channel
     record.update(campaign=trial.campaign, trial_id=trial.trial_id, algorithm=trial.setting.name,
-                  objective=trial.setting.record_objective, treatment=channel.text,
+                  objective=trial.setting.record_objective, implementation=trial.setting.implementation,
+                  treatment=channel.text,
                   comm_model=channel.model, comm_level=float(channel.level),
                   n_targets=trial.scenario.n_targets, scenario_id=trial.scenario.scenario_id,
                   termination="error", viable=False, stable=False, seed=int(trial.scenario.seed),

@@ -31,7 +31,7 @@ PREALLOC_COLUMNS: tuple[str, ...] = (
     "campaign", "trial_id", "algorithm", "objective", "treatment", "comm_model", "comm_level",
     "n_targets", "scenario_id", "termination", "viable", "stable", "first_viable_round", "stable_round", "rounds",
     "c_term_s", "messages_sent", "messages_delivered", "messages_dropped", "j_max", "j_sum",
-    "seed", "params", "routes", "error",
+    "seed", "params", "routes", "error", "implementation",
 )
 _CHANNEL_STREAM, _ROBOT_STREAMS = 0, 1
 
@@ -93,7 +93,8 @@ def run_prealloc(spec: PreallocSpec, clock=time.perf_counter) -> dict:
     scenario, setting = spec.scenario, spec.setting
     record = dict.fromkeys(PREALLOC_COLUMNS)
     record.update(campaign=spec.campaign, algorithm=setting.name, objective=setting.record_objective,
-                  treatment=spec.treatment, comm_model=spec.channel.model, n_targets=scenario.n_targets,
+                  implementation=setting.implementation, treatment=spec.treatment,
+                  comm_model=spec.channel.model, n_targets=scenario.n_targets,
                   scenario_id=scenario.scenario_id, seed=int(scenario.seed), error="",
                   trial_id=spec.trial_id or f"{setting.name}/{setting.record_objective}/{spec.treatment}/"
                                             f"{scenario.n_targets}/{scenario.scenario_id}")
