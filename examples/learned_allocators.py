@@ -21,8 +21,8 @@ class LearnedSlot(PolicyAllocator):
     name = "learned_slot"
     default_params = {"shared": {"policy": POLICY_FILE, "message_size": 0, "protocol": ""}}
 
-    def __init__(self, policy: str = POLICY_FILE, message_size: int = 0, protocol: str = ""):
-        super().__init__(policy, message_size, protocol)
+    def __init__(self, *, policy: str = POLICY_FILE, message_size: int = 0, protocol: str = ""):
+        super().__init__(policy=policy, message_size=message_size, protocol=protocol)
 
 
 @register

@@ -125,6 +125,7 @@ def test_slot_policy_saves_loads_and_picks_a_valid_target(tmp_path):
 
 @pytest.mark.parametrize("params, message", [
     (dict(message_size=-1), "message_size"),
+    (dict(message_size=65), "message_size"),
     (dict(protocol="policy"), "itself"),
     (dict(protocol="nosuch"), "unknown allocator"),
     (dict(policy="nosuch"), "unknown policy"),
@@ -133,7 +134,7 @@ def test_slot_policy_saves_loads_and_picks_a_valid_target(tmp_path):
 ])
 def test_validate_params_names_the_problem(params, message):
     with pytest.raises(ValueError, match=message):
-        PolicyAllocator.validate_params(**params)
+        PolicyAllocator.validate_params(params)
 
 
 def test_a_policy_choosing_a_masked_action_is_an_error_record():

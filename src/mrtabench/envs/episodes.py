@@ -11,7 +11,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..allocators.policy.observation import ObservationLayout, action_mask
-from ..comms.models import parse_channel
+from ..comms.channel import parse_channel
 from ..scenarios import NOMINAL_GRID, NOMINAL_ROBOTS, NOMINAL_SEED, NOMINAL_TARGETS, Scenario, generate_scenarios
 from ..sim.config import ShellConfig
 from .session import AllocationSession
@@ -63,7 +63,8 @@ class EnvOptions:
             raise ValueError(f"invalid_action must be one of {', '.join(INVALID_ACTIONS)}, got {self.invalid_action!r}")
         parse_channel(self.channel)
         from ..allocators.policy import PolicyAllocator
-        PolicyAllocator.validate_params("random", self.message_size, self.protocol)
+        PolicyAllocator.validate_params({"policy": "random", "message_size": self.message_size,
+                                         "protocol": self.protocol})
         if self.scenarios is not None:
             if not self.scenarios:
                 raise ValueError("scenarios must not be empty")

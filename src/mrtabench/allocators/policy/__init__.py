@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...params import Param, ParamError
 from .. import Allocator, AllocatorMessage, get_allocator, register, resolve_setting
 from .observation import ObservationEncoder, ObservationLayout, action_mask, observation_dict
 from .policies import load_policy
@@ -53,39 +54,41 @@ class PolicyAllocator(Allocator):
 
     Args:
         policy: policy reference (``random``, ``follow``, ``file.npz``, ``module:attr``).
-        n_targets: mission size the observation is laid out for (0: learnt from the
-            first view; a trained policy checks its own size).
         message_size: learned-message length ``K`` (0: off).
         protocol: companion allocator name (``""``: none).
     """
 
     name = "policy"
     objective_specific = False
+    parameters = (
+        Param("policy", "str", doc="policy reference: random, follow, FILE.npz or module:attr"),
+        Param("message_size", "int", 0, 64, doc="learned-message length K (0: off)"),
+        Param("protocol", "str", doc="companion allocator name ('' for none)"),
+    )
     default_params = {"shared": {"policy": "random", "message_size": 0, "protocol": ""}}
 
-    def __init__(self, policy: str = "random", message_size: int = 0, protocol: str = ""):
-        super().__init__(policy=policy, message_size=message_size, protocol=protocol)
-        self.policy_ref = policy
-        self.message_size = int(message_size)
+    def __init__(self, *, policy: str = "random", message_size: int = 0, protocol: str = ""):
+        self.policy = policy
+        self.message_size = message_size
         self.protocol = protocol
-        self._policy = None  # an injected callable (the environments) replaces the reference
 
     @classmethod
-    def validate_params(cls, policy: str = "random", message_size: int = 0, protocol: str = "") -> None:
-        """Raise ValueError naming the first bad parameter (before any trial runs)."""
-        if not isinstance(message_size, int) or isinstance(message_size, bool) or not 0 <= message_size <= 64:
-            raise ValueError(f"policy message_size must be an integer in 0..64, got {message_size!r}")
+    def validate_params(cls, params):
+        """The declared checks, then: the companion exists (and is not ``policy``), the policy loads."""
+        params = super().validate_params(params)
+        protocol = params.get("protocol", "")
         if protocol:
-            if protocol == cls.name:
-                raise ValueError("policy protocol cannot be 'policy' itself")
-            get_allocator(protocol)
-        load_policy(policy)
+            if protocol == cls.name or issubclass(get_allocator(protocol), PolicyAllocator):
+                raise ParamError(f"allocator {cls.name!r} parameter protocol cannot be a policy allocator itself")
+        try:
+            load_policy(params.get("policy", "random"))
+        except ValueError as exc:
+            raise ParamError(f"allocator {cls.name!r} parameter policy: {exc}") from None
+        return params
 
     def use_policy(self, policy) -> None:
-        """Inject a callable in place of the reference (before or after ``setup``)."""
-        self._policy = policy
-        if hasattr(self, "decide"):
-            self.decide = policy
+        """Inject a callable in place of the reference (after ``setup``; the environments do)."""
+        self.decide = policy
 
     def setup(self, robot_id, n_robots, objective, rng):
         super().setup(robot_id, n_robots, objective, rng)
@@ -96,7 +99,7 @@ class PolicyAllocator(Allocator):
             self.companion.setup(robot_id, n_robots, objective, rng)
         else:
             companion_rng = rng
-        policy = self._policy if self._policy is not None else load_policy(self.policy_ref)
+        policy = load_policy(self.policy)
         if hasattr(policy, "seeded"):
             policy = policy.seeded(companion_rng)
         self.decide = policy
@@ -104,7 +107,7 @@ class PolicyAllocator(Allocator):
         if isinstance(layout, ObservationLayout):
             if (layout.n_robots, layout.message_size, layout.suggestion) != (
                     n_robots, self.message_size, bool(self.protocol)):
-                raise ValueError(f"policy {self.policy_ref!r} was trained for {layout.n_robots} robots, message size "
+                raise ValueError(f"policy {self.policy!r} was trained for {layout.n_robots} robots, message size "
                                  f"{layout.message_size}, suggestion {layout.suggestion}; this setting has "
                                  f"{n_robots}, {self.message_size}, {bool(self.protocol)}")
         self.encoder = ObservationEncoder(n_robots, self.message_size, bool(self.protocol),
@@ -141,7 +144,7 @@ class PolicyAllocator(Allocator):
         action = int(action)
         mask = action_mask(observation)
         if not (0 <= action < len(mask)) or not mask[action]:
-            raise ValueError(f"policy {self.policy_ref!r} chose action {action}, which the mask forbids "
+            raise ValueError(f"policy {self.policy!r} chose action {action}, which the mask forbids "
                              f"(valid: {np.flatnonzero(mask).tolist()})")
         if self.message_size:
             if message is None:  # a bare target index: the message is all zeros
