@@ -17,7 +17,7 @@ from mrtabench.sim.engine import TrialSpec, run_trial
 from mrtabench.testing import check_allocator
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "greedy_nearest.py"
-IDENTITY = {"algorithm", "params", "trial_id", "objective", "campaign"}
+IDENTITY = {"algorithm", "params", "trial_id", "objective", "campaign", "implementation"}
 
 
 # Importing the package registered "policy"; keep it registered only while these tests
