@@ -24,7 +24,7 @@ from ...geometry import Cell, manhattan
 from .. import register
 from ..base import Allocator, AllocatorMessage, RobotView
 from ..prediction import PredictionTracker
-from .ops import KEY_SCALE, MINMAX, MINSUM, signature
+from .ops import KEY_SCALE, MINMAX, MINSUM
 from .plans import DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas, stack_raw
 from .search import BACKENDS, DgaConfig, Population, search
 
@@ -67,13 +67,26 @@ class DGA(Allocator):
         self._pool_cache = None
         self._context_key = None
         self._context: PlanningContext | None = None
+        self._team_cache = None
+        self._best_eval = None
 
     # -- the planning snapshot ------------------------------------------------------------
     def team(self, view: RobotView) -> tuple[tuple[int, Cell], ...]:
-        """Self plus the peers with a known position that are still predictable."""
+        """Self plus the peers with a known position that are still predictable.
+
+        Cached while the own cell, the peer positions and the bad-prediction counts are
+        unchanged (a receiver asks for it at every received delta).
+        """
+        bad = self.tracker.bad
+        cached = self._team_cache
+        if (cached is not None and cached[0] == view.cell and cached[1] == view.peer_positions
+                and cached[2] == bad):
+            return cached[3]
         members = [(pid, cell) for pid, cell in view.peer_positions.items() if self.tracker.predictable(pid)]
         members.append((self.robot_id, view.cell))
-        return tuple(sorted(members))
+        team = tuple(sorted(members))
+        self._team_cache = (view.cell, dict(view.peer_positions), dict(bad), team)
+        return team
 
     def context(self, view: RobotView) -> PlanningContext:
         team = self.team(view)
@@ -187,17 +200,24 @@ class DGA(Allocator):
         ctx = self.context(view)
         if not ctx.candidates:
             return False
-        plans = [plan] if self.best is None else [plan, self.best]
-        evaluated = self._evaluate(plans, ctx)
-        if len(evaluated) == 2 and self._rank_key(evaluated, 0) >= self._rank_key(evaluated, 1):
+        backend = BACKENDS[self.config.backend]
+        raw, lens = ctx.encode_plans([plan])
+        challenger, better = backend.challenge(ctx.problem, raw, lens, self._evaluated_best(ctx))
+        if not better:
             return False
-        self.best = ctx.team_plan(evaluated, 0, plan.source, plan.solution_id)
+        self.best = ctx.team_plan(challenger, 0, plan.source, plan.solution_id)
+        self._best_eval = (ctx, self.best, challenger)
         self.rerun = True
         return True
 
-    @staticmethod
-    def _rank_key(population: Population, i: int):
-        return int(population.keys[i]), signature(population.plan_lists(i))
+    def _evaluated_best(self, ctx: PlanningContext) -> Population | None:
+        """The local best repaired to ``ctx`` (cached while neither changes)."""
+        if self.best is None:
+            return None
+        cached = self._best_eval
+        if cached is None or cached[0] is not ctx or cached[1] is not self.best:
+            cached = self._best_eval = (ctx, self.best, self._evaluate([self.best], ctx))
+        return cached[2]
 
     def on_target_removed(self, cell: Cell, by_self: bool, view: RobotView) -> None:
         if cell in self.committed:

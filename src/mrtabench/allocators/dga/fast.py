@@ -220,18 +220,24 @@ def random_seeds(start, dist, objective, n_seeds, draws):
 
 
 @njit(cache=True, inline="always")
+def _precedes(routes_a, lens_a, key_a, routes_b, lens_b, key_b):
+    """Plan a ranks before plan b: lower key, then lower signature (:func:`.ops.signature`)."""
+    if key_a != key_b:
+        return key_a < key_b
+    for r in range(lens_a.shape[0]):
+        if lens_a[r] != lens_b[r]:
+            return lens_a[r] < lens_b[r]
+    for r in range(lens_a.shape[0]):
+        for k in range(lens_a[r]):
+            if routes_a[r, k] != routes_b[r, k]:
+                return routes_a[r, k] < routes_b[r, k]
+    return False
+
+
+@njit(cache=True, inline="always")
 def _less(i, j, routes, lens, keys):
     """Plan ``i`` ranks before plan ``j``: lower key, then lower signature."""
-    if keys[i] != keys[j]:
-        return keys[i] < keys[j]
-    for r in range(lens.shape[1]):
-        if lens[i, r] != lens[j, r]:
-            return lens[i, r] < lens[j, r]
-    for r in range(lens.shape[1]):
-        for k in range(lens[i, r]):
-            if routes[i, r, k] != routes[j, r, k]:
-                return routes[i, r, k] < routes[j, r, k]
-    return False
+    return _precedes(routes[i], lens[i], keys[i], routes[j], lens[j], keys[j])
 
 
 @njit(cache=True)
@@ -525,6 +531,20 @@ def prepare(raw, raw_lens, start, dist, objective, own_slot, forced, size):
         n_keep += 1
     keep = keep[:n_keep]
     return routes[keep], lens[keep], keys[keep]
+
+
+@njit(cache=True)
+def challenge(raw, raw_lens, start, dist, objective, best_routes, best_lens, best_keys):
+    """Repair one received plan and test it against the repaired local best.
+
+    ``raw[1, R, W]`` is the received plan, ``best_*`` the local best repaired to the same
+    snapshot (zero rows: no local best). Returns ``(routes, lens, keys, better)``.
+    """
+    routes, lens, keys = repair_batch(raw[:1], raw_lens[:1], start, dist, objective)
+    if best_keys.shape[0] == 0:
+        return routes, lens, keys, True
+    better = _precedes(routes[0], lens[0], keys[0], best_routes[0], best_lens[0], best_keys[0])
+    return routes, lens, keys, better
 
 
 @njit(cache=True)

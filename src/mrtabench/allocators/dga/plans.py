@@ -109,13 +109,20 @@ def prefix_deltas(old: dict[int, tuple[Cell, ...]], new: dict[int, tuple[Cell, .
 
 
 class PeerPlanMirror:
-    """A receiver's copy of one sender's committed-prefix plan, rebuilt from deltas."""
+    """A receiver's copy of one sender's committed-prefix plan, rebuilt from deltas.
 
-    __slots__ = ("slots", "sizes")
+    Each owner's prefix and the assembled routes are cached and rebuilt only for the
+    owner a delta changed (a 16-robot sender's plan is rebuilt from one changed slot,
+    not from all of its owners' slots).
+    """
+
+    __slots__ = ("slots", "sizes", "_prefixes", "_routes")
 
     def __init__(self):
         self.slots: dict[tuple[int, int], tuple[int, Cell | None]] = {}
         self.sizes: dict[int, tuple[int, int]] = {}
+        self._prefixes: dict[int, tuple[Cell, ...]] = {}
+        self._routes: tuple | None = None
 
     def apply(self, msg: DgaPrefixDelta) -> bool:
         """Apply one delta unless an newer update of the same slot arrived; True if anything changed."""
@@ -130,16 +137,24 @@ class PeerPlanMirror:
             value = None if msg.removed else msg.cell
             changed = changed or slot is None or slot[1] != value
             self.slots[key] = (msg.timestamp, value)
+        if changed:
+            self._prefixes.pop(msg.owner, None)
+            self._routes = None
         return changed
 
     def prefix(self, owner: int) -> tuple[Cell, ...]:
-        size = self.sizes.get(owner, (0, 0))[1]
-        cells = (self.slots.get((owner, k), (0, None))[1] for k in range(size))
-        return tuple(c for c in cells if c is not None)
+        cached = self._prefixes.get(owner)
+        if cached is None:
+            size = self.sizes.get(owner, (0, 0))[1]
+            cells = (self.slots.get((owner, k), (0, None))[1] for k in range(size))
+            cached = self._prefixes[owner] = tuple(c for c in cells if c is not None)
+        return cached
 
     def plan(self, source: int, solution_id: int, fitness: float) -> TeamPlan:
-        routes = tuple((owner, self.prefix(owner)) for owner in sorted(self.sizes))
-        return TeamPlan(tuple(r for r in routes if r[1]), fitness, source, solution_id)
+        if self._routes is None:
+            routes = tuple((owner, self.prefix(owner)) for owner in sorted(self.sizes))
+            self._routes = tuple(r for r in routes if r[1])
+        return TeamPlan(self._routes, fitness, source, solution_id)
 
 
 class PlanningContext:

@@ -137,6 +137,16 @@ class ReferenceBackend:
         plans = [ops.repair(_raw_lists(raw, raw_lens, i), problem) for i in range(raw.shape[0])]
         return Population.from_lists(plans, problem)
 
+    def challenge(self, problem, raw, raw_lens, best: Population | None) -> tuple[Population, bool]:
+        """Repair a received plan; it is better when it ranks before ``best`` by ``(key, signature)``."""
+        plan = ops.repair(_raw_lists(raw, raw_lens, 0), problem)
+        challenger = Population.from_lists([plan], problem)
+        if best is None:
+            return challenger, True
+        held = best.plan_lists(0)
+        return challenger, ((ops.plan_key(plan, problem), ops.signature(plan))
+                            < (ops.plan_key(held, problem), ops.signature(held)))
+
     def greedy(self, problem, forced) -> Population:
         return Population.from_lists([ops.greedy_seed(problem, [int(c) for c in forced])], problem)
 
@@ -183,6 +193,15 @@ class FastBackend:
     def repair(self, problem, raw, raw_lens) -> Population:
         return Population(*fast.repair_batch(raw, raw_lens, problem.start_dist, problem.cell_dist,
                                                  problem.objective))
+
+    def challenge(self, problem, raw, raw_lens, best: Population | None) -> tuple[Population, bool]:
+        if best is None:
+            n_slots = raw.shape[1]
+            best = Population(np.empty((0, n_slots, 1), np.int64), np.empty((0, n_slots), np.int64),
+                              np.empty(0, np.int64))
+        routes, lens, keys, better = fast.challenge(raw, raw_lens, problem.start_dist, problem.cell_dist,
+                                                    problem.objective, best.routes, best.lens, best.keys)
+        return Population(routes, lens, keys), bool(better)
 
     def greedy(self, problem, forced) -> Population:
         return Population(*fast.greedy_seed(problem.start_dist, problem.cell_dist, problem.objective,
