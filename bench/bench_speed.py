@@ -28,6 +28,7 @@ machine load (the load average is printed): compare before and after of one run.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import statistics
@@ -42,6 +43,9 @@ SETTINGS = (("cbaa", "minmax"), ("acbba", "minmax"), ("pi", "minmax"), ("pi", "m
             ("dga", "minsum"))
 CORE_PER_SETTING = 12_500
 LARGE = (19, 16, 100, 20261216)
+#: Record columns left out of the behaviour digest: measured wall time and labels that
+#: name the implementation rather than describe the trial.
+UNTIMED_FREE = {"alloc_time_s", "params", "version", "implementation", "algorithm_id"}
 
 
 def core_conditions() -> list[str]:
@@ -72,7 +76,7 @@ def setting_key(setting) -> str:
 def time_missions(setting, jobs) -> dict:
     from mrtabench.sim.engine import TrialSpec, run_trial
     run_trial(TrialSpec(jobs[0][0], setting, jobs[0][1]))  # warm-up: imports, Numba caches
-    wall, cpu, alloc, calls, completed = [], [], [], [], 0
+    wall, cpu, alloc, calls, completed, digest = [], [], [], [], 0, hashlib.sha256()
     for scenario, channel in jobs:
         w0, c0 = time.perf_counter(), time.process_time()
         record = run_trial(TrialSpec(scenario, setting, channel, timing=True)).record
@@ -81,11 +85,12 @@ def time_missions(setting, jobs) -> dict:
         alloc.append(record["alloc_time_s"])
         calls.append(record["alloc_calls"])
         completed += bool(record["completed"])
+        digest.update(repr(sorted((k, v) for k, v in record.items() if k not in UNTIMED_FREE)).encode())
         if record["termination"] == "error":
             raise RuntimeError(f"{setting_key(setting)}: {record['error']}")
     return dict(mean_ms=statistics.mean(wall) * 1e3, median_ms=statistics.median(wall) * 1e3,
                 cpu_ms=statistics.mean(cpu) * 1e3, alloc_ms=statistics.mean(alloc) * 1e3,
-                calls=statistics.mean(calls), completed=completed, n=len(jobs))
+                calls=statistics.mean(calls), completed=completed, n=len(jobs), digest=digest.hexdigest()[:16])
 
 
 def measure(n_nominal: int, n_large: int, only: list[str] | None) -> dict:
@@ -152,6 +157,12 @@ def print_table(results: list[tuple[str, dict]], workers: int) -> None:
                 row += (f"{e['mean_ms']:>10.2f}{e['median_ms']:>9.2f}{e['cpu_ms']:>9.2f}{e['alloc_ms']:>9.2f}"
                         f"{e['calls']:>7.1f}" if e else f"{'-':>44}")
             print(row)
+    if len(results) == 2:
+        before, after = (r["settings"] for _, r in results)
+        moved = [f"{key}/{w}" for key in after for w in after[key]
+                 if key in before and w in before[key] and before[key][w]["digest"] != after[key][w]["digest"]]
+        print("\nrecords (all columns but alloc_time_s and labels): "
+              + ("identical before and after" if not moved else "DIFFER for " + ", ".join(moved)))
     for label, result in results:
         print(f"{label}: full core (112,500 sims) about {core_minutes(result, workers):.1f} min with {workers} "
               f"workers (from the nominal means); load average {result['load_before']:.2f} -> "

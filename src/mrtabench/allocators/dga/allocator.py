@@ -201,8 +201,7 @@ class DGA(Allocator):
         if not ctx.candidates:
             return False
         backend = BACKENDS[self.config.backend]
-        raw, lens = ctx.encode_plans([plan])
-        challenger, better = backend.challenge(ctx.problem, raw, lens, self._evaluated_best(ctx))
+        challenger, better = backend.challenge(ctx.problem, plan.genes, ctx.lookups, self._evaluated_best(ctx))
         if not better:
             return False
         self.best = ctx.team_plan(challenger, 0, plan.source, plan.solution_id)

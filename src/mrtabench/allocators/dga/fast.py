@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .ops import KEY_SCALE, MINMAX, MUTATION_DRAWS, N_OPERATORS
+from .ops import KEY_SCALE, MINMAX, MUTATION_DRAWS
 
 _MOVE, _SWAP, _REINSERT, _REVERSE, _DROP_INVALID = 0, 1, 2, 3, 4
 
@@ -334,24 +334,25 @@ def _mutate(raw, raw_len, draws, base, p_mut, n_cand):
         for k in range(raw_len[r]):
             if not 0 <= raw[r, k] < n_cand:
                 has_invalid = True
-    ops = np.empty(N_OPERATORS, np.int64)
-    n_ops = 0
-    if n_slots >= 2 and n_nonempty > 0:
-        ops[n_ops] = _MOVE
-        n_ops += 1
-    if n_nonempty >= 2:
-        ops[n_ops] = _SWAP
-        n_ops += 1
-    if n_long > 0:
-        ops[n_ops] = _REINSERT
-        ops[n_ops + 1] = _REVERSE
-        n_ops += 2
-    if has_invalid:
-        ops[n_ops] = _DROP_INVALID
-        n_ops += 1
+    can_move, can_swap, can_long = n_slots >= 2 and n_nonempty > 0, n_nonempty >= 2, n_long > 0
+    n_ops = int(can_move) + int(can_swap) + 2 * int(can_long) + int(has_invalid)
     if n_ops == 0:
         return
-    op = ops[_pick(draws[base + 1], n_ops)]
+    k = _pick(draws[base + 1], n_ops)  # the k-th applicable operator, in operator order
+    op = _DROP_INVALID
+    if can_move:
+        if k == 0:
+            op = _MOVE
+        k -= 1
+    if op == _DROP_INVALID and can_swap:
+        if k == 0:
+            op = _SWAP
+        k -= 1
+    if op == _DROP_INVALID and can_long:
+        if k == 0:
+            op = _REINSERT
+        elif k == 1:
+            op = _REVERSE
     u2, u3, u4, u5 = draws[base + 2], draws[base + 3], draws[base + 4], draws[base + 5]
     if op == _MOVE:
         src = _nth_slot(raw_len, _pick(u2, n_nonempty), 1, -1)
@@ -534,13 +535,17 @@ def prepare(raw, raw_lens, start, dist, objective, own_slot, forced, size):
 
 
 @njit(cache=True)
-def challenge(raw, raw_lens, start, dist, objective, best_routes, best_lens, best_keys):
-    """Repair one received plan and test it against the repaired local best.
+def challenge(genes, slot_lookup, cell_lookup, grid_size, start, dist, objective, best_routes, best_lens,
+              best_keys):
+    """Encode and repair one received plan and test it against the repaired local best.
 
-    ``raw[1, R, W]`` is the received plan, ``best_*`` the local best repaired to the same
-    snapshot (zero rows: no local best). Returns ``(routes, lens, keys, better)``.
+    ``genes`` is the plan's gene table (:func:`encode_genes`), ``best_*`` the local best
+    repaired to the same snapshot (zero rows: no local best). Returns
+    ``(routes, lens, keys, better)``: the repaired plan and whether it ranks first.
     """
-    routes, lens, keys = repair_batch(raw[:1], raw_lens[:1], start, dist, objective)
+    counts = np.full(1, genes.shape[0], np.int64)
+    raw, raw_lens = encode_genes(genes, counts, slot_lookup, cell_lookup, grid_size, start.shape[0])
+    routes, lens, keys = repair_batch(raw, raw_lens, start, dist, objective)
     if best_keys.shape[0] == 0:
         return routes, lens, keys, True
     better = _precedes(routes[0], lens[0], keys[0], best_routes[0], best_lens[0], best_keys[0])

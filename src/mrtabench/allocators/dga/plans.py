@@ -58,12 +58,19 @@ class TeamPlan:
     @cached_property
     def genes(self) -> np.ndarray:
         """``(owner, x, y)`` rows, routes in owner order (the GA's fast encoding input)."""
-        rows = [(owner, cell[0], cell[1]) for owner, route in self.routes for cell in route]
-        return np.asarray(rows, np.int64).reshape(-1, 3)
+        return _genes([_gene_row(owner, route) for owner, route in self.routes])
 
     def without(self, cell: Cell) -> "TeamPlan":
         routes = tuple((owner, tuple(c for c in route if c != cell)) for owner, route in self.routes)
         return TeamPlan(routes, self.fitness, self.source, self.solution_id)
+
+
+def _gene_row(owner: int, route) -> list[int]:
+    return [v for cell in route for v in (owner, cell[0], cell[1])]
+
+
+def _genes(rows) -> np.ndarray:
+    return np.array([v for row in rows for v in row], np.int64).reshape(-1, 3)
 
 
 @dataclass(frozen=True, slots=True)
@@ -116,13 +123,15 @@ class PeerPlanMirror:
     not from all of its owners' slots).
     """
 
-    __slots__ = ("slots", "sizes", "_prefixes", "_routes")
+    __slots__ = ("slots", "sizes", "_prefixes", "_rows", "_routes", "_genes")
 
     def __init__(self):
         self.slots: dict[tuple[int, int], tuple[int, Cell | None]] = {}
         self.sizes: dict[int, tuple[int, int]] = {}
         self._prefixes: dict[int, tuple[Cell, ...]] = {}
+        self._rows: dict[int, list[int]] = {}
         self._routes: tuple | None = None
+        self._genes: np.ndarray | None = None
 
     def apply(self, msg: DgaPrefixDelta) -> bool:
         """Apply one delta unless an newer update of the same slot arrived; True if anything changed."""
@@ -148,19 +157,25 @@ class PeerPlanMirror:
             size = self.sizes.get(owner, (0, 0))[1]
             cells = (self.slots.get((owner, k), (0, None))[1] for k in range(size))
             cached = self._prefixes[owner] = tuple(c for c in cells if c is not None)
+            self._rows[owner] = _gene_row(owner, cached)
         return cached
 
     def plan(self, source: int, solution_id: int, fitness: float) -> TeamPlan:
         if self._routes is None:
-            routes = tuple((owner, self.prefix(owner)) for owner in sorted(self.sizes))
+            routes = ((owner, self.prefix(owner)) for owner in sorted(self.sizes))
             self._routes = tuple(r for r in routes if r[1])
-        return TeamPlan(self._routes, fitness, source, solution_id)
+            self._genes = _genes([self._rows[owner] for owner, _ in self._routes])
+            self._genes.flags.writeable = False
+        plan = TeamPlan(self._routes, fitness, source, solution_id)
+        plan.__dict__["genes"] = self._genes  # the cached property, from the per-owner rows
+        return plan
 
 
 class PlanningContext:
     """One snapshot: candidates (sorted cells), the team (robot ids) and the GA problem."""
 
-    __slots__ = ("candidates", "index", "team", "slot", "problem", "grid_size", "slot_lookup", "cell_lookup")
+    __slots__ = ("candidates", "index", "team", "slot", "problem", "grid_size", "slot_lookup", "cell_lookup",
+                 "lookups")
 
     def __init__(self, candidates: tuple[Cell, ...], team: tuple[tuple[int, Cell], ...], own_id: int,
                  objective: int, grid_size: int):
@@ -178,6 +193,7 @@ class PlanningContext:
         start = np.abs(pos[:, None, :] - cand[None, :, :]).sum(axis=2)
         dist = np.abs(cand[:, None, :] - cand[None, :, :]).sum(axis=2)
         self.problem = GaProblem(start, dist, objective, self.slot[own_id])
+        self.lookups = (self.slot_lookup, self.cell_lookup, g)
 
     def encode_plans(self, plans) -> tuple[np.ndarray, np.ndarray]:
         """Index-encode team plans: ``(raw[n, R, W], raw_lens[n, R])``.

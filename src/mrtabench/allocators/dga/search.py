@@ -137,8 +137,16 @@ class ReferenceBackend:
         plans = [ops.repair(_raw_lists(raw, raw_lens, i), problem) for i in range(raw.shape[0])]
         return Population.from_lists(plans, problem)
 
-    def challenge(self, problem, raw, raw_lens, best: Population | None) -> tuple[Population, bool]:
-        """Repair a received plan; it is better when it ranks before ``best`` by ``(key, signature)``."""
+    def challenge(self, problem, genes, lookups, best: Population | None) -> tuple[Population, bool]:
+        """Encode and repair a received plan; it is better when it ranks before ``best``.
+
+        ``genes`` is the plan's gene table and ``lookups`` the snapshot's ``(slot_lookup,
+        cell_lookup, grid_size)`` (:class:`.plans.PlanningContext`). Plans rank by
+        ``(fitness key, signature)``.
+        """
+        slot_lookup, cell_lookup, grid_size = lookups
+        raw, raw_lens = fast.encode_genes(genes, np.full(1, len(genes), np.int64), slot_lookup, cell_lookup,
+                                          grid_size, problem.n_slots)
         plan = ops.repair(_raw_lists(raw, raw_lens, 0), problem)
         challenger = Population.from_lists([plan], problem)
         if best is None:
@@ -194,13 +202,15 @@ class FastBackend:
         return Population(*fast.repair_batch(raw, raw_lens, problem.start_dist, problem.cell_dist,
                                                  problem.objective))
 
-    def challenge(self, problem, raw, raw_lens, best: Population | None) -> tuple[Population, bool]:
+    def challenge(self, problem, genes, lookups, best: Population | None) -> tuple[Population, bool]:
         if best is None:
-            n_slots = raw.shape[1]
+            n_slots = problem.n_slots
             best = Population(np.empty((0, n_slots, 1), np.int64), np.empty((0, n_slots), np.int64),
                               np.empty(0, np.int64))
-        routes, lens, keys, better = fast.challenge(raw, raw_lens, problem.start_dist, problem.cell_dist,
-                                                    problem.objective, best.routes, best.lens, best.keys)
+        slot_lookup, cell_lookup, grid_size = lookups
+        routes, lens, keys, better = fast.challenge(genes, slot_lookup, cell_lookup, grid_size, problem.start_dist,
+                                                    problem.cell_dist, problem.objective, best.routes, best.lens,
+                                                    best.keys)
         return Population(routes, lens, keys), bool(better)
 
     def greedy(self, problem, forced) -> Population:
