@@ -2,6 +2,12 @@
 
 import pytest
 
+
+@pytest.fixture(autouse=True)
+def _private_cost_cache(tmp_path_factory, monkeypatch):
+    """Calibrated campaign costs go to a per-session temporary cache, never the user's."""
+    monkeypatch.setenv("MRTABENCH_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "mrtabench-cache"))
+
 MIN_MOTION_S = 1.5
 
 

@@ -108,10 +108,10 @@ def test_campaigns_and_plan_print_counts(capsys):
     assert main(["campaigns"]) == 0
     out = capsys.readouterr().out
     assert "core" in out and "112,500" in out and "14,400" in out and "3,200" in out and "2,025" in out
-    assert main(["plan", "core"]) == 0
+    assert main(["plan", "core", "--no-calibrate"]) == 0
     out = capsys.readouterr().out
-    assert "total: 112,500 simulations" in out and "estimated time" in out
-    assert main(["plan", "core", "--limit", "25"]) == 0
+    assert "total: 112,500 simulations" in out and "estimated time" in out and "not calibrated" in out
+    assert main(["plan", "core", "--limit", "25", "--no-calibrate"]) == 0
     assert "total: 5,625 simulations" in capsys.readouterr().out
 
 

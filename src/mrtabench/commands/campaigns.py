@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from ..campaigns import build_plan, load_config, load_overrides_file, shipped_campaigns
+from ..campaigns import calibration
 from ..campaigns.costs import cost_model, load_costs
 from .core import positive_int
 
@@ -48,23 +50,49 @@ def cmd_plan(args) -> int:
         timing = " [timed]" if part.timing else ""
         print(f"part {part.name}{timing}: scenario sets {sets}; {len(part.conditions)} conditions: "
               + ", ".join(c.channel for c in part.conditions))
+    measured = _calibration(plan, args)
     print(f"\n{'setting':<34} {'sims':>8} {'est/sim':>9} {'est CPU':>10}  cost source")
-    cpu_by_setting: dict[str, float] = {}
-    for shard in plan.shards:
-        key = shard.cell.setting.key
-        cpu_by_setting[key] = cpu_by_setting.get(key, 0.0) + shard.cost_s
+    cpu_by_setting = calibration.estimate(plan, measured)
+    kind = config.kind
     for key, count in plan.counts_by_setting().items():
         algorithm, objective = key.split("/")[:2]
+        sizes = {calibration.size_key(kind, c) for c in plan.cells if c.setting.key == key}
+        hits = [measured[k] for k in sizes if k in measured]
+        if len(hits) == len(sizes):
+            source = (f"measured here: {len(sizes)} size(s) x {hits[0].trials} trial(s), CPU s/trial, "
+                      f"load {max(h.load_average for h in hits):.1f}")
+        elif hits:
+            source = f"measured {len(hits)} of {len(sizes)} sizes; rest scaled from the nominal table"
+        else:
+            source = "scaled from nominal: " + cost_model(algorithm, costs, objective).source
         print(f"{key:<34} {count:>8,} {cpu_by_setting[key] / count * 1000:>7.1f}ms "
-              f"{_duration(cpu_by_setting[key]):>10}  {cost_model(algorithm, costs, objective).source}")
+              f"{_duration(cpu_by_setting[key]):>10}  {source}")
+    total_cpu = sum(cpu_by_setting.values())
+    wall = max(total_cpu / max(1, workers), calibration.longest_shard_s(plan, measured))
     print(f"\ntotal: {plan.n_trials:,} simulations in {len(plan.cells)} cells, {len(plan.shards)} shards "
           f"of <= {config.shard_size}")
-    print(f"estimated time: {_duration(plan.estimated_cpu_s())} CPU, about "
-          f"{_duration(plan.estimated_wall_s(workers))} with {workers} worker(s)")
+    print(f"estimated time: {_duration(total_cpu)} CPU, about {_duration(wall)} with {workers} worker(s)")
+    if measured:
+        print(f"estimated from CPU time per trial measured at this campaign's sizes (cache "
+              f"{calibration.cache_path()}); wall time assumes an otherwise idle machine")
+    else:
+        print("estimated from the nominal cost table scaled by size exponents (not calibrated: "
+              "drop --no-calibrate to measure this campaign's own sizes)")
     if plan.unregistered:
         print(f"note: not registered yet: {', '.join(plan.unregistered)} (counted with the SPEC 6 "
               f"shared/objective-specific split); 'mrtabench run' needs them registered")
     return 0
+
+
+def _calibration(plan, args) -> dict:
+    """Per-size measured costs (cached; the missing ones are run now unless --no-calibrate)."""
+    if args.no_calibrate or plan.unregistered:
+        return {}
+
+    def report(n, total, key, m):
+        print(f"  calibrated {n}/{total} {key}: {m.s_per_trial * 1000:.1f} ms CPU per trial", file=sys.stderr,
+              flush=True)
+    return calibration.calibrate(plan, trials=args.calibrate_trials, refresh=args.recalibrate, progress=report)
 
 
 def cmd_run(args) -> int:
@@ -127,6 +155,11 @@ def register(sub) -> None:
     p = sub.add_parser("plan", help="print a campaign's simulation counts and estimated time")
     _add_plan_flags(p)
     p.add_argument("--workers", type=positive_int, default=2, help="workers assumed for the time estimate")
+    p.add_argument("--calibrate-trials", type=positive_int, default=2,
+                   help="trials timed per setting and layout size when calibrating (default 2)")
+    p.add_argument("--recalibrate", action="store_true", help="measure again even where cached")
+    p.add_argument("--no-calibrate", action="store_true",
+                   help="estimate from the nominal cost table only (no trials run)")
     p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser("run", help="run or resume a campaign into a results directory")
