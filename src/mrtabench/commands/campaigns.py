@@ -32,7 +32,7 @@ def cmd_campaigns(args) -> int:
     print(f"{'campaign':<15} {'sims':>8}  description")
     for name in shipped_campaigns():
         config = load_config(name)
-        plan = build_plan(config, strict=False)
+        plan = build_plan(config)
         print(f"{name:<15} {plan.n_trials:>8,}  {config.description}")
     return 0
 
@@ -40,7 +40,7 @@ def cmd_campaigns(args) -> int:
 def cmd_plan(args) -> int:
     config = _config(args)
     costs = load_costs(args.costs) if args.costs else None
-    plan = build_plan(config, limit=args.limit, strict=False, only=_only(args.only), costs=costs)
+    plan = build_plan(config, limit=args.limit, only=_only(args.only), costs=costs)
     workers = config.workers or args.workers
     print(f"campaign {config.name} ({config.source}, kind {config.kind}): {config.description}")
     print(f"config hash {config.config_hash[:16]}  plan hash {plan.plan_hash[:16]}"
@@ -78,15 +78,12 @@ def cmd_plan(args) -> int:
     else:
         print("estimated from the nominal cost table scaled by size exponents (not calibrated: "
               "drop --no-calibrate to measure this campaign's own sizes)")
-    if plan.unregistered:
-        print(f"note: not registered yet: {', '.join(plan.unregistered)} (counted with the SPEC 6 "
-              f"shared/objective-specific split); 'mrtabench run' needs them registered")
     return 0
 
 
 def _calibration(plan, args) -> dict:
     """Per-size measured costs (cached; the missing ones are run now unless --no-calibrate)."""
-    if args.no_calibrate or plan.unregistered:
+    if args.no_calibrate:
         return {}
 
     def report(n, total, key, m):
