@@ -99,7 +99,7 @@ class Bus:
         deliver = self.loss_model.deliver
         sender_cell = positions[sender]
         uniform = self.uniform
-        got, lost = [], []
+        lost = []
         check = droppable and not self._lossless
         base, jitter, queue, push = time_s + self.delay_s, self.jitter_s, self._queue, heapq.heappush
         seq = self._seq
@@ -109,14 +109,27 @@ class Bus:
             if check and not deliver(sender, receiver, sender_cell, positions[receiver]):
                 lost.append(receiver)
                 continue
-            got.append(receiver)
             seq += 1
             push(queue, (base + jitter * (2.0 * uniform() - 1.0), seq, receiver, category, message))
         self._seq = seq
         if droppable:
             self.dropped += len(lost)
         if self.observer is not None:
+            got = [r for r in range(self.n_robots) if r != sender and r not in lost]
             self.observer(time_s, sender, category, message, got, lost)
+
+    def deliver_due(self, now_s: float, handler: Callable) -> None:
+        """Pop, in arrival order, every copy due by ``now_s`` into ``handler(receiver, category, message)``.
+
+        The shell's per-event path: the same order as :meth:`due` without building a
+        :class:`Delivery` per copy.
+        """
+        queue, pop = self._queue, heapq.heappop
+        while queue and queue[0][0] <= now_s:
+            _, _, receiver, category, message = pop(queue)
+            if category != INTENT:
+                self.delivered += 1
+            handler(receiver, category, message)
 
     def due(self, now_s: float):
         """Pop, in arrival order, every copy due by ``now_s``."""

@@ -360,14 +360,14 @@ class Simulation:
                      else float(first_wakes_s[robot.rid]))
             self.queue.schedule(first, robot.rid)
         recorder = self.recorder
+        deliver_due, deliver = self.bus.deliver_due, self.deliver
         stagnant = 0
         last_key = (recorder.remaining, tuple(self.positions))
         while True:
             now, _, rid = self.queue.pop()
             self.now = now
             recorder.events += 1
-            for delivery in self.bus.due(now):
-                self.deliver(delivery.receiver, delivery.category, delivery.message)
+            deliver_due(now, deliver)
             delay = self.act(self.robots[rid])
             if recorder.remaining == 0:
                 self.termination = "all_visited"
