@@ -387,6 +387,7 @@ class Simulation:
     def advance(self) -> str | None:
         """Process events until termination (returned) or a :class:`DecisionPending` (``None``)."""
         cfg, recorder = self.cfg, self.recorder
+        deliver_due, deliver = self.bus.deliver_due, self.deliver
         stagnant, last_key = self._stagnation
         rid, now = self.paused, self.now
         while True:
@@ -394,8 +395,7 @@ class Simulation:
                 now, _, rid = self.queue.pop()
                 self.now = now
                 recorder.events += 1
-                for delivery in self.bus.due(now):
-                    self.deliver(delivery.receiver, delivery.category, delivery.message)
+                deliver_due(now, deliver)
             try:
                 delay = self.act(self.robots[rid])
             except DecisionPending:
