@@ -3,7 +3,9 @@
 * :mod:`.config` parses and validates TOML campaign configs (shipped ones in ``configs/``)
   into the frozen specs of :mod:`.spec` (section checks in :mod:`.sections`);
 * :mod:`.plan` expands a config into cells and shards with stable trial ids;
-* :mod:`.kinds` is the trial-kind registry (``async`` is built in, :mod:`.async_kind`);
+* :mod:`.kinds` is the trial-kind registry (``async`` is built in, :mod:`.async_kind`;
+  other kinds, such as ``prealloc``, register through the ``mrtabench.trial_kinds``
+  entry-point group, so this package never imports them);
 * :mod:`.executors` runs shards on a local process pool or a Dask cluster;
 * :mod:`.store` writes Parquet shard files atomically and loads a results directory;
 * :mod:`.runner` ties them together with resume; :mod:`.tuning` selects depth ``B*``.
@@ -14,8 +16,7 @@ Importing this package does not import pandas, pyarrow or dask (workers stay lig
 from .config import (CampaignConfig, ConfigError, Condition, ScenarioSource, load_config,
                      load_overrides_file, parse_config, shipped_campaigns)
 from .kinds import TRIAL_KINDS, TrialKind, get_trial_kind, register_trial_kind
-from . import async_kind  # noqa: F401  (registers the "async" kind)
-from ..prealloc import kind as _prealloc_kind  # noqa: F401,E402  (registers the "prealloc" kind)
+from . import async_kind  # noqa: F401  (registers the "async" kind; "prealloc" comes by entry point)
 from .plan import Plan, build_plan
 from .tasks import PlannedTrial, ShardResult, ShardTask, TrialContext
 

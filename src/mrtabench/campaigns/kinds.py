@@ -63,4 +63,14 @@ def register_trial_kind(name: str, plan_fn: Callable, run_fn: Callable, *, fail_
 
 
 def get_trial_kind(name: str) -> TrialKind:
-    return TRIAL_KINDS.get(name)
+    """The kind registered as ``name`` (entry points of ``mrtabench.trial_kinds`` load on a miss).
+
+    Raises:
+        UnknownNameError: no such kind; the message reminds that built-in kinds other
+            than ``async`` come from the installed package metadata.
+    """
+    try:
+        return TRIAL_KINDS.get(name)
+    except KeyError as exc:
+        raise type(exc)(f"{exc} (kinds are registered through the mrtabench.trial_kinds entry points: "
+                        f"after updating the source, reinstall with 'pip install -e . --no-deps')") from None

@@ -11,7 +11,8 @@
 from .api import ReplayFiles, replay_trial, sibling_paths, traced_trial
 from .html import render_html
 from .trace import AGREEING_COLUMNS, Trace
-from .tracer import EVENT_FIELDS, Tracer
+from .events import EVENT_FIELDS
+from .tracer import Tracer
 
 
 def render_gif(trace, path, **options):

@@ -2,7 +2,7 @@
 
 Line 1 is the header object (format, version, grid, starts, headings, targets, end
 time, the trial record); every further line is one event row ``[t, kind, robot, ...]``
-(fields in :data:`~mrtabench.replay.tracer.EVENT_FIELDS`). :meth:`Trace.totals`
+(fields in :data:`~mrtabench.replay.events.EVENT_FIELDS`). :meth:`Trace.totals`
 recomputes the record's counters from the events alone, which is how the replay is
 shown to agree with its record (SPEC 9 names).
 """
@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from ..metrics.record import gini
-from .tracer import EVENT_FIELDS, TRACE_FORMAT, TRACE_VERSION
+from .events import EVENT_FIELDS, TRACE_FORMAT, TRACE_VERSION
 
 #: Record columns that :meth:`Trace.totals` recomputes from the events.
 AGREEING_COLUMNS: tuple[str, ...] = (

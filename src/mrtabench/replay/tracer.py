@@ -3,7 +3,7 @@
 The shell and the bus call these hooks only when a tracer was passed to
 :func:`mrtabench.sim.engine.run_trial` (``tracer=None`` costs one ``is not None``
 test per hook site). The tracer keeps one compact row per event, a list
-``[t, kind, robot, ...]`` whose fields are named in :data:`EVENT_FIELDS`; cells are
+``[t, kind, robot, ...]`` whose fields are named in :data:`~.events.EVENT_FIELDS`; cells are
 ``[x, y]`` lists so a row is already JSON. It never feeds anything back into the
 simulation, so a traced trial is bit-identical to an untraced one.
 """
@@ -14,33 +14,9 @@ import dataclasses
 import math
 from typing import Any
 
-#: Field names of each event kind, in row order (``t`` is simulated time in seconds).
-EVENT_FIELDS: dict[str, tuple[str, ...]] = {
-    # a quarter turn took effect (heading 0..3 = N, E, S, W)
-    "pose": ("t", "kind", "robot", "x", "y", "heading"),
-    # a grid transition took effect; first completion / any target cell (a duplicate
-    # visit is ``is_target and not first_completion``)
-    "move": ("t", "kind", "robot", "x", "y", "heading", "first_completion", "is_target"),
-    # an allocator call: returned goal (or null), its current route, wall time (0 untimed)
-    "call": ("t", "kind", "robot", "goal", "route", "elapsed_s"),
-    # the shell's A* path towards the goal at a planning event ([] = path failure)
-    "path": ("t", "kind", "robot", "goal", "path"),
-    # the shell cleared the robot's goal (completion, invalidation, quarantine, repair)
-    "clear": ("t", "kind", "robot"),
-    # one sender publication and its directed copies (``robot`` is the sender)
-    "pub": ("t", "kind", "robot", "pub_id", "category", "payload", "delivered_to", "dropped_to"),
-    # a directed copy arrived at ``robot`` (before the shell's stale-payload filter)
-    "recv": ("t", "kind", "robot", "pub_id", "category"),
-    # a collision-prevention event on the candidate cell
-    "coll": ("t", "kind", "robot", "x", "y"),
-    # a goal quarantined until ``until_s``
-    "quar": ("t", "kind", "robot", "x", "y", "until_s"),
-    # the shell's stall recovery reset the allocator
-    "stall": ("t", "kind", "robot"),
-}
+from .events import TRACE_FORMAT, TRACE_VERSION
+from .trace import Trace
 
-TRACE_FORMAT = "mrtabench-trace"
-TRACE_VERSION = 1
 
 
 def _cell(cell) -> list[int] | None:
@@ -170,5 +146,4 @@ class Tracer:
 
     def to_trace(self):
         """The collected trial as a :class:`~mrtabench.replay.trace.Trace`."""
-        from .trace import Trace
         return Trace(dict(self.header), self.events)
