@@ -156,7 +156,7 @@ def test_full_synthetic_report_in_chromium(browser, tmp_path):
 
 @pytest.mark.browser
 def test_report_prints_to_pdf(browser, smoke_report, tmp_path):
-    from mrtabench.commands.analysis import print_pdf
+    from mrtabench.analysis.pdf import print_pdf
     pdf = print_pdf(smoke_report, tmp_path / "report.pdf")
     data = pdf.read_bytes()
     assert data.startswith(b"%PDF") and len(data) > 50_000

@@ -81,6 +81,14 @@ class Plan:
             out[cell.setting.key] = out.get(cell.setting.key, 0) + len(cell.scenario_ids)
         return out
 
+    def cpu_by_setting(self) -> dict[str, float]:
+        """Estimated CPU seconds per setting key (the sum of its shards' cost estimates)."""
+        out: dict[str, float] = {}
+        for shard in self.shards:
+            key = shard.cell.setting.key
+            out[key] = out.get(key, 0.0) + shard.cost_s
+        return out
+
     def views(self) -> dict[str, list[str]]:
         """Objective view -> setting keys whose records belong to it (for the analysis)."""
         out: dict[str, list[str]] = {}

@@ -6,10 +6,9 @@ commands runs, so that other commands start fast.
 
 from __future__ import annotations
 
-import shutil
-import subprocess
 from pathlib import Path
 
+from .core import DeprecatedAlias
 
 
 def _load(args):
@@ -17,7 +16,7 @@ def _load(args):
     from ..analysis.config import AnalysisConfig
     from ..analysis.load import load_campaigns
     from ..analysis.run import analyse
-    config = AnalysisConfig(n_boot=args.n_boot, seed=args.seed)
+    config = AnalysisConfig(n_boot=args.n_boot, seed=args.boot_seed)
     data = load_campaigns(args.dirs)
     return data, analyse(data.trials, data.prealloc, config)
 
@@ -31,35 +30,6 @@ def cmd_stats(args) -> int:
     return 0
 
 
-def find_chromium() -> str | None:
-    """Path of a Chromium/Chrome binary, or None."""
-    for name in ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable"):
-        path = shutil.which(name)
-        if path:
-            return path
-    return None
-
-
-def print_pdf(html_path: Path, pdf_path: Path, timeout_s: float = 120.0) -> Path:
-    """Print the report to PDF with headless Chromium, folded tables unfolded (ValueError without Chromium)."""
-    import tempfile
-    browser = find_chromium()
-    if browser is None:
-        raise ValueError("--pdf needs Chromium (apt-get install chromium)")
-    with tempfile.TemporaryDirectory() as profile:
-        printable = html_path.with_name(f".{html_path.stem}.print.html")  # beside it: relative links resolve
-        printable.write_text(html_path.read_text(encoding="utf-8").replace("<details>", "<details open>"),
-                             encoding="utf-8")
-        try:
-            subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                        "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                            f"--user-data-dir={profile}", "--no-pdf-header-footer", f"--print-to-pdf={pdf_path}",
-                            printable.resolve().as_uri()], check=True, capture_output=True, timeout=timeout_s)
-        finally:
-            printable.unlink(missing_ok=True)
-    return pdf_path
-
-
 def cmd_report(args) -> int:
     from ..analysis.report import build_report
     data, analysis = _load(args)
@@ -71,6 +41,7 @@ def cmd_report(args) -> int:
     if page.missing:
         print(f"not shown ({len(page.missing)}): see the report's last section")
     if args.pdf:
+        from ..analysis.pdf import print_pdf
         pdf = print_pdf(out, out.with_suffix(".pdf"))
         print(f"pdf: {pdf.resolve()}")
     return 0
@@ -79,7 +50,8 @@ def cmd_report(args) -> int:
 def _common(p) -> None:
     p.add_argument("dirs", nargs="+", type=Path, metavar="DIR", help="results directory (several are concatenated)")
     p.add_argument("--n-boot", type=int, default=10_000, help="bootstrap resamples per CI (default 10000)")
-    p.add_argument("--seed", type=int, default=20260630, help="root seed of the bootstrap streams")
+    p.add_argument("--boot-seed", "--seed", dest="boot_seed", type=int, default=20260630, action=DeprecatedAlias,
+                   help="root seed of the bootstrap streams (--seed: deprecated spelling)")
 
 
 def register(sub) -> None:

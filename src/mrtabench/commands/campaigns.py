@@ -49,10 +49,7 @@ def cmd_plan(args) -> int:
         print(f"part {part.name}{timing}: scenario sets {sets}; {len(part.conditions)} conditions: "
               + ", ".join(c.channel for c in part.conditions))
     print(f"\n{'setting':<34} {'sims':>8} {'est/sim':>9} {'est CPU':>10}  cost source")
-    cpu_by_setting: dict[str, float] = {}
-    for shard in plan.shards:
-        key = shard.cell.setting.key
-        cpu_by_setting[key] = cpu_by_setting.get(key, 0.0) + shard.cost_s
+    cpu_by_setting = plan.cpu_by_setting()
     for key, count in plan.counts_by_setting().items():
         algorithm, objective = key.split("/")[:2]
         print(f"{key:<34} {count:>8,} {cpu_by_setting[key] / count * 1000:>7.1f}ms "

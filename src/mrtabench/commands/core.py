@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -12,6 +14,24 @@ from ..comms.channel import parse_channel
 from ..scenarios import generate_scenarios, read_scenarios_csv, write_scenarios_csv
 from ..sim.compute import parse_compute
 from ..sim.engine import TrialSpec, run_trial
+
+
+class DeprecatedAlias(argparse.Action):
+    """Store like ``store``; when the old spelling (``deprecated``) is used, say so on stderr.
+
+    ``--seed`` used to mean three things (trial seed, scenario-set seed, bootstrap seed);
+    each meaning now has its own flag and ``--seed`` stays as the old spelling of each.
+    """
+
+    def __init__(self, option_strings, dest, deprecated: str = "--seed", **kwargs):
+        self.deprecated = deprecated
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        if option_string == self.deprecated:
+            preferred = next(o for o in self.option_strings if o != self.deprecated)
+            print(f"note: {self.deprecated} is deprecated here; use {preferred}", file=sys.stderr)
+        setattr(namespace, self.dest, values)
 
 
 def positive_int(text: str) -> int:
@@ -57,7 +77,8 @@ def add_trial_flags(parser) -> None:
     parser.add_argument("--depth", type=positive_int, default=None, help="planning depth B (ACBBA, PI, HIPC)")
     parser.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                         help="allocator parameter override, e.g. generations=10 (repeatable)")
-    parser.add_argument("--seed", type=int, default=None, help="override the trial's simulator seed")
+    parser.add_argument("--trial-seed", "--seed", dest="trial_seed", type=int, default=None, action=DeprecatedAlias,
+                        help="override the trial's simulator seed (--seed: deprecated spelling)")
     parser.add_argument("--timing", action="store_true",
                         help="measure allocator wall time (alloc_time_s; otherwise NaN, keeping records bit-identical)")
     parser.add_argument("--compute", default="off",
@@ -89,8 +110,8 @@ def trial_spec_from_args(args, campaign: str = "adhoc") -> TrialSpec:
     setting = resolve_setting(args.algorithm.lower(), args.objective, **overrides)
     channel = parse_channel(args.comm)
     scenario = scenario_from_args(args)
-    if args.seed is not None:
-        scenario = replace(scenario, seed=int(args.seed))
+    if args.trial_seed is not None:
+        scenario = replace(scenario, seed=int(args.trial_seed))
     compute = parse_compute(getattr(args, "compute", "off"))
     return TrialSpec(scenario, setting, channel, campaign=campaign, timing=args.timing, compute=compute)
 
@@ -120,7 +141,7 @@ def cmd_trial(args) -> int:
 
 
 def cmd_scenarios(args) -> int:
-    scenario_set = generate_scenarios(args.grid, args.robots, args.targets, args.trials, args.seed)
+    scenario_set = generate_scenarios(args.grid, args.robots, args.targets, args.trials, args.set_seed)
     path = write_scenarios_csv(scenario_set, args.out)
     print(f"wrote {len(scenario_set)} scenarios to {path}")
     return 0
@@ -139,16 +160,12 @@ def cmd_algorithms(args) -> int:
 
 def cmd_demo(args) -> int:
     """A handful of nominal trials per registered algorithm, printed as a small table."""
-    scenario_set = generate_scenarios(19, 4, 10, args.trials)
+    from ..api import demo_records
     print(f"{'algorithm':<8} {'channel':<16} {'scen':>4} {'done':>5} {'s_max':>5} {'s_sum':>5} "
           f"{'m_sum':>5} {'dup':>4}")
-    for name in ALLOCATORS.names():
-        setting = resolve_setting(name, "minmax")
-        for channel in ("ideal", "bernoulli:0.25"):
-            for scenario in scenario_set.scenarios:
-                r = run_trial(TrialSpec(scenario, setting, channel, campaign="demo")).record
-                print(f"{name:<8} {channel:<16} {r['scenario_id']:>4} {str(r['completed']):>5} "
-                      f"{r['s_max']:>5} {r['s_sum']:>5} {r['m_sum']:>5} {r['duplicate_visits']:>4}")
+    for r in demo_records(args.trials):
+        print(f"{r['algorithm']:<8} {r['channel']:<16} {r['scenario_id']:>4} {str(r['completed']):>5} "
+              f"{r['s_max']:>5} {r['s_sum']:>5} {r['m_sum']:>5} {r['duplicate_visits']:>4}")
     return 0
 
 
@@ -163,7 +180,8 @@ def register(sub) -> None:
     p.add_argument("--robots", type=positive_int, default=4)
     p.add_argument("--targets", type=positive_int, default=10)
     p.add_argument("--trials", type=positive_int, default=500)
-    p.add_argument("--seed", type=int, default=20260630)
+    p.add_argument("--set-seed", "--seed", dest="set_seed", type=int, default=20260630, action=DeprecatedAlias,
+                   help="scenario set seed (as --set-seed of 'trial'; --seed: deprecated spelling)")
     p.add_argument("--out", type=Path, required=True)
     p.set_defaults(func=cmd_scenarios)
 
