@@ -5,7 +5,7 @@ import pytest
 
 from mrtabench.allocators import ALLOCATORS, resolve_setting
 from mrtabench.prealloc import PreallocSpec, run_prealloc
-from mrtabench.prealloc.adapters import DgaFrameAdapter
+from mrtabench.prealloc.adapters import PlanFrameAdapter
 from mrtabench.prealloc.frames import FrameAssembler, fragment
 from mrtabench.prealloc.protocol import _views, non_binding
 from mrtabench.scenarios import generate_scenarios
@@ -48,7 +48,7 @@ def _two_dga_robots():
     for rid in range(2):
         allocator = setting.build()
         allocator.setup(rid, 2, "minmax", np.random.Generator(np.random.PCG64(rid + 10)))
-        adapters.append(DgaFrameAdapter(allocator, rid, 2))
+        adapters.append(PlanFrameAdapter(allocator, rid, 2))
     return scenario, adapters
 
 
@@ -79,3 +79,22 @@ def test_dga_prealloc_trial_runs_under_loss():
     assert record["error"] == ""
     assert record["messages_delivered"] + record["messages_dropped"] == 3 * record["messages_sent"]
     assert record["objective"] == "minsum"
+
+
+def test_adapters_follow_declared_capabilities_not_names():
+    from mrtabench.allocators import Allocator, resolve_setting
+    from mrtabench.prealloc.adapters import FullAssignmentAdapter, NativeAdapter, adapter_for
+
+    class Exchanger(Allocator):
+        name = "t_exchanger"
+
+        def export_plan(self):
+            return None
+
+        def offer_plan(self, plan, view):
+            return False
+
+    assert adapter_for(resolve_setting("dga").build()) is PlanFrameAdapter
+    assert adapter_for(resolve_setting("dmchba").build()) is FullAssignmentAdapter
+    assert adapter_for(resolve_setting("cbaa").build()) is NativeAdapter
+    assert adapter_for(Exchanger()) is PlanFrameAdapter

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Any, ClassVar, Mapping, Sequence
+from typing import Any, ClassVar, Mapping, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
@@ -215,3 +215,32 @@ class Allocator:
     def current_route(self) -> tuple[Cell, ...]:
         """The robot's current local visit sequence (for replay and the observer)."""
         return ()
+
+
+# -- optional capabilities (read by the pre-allocation protocol, SPEC 8) --------------------
+@runtime_checkable
+class PlanExchanger(Protocol):
+    """An allocator that can exchange *complete team plans* (DGA, Patel et al. 2020).
+
+    The synchronous pre-allocation protocol sends ``export_plan()`` as versioned frames
+    instead of the method's native messages and hands a completely received plan to
+    ``offer_plan``. A plan is any frozen object the method's own frames can carry
+    (DGA: :class:`~.dga.plans.TeamPlan`).
+    """
+
+    def export_plan(self) -> Any | None:
+        """The best complete team plan, or ``None`` before the first update."""
+
+    def offer_plan(self, plan: Any, view: RobotView) -> bool:
+        """Validate a received plan, recompute its fitness locally, keep it; ``True`` if adopted."""
+
+
+@runtime_checkable
+class FullAssignment(Protocol):
+    """An allocator whose own assignment is longer than the route it commits to (DMCHBA).
+
+    The pre-allocation observer reads ``assigned_route()`` instead of ``current_route()``.
+    """
+
+    def assigned_route(self) -> tuple[Cell, ...]:
+        """The full ordered own assignment of the last update."""

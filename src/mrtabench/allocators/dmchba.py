@@ -151,5 +151,6 @@ class DMCHBA(Allocator):
         return tuple(self.route)
 
     def assigned_route(self) -> tuple[Cell, ...]:
-        """The full ordered own assignment of the last solve (the pre-allocation view, SPEC 8)."""
+        """The full ordered own assignment of the last solve (the pre-allocation view, SPEC 8;
+        the :class:`~.base.FullAssignment` protocol)."""
         return self.assigned

@@ -3,15 +3,19 @@
 An adapter runs a method's *normal* allocation logic in rounds; it does not
 re-implement it. The native adapter serves ACBBA, PI, HIPC and DMCHBA: a round's
 update is one planning event (``plan``), the outbound messages are the method's own
-(``flush``), and delivered messages go to ``receive``. DGA's adapter replaces the
-asynchronous prefix deltas by versioned complete-plan frames (see :mod:`.frames`).
+(``flush``), and delivered messages go to ``receive``. The adapter is chosen by the
+capabilities an allocator declares (the protocols of :mod:`mrtabench.allocators.base`),
+never by its name: a :class:`~mrtabench.allocators.base.PlanExchanger` (DGA) exchanges
+versioned complete-plan frames (see :mod:`.frames`) instead of its native messages, and
+a :class:`~mrtabench.allocators.base.FullAssignment` (DMCHBA) reports its full
+assignment as its route.
 """
 
 from __future__ import annotations
 
 from typing import Sequence
 
-from ..allocators.base import Allocator, AllocatorMessage, RobotView
+from ..allocators.base import Allocator, AllocatorMessage, FullAssignment, PlanExchanger, RobotView
 
 
 class NativeAdapter:
@@ -35,20 +39,21 @@ class NativeAdapter:
         return tuple(self.allocator.current_route())
 
 
-ADAPTERS: dict[str, type] = {}
+def adapter_for(allocator: Allocator) -> type:
+    """The adapter class for ``allocator``, from the capabilities it declares."""
+    if isinstance(allocator, PlanExchanger):
+        return PlanFrameAdapter
+    if isinstance(allocator, FullAssignment):
+        return FullAssignmentAdapter
+    return NativeAdapter
 
 
-def adapter_for(name: str) -> type:
-    """The adapter class for allocator ``name`` (native unless a method registers one)."""
-    return ADAPTERS.get(name, NativeAdapter)
-
-
-class DgaFrameAdapter(NativeAdapter):
-    """DGA with versioned, fragmented complete-plan frames instead of prefix deltas.
+class PlanFrameAdapter(NativeAdapter):
+    """Versioned, fragmented complete-plan frames instead of the native messages (DGA's prefix deltas).
 
     The update is DGA's own planning event (a GA run when triggered); the frame carries
     ``export_plan()``; a completely received frame goes to ``offer_plan`` (validation,
-    local fitness, pool, adoption). DGA's native prefix deltas are drained and not sent.
+    local fitness, pool, adoption). The native messages are drained and not sent.
     """
 
     fragment_entries = 8
@@ -80,14 +85,8 @@ class DgaFrameAdapter(NativeAdapter):
             self.allocator.offer_plan(plan, view)
 
 
-ADAPTERS["dga"] = DgaFrameAdapter
-
-
-class DmchbaAdapter(NativeAdapter):
-    """DMCHBA exposes its full clone matching (not only the three committed targets)."""
+class FullAssignmentAdapter(NativeAdapter):
+    """Reports the full assignment (DMCHBA's clone matching, not only the committed targets)."""
 
     def route(self) -> tuple:
         return tuple(self.allocator.assigned_route())
-
-
-ADAPTERS["dmchba"] = DmchbaAdapter

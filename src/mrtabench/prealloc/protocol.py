@@ -116,12 +116,11 @@ def _run(spec: PreallocSpec, record: dict, clock) -> None:
     streams = [np.random.Generator(np.random.PCG64(c))
                for c in np.random.SeedSequence(int(scenario.seed)).spawn(_ROBOT_STREAMS + n)]
     loss.bind(n, streams[_CHANNEL_STREAM])
-    adapter_cls = adapter_for(setting.name)
     adapters = []
     for rid in range(n):
         allocator = setting.build()
         allocator.setup(rid, n, setting.objective, streams[_ROBOT_STREAMS + rid])
-        adapters.append(adapter_cls(allocator, rid, n))
+        adapters.append(adapter_for(allocator)(allocator, rid, n))
     observer = StabilityObserver(scenario.targets, spec.confirm, spec.validate)
     starts = scenario.starts
     c_term = 0.0

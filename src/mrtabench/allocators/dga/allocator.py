@@ -13,9 +13,10 @@ sender's prefix plan, keep up to 30 received plans in a pool that seeds the next
 update, and adopt a plan whose locally recomputed fitness beats the local best, which
 clears the goal so the robot re-runs at its next wake.
 
-For protocols that exchange complete plans (SPEC 8), :meth:`DGA.export_plan` returns
-the best complete team plan and :meth:`DGA.offer_plan` validates a received complete
-plan, recomputes its fitness locally, pools it and adopts it when better.
+For protocols that exchange complete plans (SPEC 8), DGA implements the
+:class:`~mrtabench.allocators.base.PlanExchanger` protocol: :meth:`DGA.export_plan`
+returns the best complete team plan and :meth:`DGA.offer_plan` validates a received
+complete plan, recomputes its fitness locally, pools it and adopts it when better.
 """
 
 from __future__ import annotations
