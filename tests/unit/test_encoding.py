@@ -11,7 +11,7 @@ from mrtabench.allocators.dga.plans import DgaPrefixDelta
 from mrtabench.allocators.hipc import HipcRecord
 from mrtabench.allocators.pi import PiRecord
 from mrtabench.comms.bus import IntentMessage, StateMessage
-from mrtabench.comms.encoding import (DOCUMENTED_TAGS, EncodingError, decode, encode, encoded_size,
+from mrtabench.comms.encoding import (PACKAGE_TAGS, EncodingError, decode, encode, encoded_size,
                                       register_message_type, tag_of, varint_size)
 from mrtabench.geometry import Cell
 from mrtabench.prealloc.frames import PlanFragment
@@ -54,10 +54,12 @@ def test_exact_bytes_of_the_shared_core_and_cbaa():
     assert encode(CbaaDelta(0, (5, 6), 1, 2.5, True)) == bytes([3, 1, 0, 5, 6, 1, 0x00, 0x00, 0x20, 0x40])
 
 
-def test_every_documented_tag_is_distinct_and_resolvable():
-    assert len(set(DOCUMENTED_TAGS.values())) == len(DOCUMENTED_TAGS)
-    for message, _ in CASES:
-        assert tag_of(type(message)) == DOCUMENTED_TAGS[f"{type(message).__module__}:{type(message).__qualname__}"]
+def test_every_package_message_declares_a_distinct_tag_it_owns():
+    types = {type(message) for message, _ in CASES}
+    tags = {cls: cls.__dict__["wire_tag"] for cls in types}  # declared on the class itself
+    assert len(set(tags.values())) == len(tags) == 8
+    for cls, tag in tags.items():
+        assert tag in PACKAGE_TAGS and tag_of(cls) == tag
 
 
 def test_floats_travel_as_float32():

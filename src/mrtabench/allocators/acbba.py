@@ -16,12 +16,13 @@ original wall-clock timestamps had (docs/allocators_consensus.md).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 from ..geometry import Cell
 from .spec import register
-from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView
-from .cbaa import outbids
-from .routes import DEPTH, NO_WINNER, ClaimTable, first_broken, insertion_cost
+from .base import EPS, REWARD, AllocatorMessage, RobotView
+from .bidding import BundleAllocator, outbids
+from .routes import NO_WINNER, insertion_cost
 
 #: Decision-table actions (Johnson et al. 2010, Table 1).
 UPDATE, LEAVE, RESET, REFRESH = "update", "leave", "reset", "refresh"
@@ -37,6 +38,9 @@ class AcbbaRecord(AllocatorMessage):
     CBAA release it names the ``released`` winner, and its ``timestamp`` is on that
     winner's counter: every claim of ``released`` with a timestamp up to it is over.
     """
+
+    wire_tag: ClassVar[int] = 4
+    wire_robot_fields: ClassVar[tuple[str, ...]] = ("winner", "released")
 
     winner: int = NO_WINNER
     bid: float = 0.0
@@ -118,25 +122,17 @@ def decide(me: int, sender: int, received_winner: int, received_bid: float, rece
 
 
 @register
-class ACBBA(Allocator):
+class ACBBA(BundleAllocator):
     """Asynchronous bundle auction with timestamped delta deconfliction and suffix release."""
 
     name = "acbba"
     objective_specific = False
     default_params = {"shared": {"depth": 2}}
 
-    parameters = (DEPTH,)
-
-    def __init__(self, *, depth: int = 2):
-        self.depth = depth
-
     def setup(self, robot_id, n_robots, objective, rng):
         super().setup(robot_id, n_robots, objective, rng)
-        self.table = ClaimTable()
         #: For unowned entries: whose claim the entry ended (its stamp is on that robot's counter).
         self.released: dict[Cell, int] = {}
-        self.path: list[Cell] = []
-        self.clock = 0
         self.outbox: dict[Cell, None] = {}
         #: Cells a peer credited to this robot while it believes a third robot holds them:
         #: the rebroadcast is a release of this robot's own claims (up to the stamp).
@@ -163,22 +159,9 @@ class ACBBA(Allocator):
             self._unown(cell, self.robot_id, self._tick())
             self.outbox[cell] = None
 
-    def release_suffix(self, index: int) -> list[Cell]:
-        """Release ``path[index:]`` (completed cells are dropped silently); return it."""
-        suffix = self.path[index:]
-        for cell in suffix:
-            self._release(cell)
-        del self.path[index:]
-        return suffix
-
-    def _held(self, cell: Cell) -> bool:
-        return self.table.winner(cell) == self.robot_id
-
     # -- protocol ---------------------------------------------------------------------------
     def plan(self, view: RobotView) -> Cell | None:
-        valid = set(view.valid_targets)
-        me = self.robot_id
-        self.release_suffix(first_broken(self.path, lambda c: c in valid and self.table.winner(c) == me))
+        self.release_broken(set(view.valid_targets))
         self.build(view)
         return self.path[0] if self.path else None
 
@@ -293,5 +276,3 @@ class ACBBA(Allocator):
                 self.table.pop(cell)
                 self.released.pop(cell, None)
 
-    def current_route(self):
-        return tuple(self.path)

@@ -51,8 +51,14 @@ class AllocatorMessage:
     ``cell`` is the target the record is about (``None`` for a record about no single
     cell, e.g. a clear-path record). The shell discards a delivered record whose cell
     is no longer locally active unless ``is_release`` is true (SPEC 3.4).
-    Subclasses add their protocol fields and must stay frozen and picklable.
+    Subclasses add their protocol fields and must stay frozen and picklable. Each
+    message class owns its wire format (:mod:`mrtabench.comms.encoding` only reads it):
+    ``wire_tag`` (its own tag; plugins use 128..254) and ``wire_robot_fields`` (the
+    fields holding robot ids, one byte each; added to the bases' ``sender``).
     """
+
+    wire_tag: ClassVar[int | None] = None
+    wire_robot_fields: ClassVar[tuple[str, ...]] = ("sender",)
 
     sender: int
     cell: Cell | None

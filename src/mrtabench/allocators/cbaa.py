@@ -10,8 +10,10 @@ grows as the robot approaches), so CBAA publishes about once per move.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 from ..geometry import Cell, manhattan
+from .bidding import outbids
 from .spec import register
 from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView
 
@@ -20,6 +22,9 @@ from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView
 class CbaaDelta(AllocatorMessage):
     """One winner-bid table entry ``(x, y, winner, bid)``; ``release`` marks a released claim."""
 
+    wire_tag: ClassVar[int] = 3
+    wire_robot_fields: ClassVar[tuple[str, ...]] = ("winner",)
+
     winner: int = -1
     bid: float = 0.0
     release: bool = False
@@ -27,11 +32,6 @@ class CbaaDelta(AllocatorMessage):
     @property
     def is_release(self) -> bool:
         return self.release
-
-
-def outbids(bid: float, robot: int, other_bid: float, other: int) -> bool:
-    """CBAA's deterministic comparison: higher bid, or equal bid (within eps) and lower id."""
-    return bid > other_bid + EPS or (abs(bid - other_bid) <= EPS and robot < other)
 
 
 @register

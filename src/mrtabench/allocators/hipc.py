@@ -13,13 +13,14 @@ peers, from a greedy over every known robot, so they can be re-admitted.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 from ..geometry import Cell
 from .spec import register
-from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView
-from .cbaa import outbids
+from .base import EPS, REWARD, AllocatorMessage, RobotView
 from .prediction import PredictionTracker
-from .routes import DEPTH, NO_WINNER, ClaimTable, appended_bids, first_broken
+from .bidding import BundleAllocator, outbids
+from .routes import NO_WINNER, appended_bids, first_broken
 
 #: Bad predictions after which a peer leaves the planning neighbourhood (SPEC 5.4).
 BAD_PREDICTION_LIMIT = 3
@@ -32,6 +33,9 @@ class HipcRecord(AllocatorMessage):
     With ``release`` set it is a removal record (sent when the bundle became empty):
     the sender no longer claims ``cell``.
     """
+
+    wire_tag: ClassVar[int] = 6
+    wire_robot_fields: ClassVar[tuple[str, ...]] = ("winner",)
 
     winner: int = NO_WINNER
     bid: float = 0.0
@@ -107,23 +111,15 @@ def greedy_team_assignment(ends: dict[int, Cell], cells: list[Cell], depth: int,
 
 
 @register
-class HIPC(Allocator):
+class HIPC(BundleAllocator):
     """Greedy planning over self and predictable peers, with plan consensus on claims."""
 
     name = "hipc"
     objective_specific = True
     default_params = {"minmax": {"depth": 2}, "minsum": {"depth": 8}}
 
-    parameters = (DEPTH,)
-
-    def __init__(self, *, depth: int = 2):
-        self.depth = depth
-
     def setup(self, robot_id, n_robots, objective, rng):
         super().setup(robot_id, n_robots, objective, rng)
-        self.table = ClaimTable()
-        self.path: list[Cell] = []
-        self.clock = 0
         self.tracker = PredictionTracker(BAD_PREDICTION_LIMIT)
         self.removed: set[Cell] = set()
         #: Claims released since the last flush, with the stamp of each release.
@@ -137,14 +133,6 @@ class HIPC(Allocator):
             self.clock += 1
             self.table.set(cell, NO_WINNER, 0.0, self.clock)
             self.pending_releases[cell] = self.clock
-
-    def release_suffix(self, index: int) -> None:
-        for cell in self.path[index:]:
-            self._release(cell)
-        del self.path[index:]
-
-    def _held(self, cell: Cell) -> bool:
-        return self.table.winner(cell) == self.robot_id
 
     # -- planning ---------------------------------------------------------------------------
     def neighbourhood(self, view: RobotView, everyone: bool = False) -> dict[int, Cell]:
@@ -183,7 +171,7 @@ class HIPC(Allocator):
             return self.path[0] if self.path else None
         self._plan_key = key
         valid = set(view.valid_targets)
-        self.release_suffix(first_broken(self.path, lambda c: c in valid and self._held(c)))
+        self.release_broken(valid)
         ends = self.neighbourhood(view)
         plans = self.team_plan(view, ends)
         own = plans[me]
@@ -216,8 +204,7 @@ class HIPC(Allocator):
             owner = local.winner
             if ((owner == sender and message.timestamp >= local.stamp)
                     or owner < 0
-                    or message.bid > local.bid + EPS
-                    or (abs(message.bid - local.bid) <= EPS and sender < owner)):
+                    or outbids(message.bid, sender, local.bid, owner)):
                 table.set(cell, sender, message.bid, message.timestamp)
         had_path = bool(self.path)
         self.release_suffix(first_broken(self.path, self._held))

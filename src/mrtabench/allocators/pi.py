@@ -17,11 +17,13 @@ when its signature changes; PI does not relay other robots' records.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 from ..geometry import Cell
 from .spec import register
-from .base import EPS, Allocator, AllocatorMessage, RobotView
-from .routes import DEPTH, NO_WINNER, ClaimTable, insertion_cost, removal_significances
+from .base import EPS, AllocatorMessage, RobotView
+from .bidding import BundleAllocator, undercuts
+from .routes import NO_WINNER, insertion_cost, removal_significances
 
 
 @dataclass(frozen=True, slots=True)
@@ -31,6 +33,9 @@ class PiRecord(AllocatorMessage):
     A clear-path record (``cell is None``, empty ``path``) tells receivers the sender
     holds nothing any more; it counts as a release.
     """
+
+    wire_tag: ClassVar[int] = 5
+    wire_robot_fields: ClassVar[tuple[str, ...]] = ("owner",)
 
     owner: int = NO_WINNER
     significance: float = 0.0
@@ -50,27 +55,19 @@ def includable(me: int, impact: float, owner: int, significance: float) -> bool:
     """
     if owner < 0 or owner == me:
         return True
-    return impact < significance - EPS or (abs(impact - significance) <= EPS and me < owner)
+    return undercuts(impact, me, significance, owner)
 
 
 @register
-class PI(Allocator):
+class PI(BundleAllocator):
     """Performance-impact task exchange with removal-significance rescoring."""
 
     name = "pi"
     objective_specific = True
     default_params = {"minmax": {"depth": 2}, "minsum": {"depth": 5}}
 
-    parameters = (DEPTH,)
-
-    def __init__(self, *, depth: int = 2):
-        self.depth = depth
-
     def setup(self, robot_id, n_robots, objective, rng):
         super().setup(robot_id, n_robots, objective, rng)
-        self.table = ClaimTable()
-        self.path: list[Cell] = []
-        self.clock = 0
         self.removed: set[Cell] = set()
         self.last_signature: tuple = ()
         #: Own tasks a rejected rival claim contested: re-announced at the next flush.
@@ -155,8 +152,7 @@ class PI(Allocator):
             local = table.get(cell)
             owner = local.winner
             if ((owner == sender and message.timestamp >= local.stamp) or owner < 0
-                    or message.significance < local.bid - EPS
-                    or (abs(message.significance - local.bid) <= EPS and sender < owner)):
+                    or undercuts(message.significance, sender, local.bid, owner)):
                 table.set(cell, sender, message.significance, message.timestamp)
             elif owner == me:
                 self.reassert[cell] = None
@@ -213,5 +209,3 @@ class PI(Allocator):
         self.table.clear()
         self.reassert.clear()
 
-    def current_route(self):
-        return tuple(self.path)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import heapq
 from dataclasses import dataclass
-from typing import Any, Callable, NamedTuple
+from typing import Any, Callable, ClassVar, NamedTuple
 
 import numpy as np
 
@@ -34,6 +34,9 @@ class StateMessage:
     jitter, so a receiver keeps the position of the newest report, not the last to arrive.
     """
 
+    wire_tag: ClassVar[int] = 1
+    wire_robot_fields: ClassVar[tuple[str, ...]] = ("sender",)
+
     sender: int
     loc: Cell
     seq: int = 0
@@ -45,6 +48,9 @@ class IntentMessage:
 
     ``seq`` orders a sender's intents: receivers keep the latest *published* intent.
     """
+
+    wire_tag: ClassVar[int] = 2
+    wire_robot_fields: ClassVar[tuple[str, ...]] = ("sender",)
 
     sender: int
     loc: Cell

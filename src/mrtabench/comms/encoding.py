@@ -23,44 +23,35 @@ annotation                  wire form                                bytes
 anything else               varint length + msgpack                  1 + n
 ==========================  =======================================  ==============
 
-Robot id fields are named ``sender``, ``winner``, ``owner``, ``robot``, ``peer``,
-``leader``, ``released`` (or a plural of these, for sequences), end in ``_robot``, or
-are listed in the message class's ``wire_robot_fields`` class attribute. Varints are unsigned LEB128 (one byte below 128).
+Each message class declares its own wire format; this module only reads the
+declarations: ``wire_tag`` (its tag, set on the class itself) and
+``wire_robot_fields`` (the fields, or sequences, that hold robot ids; collected over
+the class's bases, so every :class:`~mrtabench.allocators.AllocatorMessage` has
+``sender``). Varints are unsigned LEB128 (one byte below 128).
 The sender id stays in the payload (a broadcast radio frame needs it anyway); link and
 MAC headers are not counted. Floats travel as float32, so :func:`decode` returns the
 float32-rounded value; sizes do not depend on values except through list lengths.
 
-Every documented type has a fixed tag in :data:`DOCUMENTED_TAGS` (looked up by
-qualified name, so this module imports neither the bus nor any allocator); a plugin
-message type gets a layout automatically for :func:`encoded_size`, and a tag from
-:func:`register_message_type` (128..254) to be encodable.
+Tags 1..127 belong to the package's own messages (the bus, the six allocators, the
+pre-allocation frames); a plugin declares ``wire_tag`` in 128..254 or calls
+:func:`register_message_type`. Any message type gets a layout for
+:func:`encoded_size`; only a tagged one can be encoded. This module imports neither the
+bus nor any allocator.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import struct
+import sys
 import types
 import typing
 from typing import Any, Callable
 
 import msgpack
 
-#: Tags of the documented message types, by ``module:qualname``.
-DOCUMENTED_TAGS: dict[str, int] = {
-    "mrtabench.comms.bus:StateMessage": 1,
-    "mrtabench.comms.bus:IntentMessage": 2,
-    "mrtabench.allocators.cbaa:CbaaDelta": 3,
-    "mrtabench.allocators.acbba:AcbbaRecord": 4,
-    "mrtabench.allocators.pi:PiRecord": 5,
-    "mrtabench.allocators.hipc:HipcRecord": 6,
-    "mrtabench.allocators.dga.plans:DgaPrefixDelta": 7,
-    "mrtabench.prealloc.frames:PlanFragment": 8,
-}
 PLUGIN_TAGS = range(128, 255)
-ROBOT_FIELDS = frozenset({"sender", "winner", "owner", "robot", "peer", "leader", "released",
-                          "senders", "winners", "owners", "robots", "peers"})
+PACKAGE_TAGS = range(1, 128)
 NO_CELL = 255
 
 _TAGS: dict[type, int] = {}
@@ -276,8 +267,12 @@ CELL = _Cell(optional=False)
 OPT_CELL = _Cell(optional=True)
 
 
-def _is_robot_field(name: str, extra=()) -> bool:
-    return name in ROBOT_FIELDS or name.endswith("_robot") or name in extra
+def robot_fields(cls: type) -> frozenset[str]:
+    """The declared robot-id fields of a message class (``wire_robot_fields`` over its bases)."""
+    out: set[str] = set()
+    for klass in cls.__mro__:
+        out.update(klass.__dict__.get("wire_robot_fields", ()))
+    return frozenset(out)
 
 
 def _is_cell(annotation) -> bool:
@@ -290,7 +285,7 @@ def wire_for(annotation, name: str = "", robot_fields=()) -> _Wire:
     if annotation is bool:
         return BOOL
     if annotation is int:
-        return ROBOT_ID if _is_robot_field(name, robot_fields) else INT32
+        return ROBOT_ID if name in robot_fields else INT32
     if annotation is float:
         return FLOAT32
     if annotation is str:
@@ -343,7 +338,7 @@ class _Layout:
             return
         fields = [f for f in dataclasses.fields(cls) if f.init]
         self.names = [f.name for f in fields]
-        extra = tuple(getattr(cls, "wire_robot_fields", ()))
+        extra = robot_fields(cls)
         self.wires = {f.name: wire_for(hints[f.name], f.name, extra) for f in fields}
         self.flag_fields = [n for n in self.names if self.wires[n].flag]
         self.slot_fields = [n for n in self.names if not isinstance(self.wires[n], _Bool)]
@@ -399,63 +394,67 @@ def encoded_size(message) -> int:
 
 
 # -- tags -------------------------------------------------------------------------------------
-def register_message_type(cls: type, tag: int) -> type:
-    """Give a plugin message type a wire tag (128..254) so it can be encoded and decoded.
+def _declared_tag(cls: type) -> int | None:
+    return cls.__dict__.get("wire_tag")
+
+
+def register_message_type(cls: type, tag: int | None = None) -> type:
+    """Give a message type its wire tag so it can be encoded and decoded.
+
+    ``tag`` defaults to the class's own ``wire_tag`` declaration. Tags 1..127 are kept
+    for the package's own message classes, plugins use 128..254.
 
     Raises:
-        ValueError: tag outside the plugin range or already used by another type.
+        ValueError: no tag, a tag outside its range, or one already used by another type.
     """
-    if tag not in PLUGIN_TAGS:
-        raise ValueError(f"plugin message tags are {PLUGIN_TAGS.start}..{PLUGIN_TAGS.stop - 1}, got {tag}")
+    if tag is None:
+        tag = _declared_tag(cls)
+        if tag is None:
+            raise ValueError(f"{cls.__qualname__} declares no wire_tag; pass a tag in 128..254")
+    own = cls.__module__.startswith("mrtabench.") and tag == _declared_tag(cls)
+    allowed = PACKAGE_TAGS if own else PLUGIN_TAGS
+    if tag not in allowed:
+        raise ValueError(f"{'package' if own else 'plugin'} message tags are {allowed.start}..{allowed.stop - 1}, "
+                         f"got {tag} for {cls.__qualname__}")
     other = _TYPES.get(tag)
     if other is not None and other is not cls:
         raise ValueError(f"tag {tag} is already used by {other.__qualname__}")
+    known = _TAGS.get(cls)
+    if known is not None and known != tag:
+        raise ValueError(f"{cls.__qualname__} already has tag {known}")
     layout(cls)
     _TAGS[cls] = tag
     _TYPES[tag] = cls
     return cls
 
 
-def _qualified(cls: type) -> str:
-    return f"{cls.__module__}:{cls.__qualname__}"
-
-
 def tag_of(cls: type) -> int:
-    """Wire tag of a message class.
+    """Wire tag of a message class (its registered tag, else its own ``wire_tag``).
 
     Raises:
-        EncodingError: the type is neither documented nor registered.
+        EncodingError: the type declares no tag and was not registered.
     """
     tag = _TAGS.get(cls)
     if tag is None:
-        tag = DOCUMENTED_TAGS.get(_qualified(cls))
-        if tag is None:  # a documented class moved to another module keeps its tag
-            same = [t for name, t in DOCUMENTED_TAGS.items() if name.split(":")[1] == cls.__qualname__]
-            tag = same[0] if len(same) == 1 and same[0] not in _TYPES else None
-        if tag is None:
-            raise EncodingError(f"message type {cls.__qualname__} has no wire tag; call "
+        if _declared_tag(cls) is None:
+            raise EncodingError(f"message type {cls.__qualname__} has no wire tag; declare wire_tag or call "
                                 f"register_message_type(cls, tag) with a tag in 128..254")
-        _TAGS[cls] = tag
-        _TYPES[tag] = cls
+        register_message_type(cls)
+        tag = _TAGS[cls]
     return tag
 
 
 def type_of(tag: int) -> type:
-    """Message class of a wire tag (documented types are imported on demand)."""
+    """Message class of a wire tag: a registered one, else a loaded class declaring it."""
     cls = _TYPES.get(tag)
     if cls is not None:
         return cls
-    for name, known in DOCUMENTED_TAGS.items():
-        if known == tag:
-            module, qualname = name.split(":")
-            try:
-                cls = getattr(importlib.import_module(module), qualname)
-            except (ImportError, AttributeError):
-                break
-            _TAGS[cls] = tag
-            _TYPES[tag] = cls
-            return cls
-    raise EncodingError(f"unknown message tag {tag}")
+    for module in list(sys.modules.values()):
+        for value in list(getattr(module, "__dict__", {}).values()):
+            if isinstance(value, type) and _declared_tag(value) == tag and value.__module__ == module.__name__:
+                register_message_type(value)
+                return value
+    raise EncodingError(f"unknown message tag {tag} (is the module defining it imported?)")
 
 
 # -- encode / decode ---------------------------------------------------------------------------
@@ -516,6 +515,6 @@ def decode(data: bytes):
 
 
 __all__ = [
-    "DOCUMENTED_TAGS", "EncodingError", "ROBOT_FIELDS", "decode", "encode", "encoded_size",
-    "layout", "register_message_type", "tag_of", "type_of", "varint_size", "wire_for",
+    "EncodingError", "PACKAGE_TAGS", "PLUGIN_TAGS", "decode", "encode", "encoded_size", "layout",
+    "register_message_type", "robot_fields", "tag_of", "type_of", "varint_size", "wire_for",
 ]

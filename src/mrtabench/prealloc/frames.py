@@ -12,6 +12,7 @@ does not forever prevent adoption; receivers ignore versions they already assemb
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 from ..allocators.base import AllocatorMessage
 from ..allocators.dga.plans import TeamPlan
@@ -23,6 +24,9 @@ Entry = tuple[int, int, Cell]  # (owner, order, cell)
 @dataclass(frozen=True, slots=True)
 class PlanFragment(AllocatorMessage):
     """One fragment of a complete-plan frame (``cell`` is unused: the frame spans cells)."""
+
+    wire_tag: ClassVar[int] = 8
+    wire_robot_fields: ClassVar[tuple[str, ...]] = ("owners",)
 
     version: int = 0
     index: int = 0

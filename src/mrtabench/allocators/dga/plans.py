@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 from functools import cached_property
 
 import numpy as np
@@ -76,6 +77,9 @@ class DgaPrefixDelta(AllocatorMessage):
     receiver ignores a slot update older than the one it holds), ``x, y`` (``cell``:
     the new cell, or the removed one) and ``removed`` (the slot no longer exists).
     """
+
+    wire_tag: ClassVar[int] = 7
+    wire_robot_fields: ClassVar[tuple[str, ...]] = ("owner",)
 
     solution_id: int = 0
     generation: int = 0
