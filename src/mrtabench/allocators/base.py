@@ -96,6 +96,18 @@ class RobotView:
         return cell in self.valid_targets
 
 
+def flag_param(params: Mapping[str, object], key: str, default: bool, name: str) -> bool:
+    """A boolean allocator option (a named deviation from, or return to, the published rule).
+
+    Raises:
+        ValueError: the value is not a boolean.
+    """
+    value = params.get(key, default)
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"allocator {name!r}: {key} must be true or false, got {value!r}")
+    return bool(value)
+
+
 def make_view(**fields) -> RobotView:
     """Build a :class:`RobotView`, freezing the peer mapping (used by the shell and tests)."""
     peers = fields.pop("peer_positions", {})

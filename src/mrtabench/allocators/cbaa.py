@@ -5,6 +5,14 @@ task while it is valid and still won locally; otherwise it takes the highest-bid
 claimable valid cell (``bid = 5 - d1``). Table changes are gossiped as per-cell deltas,
 coalesced and not re-sent when unchanged. The own bid is refreshed at every flush (it
 grows as the robot approaches), so CBAA publishes about once per move.
+
+Completion releases (SPEC 5.1): when a target leaves the local active set while the
+table still holds an entry for it, the robot releases that entry, so that a peer that
+missed the state report does not keep a claim it cannot outbid standing in for the
+completion. The completer sends it in the flush right after its visit; a robot that
+learned the completion from a peer's report sends it after its next allocator call.
+``completion_releases=False`` is our earlier rule (the entry is dropped silently),
+kept as a named option (docs/allocators_cbaa.md).
 """
 
 from __future__ import annotations
@@ -13,7 +21,7 @@ from dataclasses import dataclass
 
 from ..geometry import Cell, manhattan
 from . import register
-from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView
+from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView, flag_param
 
 
 @dataclass(frozen=True, slots=True)
@@ -38,7 +46,15 @@ def outbids(bid: float, robot: int, other_bid: float, other: int) -> bool:
 class CBAA(Allocator):
     name = "cbaa"
     objective_specific = False
-    default_params = {"shared": {}}
+    default_params = {"shared": {"completion_releases": True}}
+
+    def __init__(self, **params):
+        super().__init__(**params)
+        unknown = sorted(set(self.params) - {"completion_releases"})
+        if unknown:
+            raise ValueError(f"allocator 'cbaa' has no parameter(s) {', '.join(unknown)} "
+                             f"(parameters: completion_releases)")
+        self.completion_releases = flag_param(self.params, "completion_releases", True, self.name)
 
     def setup(self, robot_id, n_robots, objective, rng):
         super().setup(robot_id, n_robots, objective, rng)
@@ -47,6 +63,8 @@ class CBAA(Allocator):
         self.task: Cell | None = None
         self.outbox: dict[Cell, CbaaDelta] = {}
         self.last_sent: dict[Cell, CbaaDelta] = {}
+        #: Releases of entries for cells a peer's report completed, sent after the next call.
+        self.learned: dict[Cell, CbaaDelta] = {}
 
     # -- table helpers ------------------------------------------------------------------
     def _queue(self, cell: Cell, winner: int, bid: float, release: bool = False) -> None:
@@ -67,6 +85,9 @@ class CBAA(Allocator):
 
     # -- protocol ---------------------------------------------------------------------------
     def plan(self, view: RobotView) -> Cell | None:
+        if self.learned:
+            self.outbox.update(self.learned)
+            self.learned.clear()
         me, task = self.robot_id, self.task
         if task is not None:
             if view.is_valid(task) and self.winner.get(task) == me:
@@ -126,9 +147,14 @@ class CBAA(Allocator):
         return lost
 
     def on_target_removed(self, cell, by_self, view):
-        self.winner.pop(cell, None)
-        self.bid.pop(cell, None)
+        winner, bid = self.winner.pop(cell, None), self.bid.pop(cell, None)
         self.outbox.pop(cell, None)
+        if self.completion_releases and winner is not None:
+            release = CbaaDelta(self.robot_id, cell, winner, bid, True)
+            if by_self:
+                self.outbox[cell] = release
+            else:
+                self.learned[cell] = release
         if self.task == cell:
             self.task = None
 

@@ -192,15 +192,19 @@ class ClaimTable:
         return len(self.entries)
 
 
-def validate_depth(params: dict, name: str) -> int:
+def validate_depth(params: dict, name: str, options: tuple[str, ...] = ()) -> int:
     """Check the ``depth`` parameter (B) of a bundle method; return it as an int.
+
+    ``options`` names the method's other accepted parameters (checked by the method).
 
     Raises:
         ValueError: missing, non-integer or non-positive depth, or an unknown parameter.
     """
-    unknown = sorted(set(params) - {"depth"})
+    known = ("depth", *options)
+    unknown = sorted(set(params) - set(known))
     if unknown:
-        raise ValueError(f"allocator {name!r} has no parameter(s) {', '.join(unknown)} (parameters: depth)")
+        raise ValueError(f"allocator {name!r} has no parameter(s) {', '.join(unknown)} "
+                         f"(parameters: {', '.join(known)})")
     depth = params.get("depth", 2)
     try:
         value = operator.index(depth)

@@ -34,6 +34,11 @@ class ShellConfig:
     #: wakes included, the robot being at rest). ``False``: only when a move completed
     #: (and at the first wake), the strictest reading of SPEC 3.1.
     sense_at_rest: bool = True
+    #: A goal invalidated by an allocator message also cancels the pending turn, settle
+    #: and move of the current cycle (our earlier rule). ``False`` (the study's, SPEC 3.1):
+    #: the goal is cleared but the cycle continues ("pending turns and movement actions
+    #: continue without another call"); only local completions cancel pending actions.
+    message_cancels_cycle: bool = False
 
     def __post_init__(self):
         for name in ("turn_s", "settle_s", "motion_mean_s", "backoff_s", "idle_s", "stall_s"):

@@ -109,12 +109,14 @@ class Simulation:
             self.bus.publish(self.now, robot.rid, ALLOC, message, self.positions)
 
     # -- local knowledge changes ------------------------------------------------------------
-    def clear_goal(self, robot: RobotState) -> None:
+    def clear_goal(self, robot: RobotState, cancel: bool = True) -> None:
+        """Forget the goal; ``cancel`` also drops the pending turn, settle and move."""
         if self.tracer is not None and robot.goal is not None:
             self.tracer.goal_cleared(self.now, robot.rid)
         robot.goal = None
         robot.goal_distance = None
-        robot.cancel_pending()
+        if cancel:
+            robot.cancel_pending()
 
     def remove_target(self, robot: RobotState, cell: Cell, by_self: bool) -> None:
         """A local completion (own visit or inferred from a peer state report)."""
@@ -146,7 +148,7 @@ class Simulation:
             if cell is not None and cell not in robot.active and not message.is_release:
                 return
             if self.allocators[receiver].receive(message, self.view(robot)):
-                self.clear_goal(robot)
+                self.clear_goal(robot, cancel=self.cfg.message_cancels_cycle)
 
     # -- the action cycle -----------------------------------------------------------------
     def act(self, robot: RobotState) -> float:
