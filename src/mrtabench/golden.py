@@ -28,7 +28,7 @@ GOLDEN_SETTINGS: tuple[tuple[str, str], ...] = (
 GOLDEN_CHANNELS: tuple[str, ...] = ("ideal", "bernoulli:0.25", "gilbert_elliott:0.3", "rayleigh:-50.66")
 GOLDEN_SCENARIOS: tuple[int, ...] = (0, 17, 48)
 # Columns that depend on the machine or on the package version, not on behaviour.
-UNPINNED_COLUMNS: tuple[str, ...] = ("alloc_time_s",)
+UNPINNED_COLUMNS: tuple[str, ...] = ("alloc_time_s", "alloc_entry_time_s")
 
 
 def _clean(value):

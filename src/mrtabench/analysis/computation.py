@@ -1,8 +1,10 @@
 """Computation studies (SPEC 7, 10): descriptive, plus one rank-agreement test.
 
 * Execution-integrated computation of complete ideal missions: per method and target
-  load, the median team allocator time ``C_mission`` (``alloc_time_s``) and calls
-  ``N_C`` (``alloc_calls``); only timed records (``alloc_time_s`` not NaN) count.
+  load, the median team allocator time ``C_mission`` (``alloc_time_s``: all allocator
+  work, entry point, message handling, flush and hooks), its entry-point share
+  (``alloc_entry_time_s``, where the records carry it) and calls ``N_C``
+  (``alloc_calls``); only timed records (``alloc_time_s`` not NaN) count.
 * Static vs asynchronous computation: at each target count both campaigns share, the
   Spearman rank correlation between the methods' median pre-allocation ``C_term``
   (ideal treatment) and their median ``C_mission``.
@@ -30,8 +32,10 @@ def mission_computation(trials: pd.DataFrame, view: str = "minmax") -> pd.DataFr
     out = grouped.agg(missions=("alloc_time_s", "size"), median_c_mission_s=("alloc_time_s", "median"),
                       median_calls=("alloc_calls", "median")).reset_index()
     per_call = recs["alloc_time_s"] / recs["alloc_calls"].where(recs["alloc_calls"] > 0)
-    out["median_time_per_call_s"] = per_call.groupby([recs[c] for c in
-                                                      ("method", "n_targets", "n_robots", "grid_size")]).median().to_numpy()
+    keys = [recs[c] for c in ("method", "n_targets", "n_robots", "grid_size")]
+    out["median_time_per_call_s"] = per_call.groupby(keys).median().to_numpy()
+    if "alloc_entry_time_s" in recs:
+        out["median_c_entry_s"] = recs["alloc_entry_time_s"].groupby(keys).median().to_numpy()
     return out
 
 

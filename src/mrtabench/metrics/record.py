@@ -1,9 +1,10 @@
 """The trial record (SPEC 9): one flat row per simulation plus per-robot/per-target rows.
 
 ``RECORD_COLUMNS`` are the required columns, in order, with the spec's names; the
-extra columns after them carry settings and diagnostics. ``alloc_time_s`` is a
-wall-clock measurement taken only when the trial spec asks for timing (NaN
-otherwise): every other column is bit-identical for the same trial spec whatever the
+extra columns after them carry settings and diagnostics. ``alloc_time_s`` (all
+allocator-side work: entry point, message handling, flush, hooks) and
+``alloc_entry_time_s`` (the entry point alone) are wall-clock measurements taken only
+when the trial spec asks for timing (NaN otherwise): every other column is bit-identical for the same trial spec whatever the
 machine, worker count or execution order (``TIMING_COLUMNS`` lists the exceptions so
 that comparisons of timed runs can leave them out).
 """
@@ -29,10 +30,10 @@ RECORD_COLUMNS: tuple[str, ...] = (
 )
 EXTRA_COLUMNS: tuple[str, ...] = ("params", "channel", "sim_time_s", "path_failures", "error",
                                   "bytes_sent", "bytes_alloc", "bytes_per_step",
-                                  "compute_mode", "compute_delay_s")
-TIMING_COLUMNS: tuple[str, ...] = ("alloc_time_s",)
+                                  "compute_mode", "compute_delay_s", "alloc_entry_time_s")
+TIMING_COLUMNS: tuple[str, ...] = ("alloc_time_s", "alloc_entry_time_s")
 ROBOT_COLUMNS: tuple[str, ...] = ("trial_id", "robot", "steps", "first_completions", "alloc_calls",
-                                  "alloc_time_s", "collision_preventions", "quarantines",
+                                  "alloc_time_s", "alloc_entry_time_s", "collision_preventions", "quarantines",
                                   "stall_recoveries")
 TARGET_COLUMNS: tuple[str, ...] = ("trial_id", "target", "x", "y", "first_completion_s",
                                    "first_robot", "duplicates")

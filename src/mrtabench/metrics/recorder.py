@@ -22,7 +22,10 @@ class Recorder:
         self.steps = [0] * n_robots
         self.completions = [0] * n_robots
         self.alloc_calls = [0] * n_robots
+        #: All allocator-side wall time (entry point, message handling, flush, hooks), SPEC 9.
         self.alloc_time_s = [0.0] * n_robots
+        #: The entry-point (``plan``) share of it.
+        self.alloc_entry_time_s = [0.0] * n_robots
         self.collision_preventions = [0] * n_robots
         self.quarantines = [0] * n_robots
         self.stall_recoveries = [0] * n_robots
@@ -49,5 +52,11 @@ class Recorder:
         return False
 
     def record_call(self, robot: int, elapsed_s: float) -> None:
+        """One allocator call (the entry point): counted and timed."""
         self.alloc_calls[robot] += 1
+        self.alloc_time_s[robot] += elapsed_s
+        self.alloc_entry_time_s[robot] += elapsed_s
+
+    def record_work(self, robot: int, elapsed_s: float) -> None:
+        """Allocator work outside the entry point (message handling, flush, hooks)."""
         self.alloc_time_s[robot] += elapsed_s

@@ -116,10 +116,44 @@ def _base_record(spec: TrialSpec) -> dict:
     return record
 
 
+#: Settings whose compiled paths this process has already run (see :func:`warm_up`).
+_WARMED: set[tuple] = set()
+#: Layout seed of the warm-up trials (not a nominal seed, so no scenario is reused).
+WARM_UP_SEED = 7
+
+
+def warm_up(spec: TrialSpec) -> bool:
+    """Run one untimed trial of ``spec``'s setting on a fresh layout of the same size, once
+    per setting and process; return whether it ran.
+
+    Numba-compiled paths are compiled (or loaded from the on-disk cache) at their first
+    call in a process. Without this, the first timed trial of a process (every
+    ``trial --timing`` and the first trial of every campaign worker) would book that
+    loading as allocator time (SPEC 9): DGA-MinMax on nominal scenario 0 recorded 224 ms
+    in a fresh process and 43 ms on a repeat. The warm-up runs outside every clock.
+    """
+    setting, scenario = spec.setting, spec.scenario
+    key = (setting.name, setting.objective, setting.params_text(), spec.channel)
+    if key in _WARMED:
+        return False
+    _WARMED.add(key)
+    from ..scenarios import generate_scenarios
+    layout = generate_scenarios(scenario.grid_size, scenario.n_robots, scenario.n_targets, 1,
+                                WARM_UP_SEED).scenarios[0]
+    trial = TrialSpec(layout, setting, spec.channel, shell=spec.shell, campaign="warm-up")
+    build_simulation(trial).run()
+    return True
+
+
 def run_trial(spec: TrialSpec, tracer=None) -> TrialResult:
-    """Run one trial; return its record and detail tables (never raises for trial errors)."""
+    """Run one trial; return its record and detail tables (never raises for trial errors).
+
+    A timed trial first warms its setting's compiled paths (:func:`warm_up`, untimed).
+    """
     record = _base_record(spec)
     try:
+        if spec.timed:
+            warm_up(spec)
         sim = build_simulation(spec, tracer)
         termination = sim.run()
     except Exception as exc:  # recorded, never a crash of the campaign
@@ -139,7 +173,8 @@ def error_record(spec: TrialSpec, message: str) -> dict:
     for name in RECORD_COLUMNS + ("path_failures",):
         if record[name] is None:
             record[name] = 0
-    for name in ("m_step", "completion_gini", "mission_time_s", "alloc_time_s", "sim_time_s"):
+    for name in ("m_step", "completion_gini", "mission_time_s", "alloc_time_s", "alloc_entry_time_s",
+                 "sim_time_s"):
         record[name] = float("nan")
     return record
 
@@ -159,6 +194,7 @@ def _finish(spec: TrialSpec, sim: Simulation, termination: str, record: dict, tr
         duplicate_visits=rec.duplicate_visits, completion_gini=gini(rec.completions),
         mission_time_s=rec.last_completion_s,
         alloc_calls=sum(rec.alloc_calls), alloc_time_s=float(sum(rec.alloc_time_s)) if spec.timed else float("nan"),
+        alloc_entry_time_s=float(sum(rec.alloc_entry_time_s)) if spec.timed else float("nan"),
         events=rec.events, collision_preventions=sum(rec.collision_preventions),
         quarantines=sum(rec.quarantines), stall_recoveries=sum(rec.stall_recoveries),
         sim_time_s=sim.now, path_failures=sum(rec.path_failures),
@@ -171,6 +207,7 @@ def _finish(spec: TrialSpec, sim: Simulation, termination: str, record: dict, tr
         dict(trial_id=trial_id, robot=i, steps=steps[i], first_completions=rec.completions[i],
              alloc_calls=rec.alloc_calls[i],
              alloc_time_s=rec.alloc_time_s[i] if spec.timed else float("nan"),
+             alloc_entry_time_s=rec.alloc_entry_time_s[i] if spec.timed else float("nan"),
              collision_preventions=rec.collision_preventions[i], quarantines=rec.quarantines[i],
              stall_recoveries=rec.stall_recoveries[i])
         for i in range(sim.n))
@@ -185,4 +222,4 @@ def _finish(spec: TrialSpec, sim: Simulation, termination: str, record: dict, tr
     return TrialResult(record, robots, targets, tracer)
 
 
-__all__ = ["TrialSpec", "build_simulation", "error_record", "run_trial", "trial_streams", "__version__"]
+__all__ = ["TrialSpec", "build_simulation", "error_record", "run_trial", "trial_streams", "warm_up", "__version__"]

@@ -39,7 +39,9 @@ class Simulation:
         rng: the shell's stream (first wakes, motion times).
         config: shell constants.
         tracer: optional event tracer (see :mod:`mrtabench.replay`); ``None`` costs nothing.
-        clock: wall clock used to time allocator calls.
+        clock: wall clock used to time allocator work: every call into the allocator
+            (entry point, delivered messages, flush, hooks) counts in ``alloc_time_s``,
+            the entry point alone also in ``alloc_entry_time_s`` (SPEC 9).
         compute: compute-aware timing (:mod:`.compute`); ``None`` is the baseline (off).
     """
 
@@ -104,7 +106,10 @@ class Simulation:
                          self.positions)
 
     def flush(self, robot: RobotState) -> None:
-        messages = self.allocators[robot.rid].flush(self.view(robot))
+        view = self.view(robot)
+        start = self.clock()
+        messages = self.allocators[robot.rid].flush(view)
+        self.recorder.record_work(robot.rid, self.clock() - start)
         for message in messages:
             self.bus.publish(self.now, robot.rid, ALLOC, message, self.positions)
 
@@ -126,7 +131,10 @@ class Simulation:
             self.masks[robot.rid].targets[cell[0] * self.g + cell[1]] = 0
         robot.quarantine_until.pop(cell, None)
         robot.quarantine_level.pop(cell, None)
-        self.allocators[robot.rid].on_target_removed(cell, by_self, self.view(robot))
+        view = self.view(robot)
+        start = self.clock()
+        self.allocators[robot.rid].on_target_removed(cell, by_self, view)
+        self.recorder.record_work(robot.rid, self.clock() - start)
         self.clear_goal(robot)
 
     def deliver(self, receiver: int, category: str, message) -> None:
@@ -147,7 +155,11 @@ class Simulation:
             cell = message.cell
             if cell is not None and cell not in robot.active and not message.is_release:
                 return
-            if self.allocators[receiver].receive(message, self.view(robot)):
+            view = self.view(robot)
+            start = self.clock()
+            lost = self.allocators[receiver].receive(message, view)
+            self.recorder.record_work(receiver, self.clock() - start)
+            if lost:
                 self.clear_goal(robot, cancel=self.cfg.message_cancels_cycle)
 
     # -- the action cycle -----------------------------------------------------------------
@@ -264,7 +276,10 @@ class Simulation:
             if robot.none_since is None:
                 robot.none_since = self.now
             elif self.now - robot.none_since >= self.cfg.stall_s:
-                self.allocators[robot.rid].recover(self.view(robot))
+                view = self.view(robot)
+                start = self.clock()
+                self.allocators[robot.rid].recover(view)
+                self.recorder.record_work(robot.rid, self.clock() - start)
                 self.recorder.stall_recoveries[robot.rid] += 1
                 robot.none_since = self.now
                 if self.tracer is not None:
@@ -302,7 +317,11 @@ class Simulation:
         goal = robot.goal
         if goal is not None:
             self.count_goal_block(robot, goal)
-        if self.allocators[robot.rid].on_collision_event(self.view(robot)):
+        view = self.view(robot)
+        start = self.clock()
+        release = self.allocators[robot.rid].on_collision_event(view)
+        self.recorder.record_work(robot.rid, self.clock() - start)
+        if release:
             self.clear_goal(robot)
         return self.cfg.backoff_s
 

@@ -19,6 +19,7 @@ import numpy as np
 from ..allocators import Allocator, AllocatorSetting, get_allocator, resolve_setting
 from ..allocators.base import AllocatorMessage, RobotView
 from ..comms.models import LOSS_MODELS, LossModel
+from ..metrics.record import TIMING_COLUMNS
 from ..scenarios import generate_scenarios
 from ..sim.engine import TrialSpec, build_simulation, run_trial
 
@@ -41,7 +42,7 @@ def _setting(allocator: str | AllocatorSetting) -> AllocatorSetting:
 
 
 def _record_without_timing(record: dict) -> dict:
-    return {k: v for k, v in record.items() if k != "alloc_time_s"}
+    return {k: v for k, v in record.items() if k not in TIMING_COLUMNS}
 
 
 def check_registered_class(setting: AllocatorSetting) -> None:
