@@ -139,11 +139,13 @@ def _scenario_file(ctx: Ctx, entry: dict, where: str, grids: list[int], seed: in
     path = Path(entry["file"])
     if not path.is_absolute():
         path = ctx.base_dir / path
-    n = int_value(ctx, entry.get("robots", 4), f"{where}.robots", 1)
-    try:
-        scenario_set = read_scenarios_csv(path, grids[0], n, seed)
+    n = int_value(ctx, entry["robots"], f"{where}.robots", 1) if "robots" in entry else None
+    try:  # values the entry leaves out come from the file's header line, else nominal
+        scenario_set = read_scenarios_csv(path, grids[0] if "grid" in entry else None, n,
+                                          seed if "seed" in entry else None)
     except (ScenarioFileError, ValueError) as exc:
         raise ctx.fail(f"{where}.file", str(exc)) from None
+    grids, n, seed = [scenario_set.grid_size], len(scenario_set.starts), scenario_set.seed
     ctx.file_digests[str(path)] = hashlib.sha256(path.read_bytes()).hexdigest()
     name = name_value(ctx, entry.get("name", path.stem.lower().replace(".", "_")), f"{where}.name")
     n_targets = max(s.n_targets for s in scenario_set.scenarios)

@@ -10,6 +10,7 @@ from pathlib import Path
 from ..allocators import ALLOCATORS, resolve_setting
 from ..comms.models import parse_channel
 from ..scenarios import generate_scenarios, read_scenarios_csv, write_scenarios_csv
+from ..scenarios.layout import NOMINAL_GRID, NOMINAL_ROBOTS, NOMINAL_SEED
 from ..sim.compute import parse_compute
 from ..sim.engine import TrialSpec, run_trial
 
@@ -30,10 +31,11 @@ def add_scenario_source(parser) -> None:
     src.add_argument("--scenario-id", type=int, help="id in the generated set (nominal: seed 20260630)")
     src.add_argument("--scenarios", type=Path, help="scenario CSV file")
     parser.add_argument("--row", type=int, help="trial_id within --scenarios")
-    parser.add_argument("--grid", type=positive_int, default=19)
-    parser.add_argument("--robots", type=positive_int, default=4)
+    parser.add_argument("--grid", type=positive_int, default=None, help="grid side (default 19, or the file's header)")
+    parser.add_argument("--robots", type=positive_int, default=None, help="team size (default 4, or the file's header)")
     parser.add_argument("--targets", type=positive_int, default=10)
-    parser.add_argument("--set-seed", type=int, default=20260630, help="scenario set seed")
+    parser.add_argument("--set-seed", type=int, default=None,
+                        help="scenario set seed (default 20260630, or the file's header)")
 
 
 def scenario_from_args(args):
@@ -46,7 +48,9 @@ def scenario_from_args(args):
         raise ValueError("--row goes with --scenarios")
     if args.scenario_id < 0:
         raise ValueError(f"--scenario-id must be >= 0, got {args.scenario_id}")
-    scenario_set = generate_scenarios(args.grid, args.robots, args.targets, args.scenario_id + 1, args.set_seed)
+    scenario_set = generate_scenarios(NOMINAL_GRID if args.grid is None else args.grid,
+                                      NOMINAL_ROBOTS if args.robots is None else args.robots, args.targets,
+                                      args.scenario_id + 1, NOMINAL_SEED if args.set_seed is None else args.set_seed)
     return scenario_set.by_id(args.scenario_id)
 
 
