@@ -41,9 +41,9 @@ def test_newer_version_discards_partial_older_frame():
     assert asm.add(new[2]) is not None
 
 
-def _two_dga_robots():
+def _two_dga_robots(**params):
     scenario = generate_scenarios(19, 2, 8, 1, 99).by_id(0)
-    setting = non_binding(resolve_setting("dga", "minmax"), scenario.n_targets)
+    setting = non_binding(resolve_setting("dga", "minmax", **params), scenario.n_targets)
     adapters = []
     for rid in range(2):
         allocator = setting.build()
@@ -79,3 +79,44 @@ def test_dga_prealloc_trial_runs_under_loss():
     assert record["error"] == ""
     assert record["messages_delivered"] + record["messages_dropped"] == 3 * record["messages_sent"]
     assert record["objective"] == "minsum"
+
+
+def _rounds(adapter, view, n):
+    sent = []
+    for _ in range(n):
+        adapter.update(view)
+        sent.append(adapter.outgoing(view))
+    return sent
+
+
+def test_a_frame_is_published_once_per_version():
+    scenario, (a, _) = _two_dga_robots()
+    view = _views(scenario, 1)[0]
+    first, *later = _rounds(a, view, 4)
+    assert first and {part.version for part in first} == {1}
+    assert later == [[], [], []]                       # an unchanged plan is not repeated
+    from mrtabench.allocators.dga_plans import TeamPlan
+    a.allocator.best = TeamPlan(((0, tuple(sorted(scenario.targets))), (1, ())), fitness=1e9)
+    assert {part.version for part in a.outgoing(view)} == {2}   # a new version is published
+
+
+def test_rebroadcast_option_resends_the_frame_every_round():
+    scenario, (a, _) = _two_dga_robots(frame_rebroadcast=True)
+    view = _views(scenario, 1)[0]
+    sent = _rounds(a, view, 4)
+    assert all(sent) and all(batch == sent[0] for batch in sent)   # same frame, same version
+
+
+def test_once_per_version_loses_a_lost_fragment_for_good():
+    """Study exchange: a dropped fragment is never repaired while the plan stays the same."""
+    scenario, (a, b) = _two_dga_robots()
+    views = _views(scenario, 1)
+    b.update(views[1])
+    from mrtabench.allocators.dga_plans import TeamPlan
+    b.allocator.best = TeamPlan(((0, ()), (1, tuple(sorted(scenario.targets)))), fitness=1e9)
+    before = b.allocator.export_plan()
+    a.fragment_entries = 3
+    for round_no, batch in enumerate(_rounds(a, views[0], 5)):
+        for part in batch if round_no else batch[:-1]:   # round 1 loses the last fragment
+            b.incoming(part, views[1])
+    assert b.allocator.export_plan() is before

@@ -16,20 +16,26 @@ clears the goal so the robot re-runs at its next wake.
 For protocols that exchange complete plans (SPEC 8), :meth:`DGA.export_plan` returns
 the best complete team plan and :meth:`DGA.offer_plan` validates a received complete
 plan, recomputes its fitness locally, pools it and adopts it when better.
+``frame_rebroadcast`` belongs to that protocol only (the asynchronous shell ignores it):
+``False`` (the study's exchange) publishes a frame once per new plan version, ``True``
+(our earlier rule, a named option) re-sends the current frame every round.
 """
 
 from __future__ import annotations
 
 from ..geometry import Cell, manhattan
 from . import register
-from .base import Allocator, AllocatorMessage, RobotView
+from .base import Allocator, AllocatorMessage, RobotView, flag_param
 from .dga_ops import KEY_SCALE, MINMAX, MINSUM, signature
 from .dga_plans import DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas, stack_raw
 from .dga_search import BACKENDS, DgaConfig, Population, search
 from .prediction import PredictionTracker
 
 _DEFAULTS = {"generations": 25, "population": 30, "elites": 2, "tournament": 3, "crossover": 0.70,
-             "mutation": 0.30, "commit_depth": 3, "pool_size": 30, "prediction_limit": 3}
+             "mutation": 0.30, "commit_depth": 3, "pool_size": 30, "prediction_limit": 3,
+             "frame_rebroadcast": False}
+#: Parameters of the pre-allocation frame exchange (SPEC 8), not of the GA.
+FRAME_PARAMS = ("frame_rebroadcast",)
 
 
 @register
@@ -40,7 +46,8 @@ class DGA(Allocator):
 
     def setup(self, robot_id, n_robots, objective, rng):
         super().setup(robot_id, n_robots, objective, rng)
-        self.config = DgaConfig.from_params(self.params)
+        self.config = DgaConfig.from_params({k: v for k, v in self.params.items() if k not in FRAME_PARAMS})
+        self.frame_rebroadcast = flag_param(self.params, "frame_rebroadcast", False, self.name)
         if objective not in ("minmax", "minsum"):
             raise ValueError(f"DGA objective must be minmax or minsum, got {objective!r}")
         self.objective_code = MINMAX if objective == "minmax" else MINSUM

@@ -33,6 +33,15 @@ from .trials import TEST_COLUMNS
 PREALLOC_REQUIRED: tuple[str, ...] = ("algorithm", "objective", "treatment", "comm_model", "comm_level",
                                       "n_targets", "scenario_id", "viable", "stable", "c_term_s", "j_max", "j_sum")
 ROUTE_OUTCOMES = {"minmax": "j_max", "minsum": "j_sum"}
+#: Named options that make a record set a method of its own (``dga+rebroadcast``):
+#: ``params`` entry -> method suffix.
+NAMED_OPTIONS = {"frame_rebroadcast=True": "rebroadcast"}
+
+
+def method_label(algorithm: str, params: object) -> str:
+    """``algorithm``, suffixed with every named option its ``params`` text switches on."""
+    entries = set(str(params).split(";")) if isinstance(params, str) else set()
+    return "+".join([algorithm] + [label for entry, label in NAMED_OPTIONS.items() if entry in entries])
 
 
 def prepare_prealloc(df: pd.DataFrame) -> pd.DataFrame:
@@ -42,7 +51,8 @@ def prepare_prealloc(df: pd.DataFrame) -> pd.DataFrame:
     out["comm_level"] = pd.to_numeric(out["comm_level"], errors="coerce").astype(float).round(10)
     for column in ("viable", "stable"):
         out[column] = out[column].fillna(False).astype(bool)
-    out["method"] = out["algorithm"].astype(str)
+    params = out["params"] if "params" in out else pd.Series([""] * len(out), index=out.index)
+    out["method"] = [method_label(str(a), p) for a, p in zip(out["algorithm"], params)]
     return out.reset_index(drop=True)
 
 
@@ -52,7 +62,7 @@ def prealloc_view(df: pd.DataFrame, view: str) -> pd.DataFrame:
         raise ValueError(f"unknown objective view {view!r}")
     other = "minsum" if view == "minmax" else "minmax"
     parts = []
-    for _, sub in df.groupby("algorithm", sort=True):
+    for _, sub in df.groupby("method" if "method" in df else "algorithm", sort=True):
         for objective in (view, "shared", other):
             chosen = sub[sub["objective"] == objective]
             if not chosen.empty:

@@ -49,6 +49,12 @@ class DgaFrameAdapter(NativeAdapter):
     The update is DGA's own planning event (a GA run when triggered); the frame carries
     ``export_plan()``; a completely received frame goes to ``offer_plan`` (validation,
     local fitness, pool, adoption). DGA's native prefix deltas are drained and not sent.
+
+    A frame is published once, when the best plan changes (a new version), as in the
+    study: a lost fragment is repaired only by a later version, which is why DGA is the
+    least available method under loss there. With the DGA option
+    ``frame_rebroadcast=True`` the current frame is re-sent every round (same version
+    while the plan is unchanged), so a loss only delays adoption.
     """
 
     fragment_entries = 8
@@ -69,6 +75,8 @@ class DgaFrameAdapter(NativeAdapter):
         if plan.routes != self.sent_routes:
             self.version += 1
             self.sent_routes = plan.routes
+        elif not self.allocator.frame_rebroadcast:
+            return []
         return fragment(self.robot_id, self.version, plan, self.fragment_entries)
 
     def incoming(self, message, view):
