@@ -81,8 +81,8 @@ def _holders(allocators):
     return held
 
 
-def _exchange_outcomes(name, depth, n_robots, n_layouts=40, known_peer_p=1.0):
-    params = {} if depth is None else {"depth": depth}
+def _exchange_outcomes(name, depth, n_robots, n_layouts=40, known_peer_p=1.0, **options):
+    params = dict(options) if depth is None else {"depth": depth, **options}
     settled = unsettled = 0
     seed = zlib.crc32(f"{name}/{depth}/{n_robots}/{known_peer_p}".encode())
     rng = np.random.default_rng(seed)
@@ -132,5 +132,15 @@ def test_deep_acbba_bundles_settle_conflict_free_or_cycle_on_increasing_bids(dep
     later nearby tasks cheap), so CBBA's convergence argument does not hold and a few
     static layouts keep re-auctioning. Every exchange that settles is conflict-free.
     """
-    settled, unsettled = _exchange_outcomes("acbba", depth, n_robots, n_layouts=100)
+    settled, unsettled = _exchange_outcomes("acbba", depth, n_robots, n_layouts=100, ended_claims=True)
     assert settled >= 95
+
+
+@pytest.mark.parametrize("depth", [5, 12])
+def test_published_acbba_releases_let_static_exchanges_cycle_more(depth):
+    """With the published releases (no winner, no time) a relayed claim its owner dropped
+    can be reinstated, so more static exchanges keep going (issue 18; 100 two-robot
+    layouts: depth 5 settles 93, depth 12 71, against 100 with ``ended_claims``).
+    Every exchange that settles is still conflict-free (checked in _exchange_outcomes)."""
+    settled, unsettled = _exchange_outcomes("acbba", depth, 2, n_layouts=100)
+    assert unsettled > 0 and settled >= 60

@@ -66,8 +66,12 @@ def test_decision_table_row(row, expected):
 TARGETS = [(1, 0), (2, 0), (3, 0), (9, 9)]
 
 
-def _robot(depth=3, robot_id=0, cell=(0, 0), targets=TARGETS):
-    a = make("acbba", robot_id, depth=depth)
+#: Our earlier additions, named options since issue 18 (the published rules are the default).
+OURS = dict(lamport_clock=True, ended_claims=True, resend_identical=True)
+
+
+def _robot(depth=3, robot_id=0, cell=(0, 0), targets=TARGETS, **options):
+    a = make("acbba", robot_id, depth=depth, **options)
     v = view(robot_id, cell, targets)
     return a, v
 
@@ -114,7 +118,7 @@ def test_received_winner_sender_outbids_me_releases_dependent_suffix():
 
 
 def test_received_weaker_claim_refreshes_my_timestamp_past_it():
-    a, v = _robot(depth=1)
+    a, v = _robot(depth=1, **OURS)
     a.plan(v)
     a.flush(v)
     old = a.table.get((1, 0))
@@ -126,7 +130,7 @@ def test_received_weaker_claim_refreshes_my_timestamp_past_it():
 
 
 def test_received_winner_me_while_local_sender_resets():
-    a, v = _robot(depth=1)
+    a, v = _robot(depth=1, **OURS)
     a.receive(AcbbaRecord(1, (9, 9), 1, 1.0, 3, 0, ((9, 9),)), v)
     assert a.table.get((9, 9)).winner == 1
     a.flush(v)
@@ -136,7 +140,7 @@ def test_received_winner_me_while_local_sender_resets():
     (record,) = a.flush(v)
     assert record.is_release and record.released == 0   # "none of my claims up to now holds"
     # a relayed copy of that stale claim of mine no longer revives it anywhere
-    b, w = _robot(depth=1, robot_id=2)
+    b, w = _robot(depth=1, robot_id=2, **OURS)
     b.receive(AcbbaRecord(1, (9, 9), 0, 1.0, 3), w)
     b.receive(record, w)
     assert b.table.get((9, 9)).winner == NONE
@@ -159,7 +163,7 @@ def test_received_third_party_claim_is_relayed_and_release_from_owner_clears_it(
 
 
 def test_received_none_does_not_override_my_claim():
-    a, v = _robot(depth=1)
+    a, v = _robot(depth=1, **OURS)
     a.plan(v)
     a.flush(v)
     a.receive(AcbbaRecord(1, (1, 0), NONE, 0.0, 99), v)
@@ -258,3 +262,62 @@ def test_depth_is_validated():
         make("acbba", 0, depth=0)
     with pytest.raises(ValueError, match="no parameter"):
         make("acbba", 0, depth=2, horizon=3)
+
+
+# -- the published rules (SPEC 5.2), the defaults since issue 18 ----------------------------
+
+def test_counter_is_never_advanced_by_a_received_stamp():
+    a, v = _robot(depth=1)
+    a.plan(v)
+    a.flush(v)
+    own = a.clock
+    a.receive(AcbbaRecord(1, (9, 9), 1, 1.0, 500, 0, ((9, 9),)), v)     # a far newer stamp
+    a.receive(AcbbaRecord(1, (1, 0), 1, 2.0, 40, 0, ((1, 0),)), v)      # weaker claim on my cell
+    assert a.clock == own + 1                       # only my own refresh counted
+    assert a.table.get((1, 0)) == (0, 4.0, own + 1)
+    lamport, w = _robot(depth=1, lamport_clock=True)
+    lamport.receive(AcbbaRecord(1, (9, 9), 1, 1.0, 500, 0, ((9, 9),)), w)
+    assert lamport.clock == 500                     # the named option advances it
+
+
+def test_release_carries_no_winner_and_no_time():
+    a, v = _robot(depth=1)
+    a.plan(v)
+    a.flush(v)
+    a.on_collision_event(v)                          # releases the bundle
+    (record,) = a.flush(v)
+    assert record == AcbbaRecord(0, (1, 0))
+    assert (record.winner, record.timestamp, record.released, record.bid) == (NONE, 0, NONE, 0.0)
+
+
+def test_reset_resends_the_incoming_entry():
+    a, v = _robot(depth=1)
+    a.receive(AcbbaRecord(1, (9, 9), 1, 1.0, 3, 0, ((9, 9),)), v)
+    a.flush(v)
+    a.receive(AcbbaRecord(1, (9, 9), 0, 1.5, 7), v)   # k says I hold it, I think k does
+    assert a.table.get((9, 9)).winner == NONE
+    (record,) = a.flush(v)
+    assert (record.sender, record.cell, record.winner, record.bid, record.timestamp) == (0, (9, 9), 0, 1.5, 7)
+
+
+def test_identical_resend_of_an_unchanged_cell_is_suppressed():
+    a, v = _robot(depth=1)
+    a.plan(v)
+    (claim,) = a.flush(v)
+    a.receive(AcbbaRecord(1, (1, 0), NONE, 0.0, 0), v)   # leave & rebroadcast my unchanged claim
+    assert a.flush(v) == []
+    b, w = _robot(depth=1, resend_identical=True)
+    b.plan(w)
+    b.flush(w)
+    b.receive(AcbbaRecord(1, (1, 0), NONE, 0.0, 0), w)
+    assert b.flush(w) == [claim]                          # the named option re-sends it
+
+
+def test_published_release_does_not_end_a_third_partys_claim():
+    a, v = _robot(depth=1)
+    a.receive(AcbbaRecord(1, (9, 9), 2, 1.0, 3), v)      # k relays m's claim
+    a.flush(v)
+    a.receive(AcbbaRecord(3, (9, 9)), v)                 # n relays a release of the cell
+    assert a.table.get((9, 9)).winner == 2                # (none | m): only a newer time would
+    a.receive(AcbbaRecord(2, (9, 9)), v)                 # m's own release (none | k): update
+    assert a.table.get((9, 9)).winner == NONE

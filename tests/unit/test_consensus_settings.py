@@ -16,11 +16,12 @@ DEFAULTS = [("acbba", "minmax", 2, "shared"), ("acbba", "minsum", 2, "shared"),
 @pytest.mark.parametrize("name,objective,depth,record_objective", DEFAULTS)
 def test_default_depth_and_record_objective(name, objective, depth, record_objective):
     setting = resolve_setting(name, objective)
-    assert dict(setting.params) == {"depth": depth}
+    assert setting.params["depth"] == depth
+    assert all(value is False for key, value in setting.params.items() if key != "depth")  # named options off
     assert setting.record_objective == record_objective
     record = run_trial(TrialSpec(nominal_scenarios(3).by_id(1), setting, "ideal")).record
     assert record["objective"] == record_objective
-    assert record["params"] == f"depth={depth}"
+    assert record["params"] == setting.params_text() and f"depth={depth}" in record["params"]
     assert record["completed"]
 
 
@@ -29,7 +30,7 @@ def test_explicit_depth_overrides_the_default(name):
     setting = resolve_setting(name, "minsum", depth=3)
     assert setting.params["depth"] == 3
     record = run_trial(TrialSpec(nominal_scenarios(3).by_id(2), setting, "bernoulli:0.25")).record
-    assert record["params"] == "depth=3" and record["completed"]
+    assert "depth=3" in record["params"].split(";") and record["completed"]
     allocator = setting.build()
     allocator.setup(0, 4, "minsum", None)
     targets = [(x, 2 * x % 19) for x in range(1, 11)]

@@ -8,9 +8,14 @@ Conflicts are resolved per cell by the asynchronous decision table of Johnson et
 (2010, Table 1): see :func:`decide`. When a held task is lost, the task and its
 dependent suffix are released, because the later bids were computed on top of it.
 
-Timestamps are per-robot integer counters kept as Lamport clocks: a robot advances its
-counter past every timestamp it receives, so "newer" keeps the causal meaning that the
-original wall-clock timestamps had (docs/allocators_consensus.md).
+Published rules (the defaults, SPEC 5.2): timestamps are plain per-robot counters,
+incremented by the robot's own table changes and never advanced by a received stamp; a
+reset re-sends the incoming entry; a release carries no winner and no time; an
+identical re-send of an unchanged cell is suppressed. Our earlier additions are named
+options (docs/allocators_consensus.md): ``lamport_clock`` (advance the counter past
+every received stamp), ``ended_claims`` (releases name the claim they end, on that
+owner's counter, and the owner answers a stale claim of its own with such a release)
+and ``resend_identical`` (every rebroadcast is sent, identical or not).
 """
 
 from __future__ import annotations
@@ -19,12 +24,14 @@ from dataclasses import dataclass
 
 from ..geometry import Cell
 from . import register
-from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView
+from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView, flag_param
 from .cbaa import outbids
 from .routes import NO_WINNER, ClaimTable, first_broken, insertion_cost, validate_depth
 
 #: Decision-table actions (Johnson et al. 2010, Table 1).
 UPDATE, LEAVE, RESET, REFRESH = "update", "leave", "reset", "refresh"
+#: Named options (our additions; ``False`` is the published rule).
+OPTIONS = ("lamport_clock", "ended_claims", "resend_identical")
 
 
 @dataclass(frozen=True, slots=True)
@@ -52,7 +59,8 @@ class AcbbaRecord(AllocatorMessage):
 
 def decide(me: int, sender: int, received_winner: int, received_bid: float, received_stamp: int,
            local_winner: int, local_bid: float, local_stamp: int,
-           received_released: int = NO_WINNER, local_released: int = NO_WINNER) -> tuple[str, bool]:
+           received_released: int = NO_WINNER, local_released: int = NO_WINNER,
+           ended_claims: bool = True) -> tuple[str, bool]:
     """The ACBBA receiver decision for one cell: ``(action, rebroadcast)``.
 
     Rows follow Johnson et al. (2010, Table 1), keyed by who the sender ``k`` thinks
@@ -68,8 +76,11 @@ def decide(me: int, sender: int, received_winner: int, received_bid: float, rece
     test exact on the owner's own counter: a relayed claim that the local entry
     already knows to be over is left (and the release rebroadcast), and a release
     overrides a third party's claim only when it ends that very claim.
+    ``ended_claims=False`` is the published table: no extra row, and a release
+    overrides a third party's claim when its timestamp is newer (a release carries
+    no time, so it never does).
     """
-    if (received_winner >= 0 and received_winner != me and local_winner == NO_WINNER
+    if (ended_claims and received_winner >= 0 and received_winner != me and local_winner == NO_WINNER
             and local_released == received_winner and received_stamp <= local_stamp):
         return LEAVE, True                                 # a claim known to be over
     newer = received_stamp > local_stamp
@@ -98,6 +109,8 @@ def decide(me: int, sender: int, received_winner: int, received_bid: float, rece
             return UPDATE, True
         if local_winner == NO_WINNER:
             return LEAVE, False
+        if not ended_claims:
+            return (UPDATE, True) if newer else (LEAVE, False)
         if received_released == local_winner and received_stamp >= local_stamp:   # ends m's claim
             return UPDATE, True
         return LEAVE, False
@@ -123,11 +136,14 @@ class ACBBA(Allocator):
 
     name = "acbba"
     objective_specific = False
-    default_params = {"shared": {"depth": 2}}
+    default_params = {"shared": {"depth": 2, "lamport_clock": False, "ended_claims": False,
+                                 "resend_identical": False}}
 
     def __init__(self, **params):
         super().__init__(**params)
-        self.depth = validate_depth(self.params, self.name)
+        self.depth = validate_depth(self.params, self.name, OPTIONS)
+        self.lamport_clock, self.ended_claims, self.resend_identical = (
+            flag_param(self.params, key, False, self.name) for key in OPTIONS)
 
     def setup(self, robot_id, n_robots, objective, rng):
         super().setup(robot_id, n_robots, objective, rng)
@@ -141,6 +157,10 @@ class ACBBA(Allocator):
         #: the rebroadcast is a release of this robot's own claims (up to the stamp).
         self.disowned: dict[Cell, int] = {}
         self.removed: set[Cell] = set()
+        #: Published reset: the incoming entry ``(winner, bid, stamp)`` to re-send per cell.
+        self.resend: dict[Cell, tuple[int, float, int]] = {}
+        #: Last record sent per cell (suppresses an identical re-send unless resend_identical).
+        self.last_sent: dict[Cell, AcbbaRecord] = {}
 
     # -- table helpers --------------------------------------------------------------------
     def _tick(self) -> int:
@@ -151,6 +171,7 @@ class ACBBA(Allocator):
         self.table.set(cell, self.robot_id, bid, self._tick())
         self.released.pop(cell, None)
         self.disowned.pop(cell, None)
+        self.resend.pop(cell, None)
         self.outbox[cell] = None
 
     def _unown(self, cell: Cell, released_by: int, stamp: int) -> None:
@@ -159,7 +180,12 @@ class ACBBA(Allocator):
 
     def _release(self, cell: Cell) -> None:
         if self.table.winner(cell) == self.robot_id:
-            self._unown(cell, self.robot_id, self._tick())
+            stamp = self._tick()
+            if self.ended_claims:
+                self._unown(cell, self.robot_id, stamp)
+            else:
+                self.table.set(cell, NO_WINNER, 0.0, 0)
+            self.resend.pop(cell, None)
             self.outbox[cell] = None
 
     def release_suffix(self, index: int) -> list[Cell]:
@@ -211,8 +237,10 @@ class ACBBA(Allocator):
         cell, sender = message.cell, message.sender
         if cell in self.removed or sender == self.robot_id:
             return False
-        if message.timestamp > self.clock:
+        if self.lamport_clock and message.timestamp > self.clock:
             self.clock = message.timestamp
+        if not self.ended_claims:
+            return self._receive_published(message)
         table, me = self.table, self.robot_id
         if message.bundle is not None:
             for stale in table.drop_stale(sender, message.bundle):
@@ -250,6 +278,35 @@ class ACBBA(Allocator):
         self.release_suffix(self.path.index(cell) if cell in self.path else len(self.path))
         return not self.path
 
+    def _receive_published(self, message: AcbbaRecord) -> bool:
+        """The decision table as published (Johnson et al. 2010, Table 1): plain counters,
+        releases without winner or time, a reset re-sends the incoming entry."""
+        table, me, cell, sender = self.table, self.robot_id, message.cell, message.sender
+        if message.bundle is not None:
+            table.drop_stale(sender, message.bundle)
+        local = table.get(cell)
+        rw = message.winner
+        action, rebroadcast = decide(me, sender, rw, message.bid, message.timestamp,
+                                     local.winner, local.bid, local.stamp, ended_claims=False)
+        if action == UPDATE:
+            if rw >= 0:
+                table.set(cell, rw, message.bid, message.timestamp)
+            elif local.winner >= 0:
+                table.set(cell, NO_WINNER, 0.0, 0)
+            self.resend.pop(cell, None)
+        elif action == RESET:   # k credits me with a cell I believed k held
+            table.set(cell, NO_WINNER, 0.0, 0)
+            self.resend[cell] = (rw, message.bid, message.timestamp)
+        elif action == REFRESH:
+            table.set(cell, me, local.bid, self._tick())
+            self.resend.pop(cell, None)
+        if rebroadcast:
+            self.outbox[cell] = None
+        if local.winner != me or action != UPDATE:
+            return False
+        self.release_suffix(self.path.index(cell) if cell in self.path else len(self.path))
+        return not self.path
+
     def flush(self, view: RobotView):
         if not self.outbox:
             return ()
@@ -261,14 +318,25 @@ class ACBBA(Allocator):
             if entry is None:
                 continue
             if entry.winner == me and cell in bundle:
-                out.append(AcbbaRecord(me, cell, me, entry.bid, entry.stamp, bundle.index(cell), bundle))
+                record = AcbbaRecord(me, cell, me, entry.bid, entry.stamp, bundle.index(cell), bundle)
+            elif cell in self.resend:
+                winner, bid, stamp = self.resend.pop(cell)
+                record = AcbbaRecord(me, cell, winner, bid, stamp)
             elif cell in self.disowned:
-                out.append(AcbbaRecord(me, cell, NO_WINNER, 0.0, self.disowned.pop(cell), released=me))
+                record = AcbbaRecord(me, cell, NO_WINNER, 0.0, self.disowned.pop(cell), released=me)
             elif entry.winner == NO_WINNER:
-                out.append(AcbbaRecord(me, cell, NO_WINNER, 0.0, entry.stamp,
-                                       released=self.released.get(cell, NO_WINNER)))
+                if self.ended_claims:
+                    record = AcbbaRecord(me, cell, NO_WINNER, 0.0, entry.stamp,
+                                         released=self.released.get(cell, NO_WINNER))
+                else:
+                    record = AcbbaRecord(me, cell)   # a release carries no winner and no time
             else:
-                out.append(AcbbaRecord(me, cell, entry.winner, entry.bid, entry.stamp))
+                record = AcbbaRecord(me, cell, entry.winner, entry.bid, entry.stamp)
+            if not self.resend_identical:
+                if self.last_sent.get(cell) == record:
+                    continue
+                self.last_sent[cell] = record
+            out.append(record)
         self.outbox.clear()
         return out
 
@@ -278,6 +346,8 @@ class ACBBA(Allocator):
         self.released.pop(cell, None)
         self.disowned.pop(cell, None)
         self.outbox.pop(cell, None)
+        self.resend.pop(cell, None)
+        self.last_sent.pop(cell, None)
 
     def on_collision_event(self, view):
         """Release the whole bundle on a collision-avoidance event (SPEC 5.2)."""
