@@ -95,7 +95,7 @@ def test_a_frame_is_published_once_per_version():
     first, *later = _rounds(a, view, 4)
     assert first and {part.version for part in first} == {1}
     assert later == [[], [], []]                       # an unchanged plan is not repeated
-    from mrtabench.allocators.dga_plans import TeamPlan
+    from mrtabench.allocators.dga.plans import TeamPlan
     a.allocator.best = TeamPlan(((0, tuple(sorted(scenario.targets))), (1, ())), fitness=1e9)
     assert {part.version for part in a.outgoing(view)} == {2}   # a new version is published
 
@@ -112,7 +112,7 @@ def test_once_per_version_loses_a_lost_fragment_for_good():
     scenario, (a, b) = _two_dga_robots()
     views = _views(scenario, 1)
     b.update(views[1])
-    from mrtabench.allocators.dga_plans import TeamPlan
+    from mrtabench.allocators.dga.plans import TeamPlan
     b.allocator.best = TeamPlan(((0, ()), (1, tuple(sorted(scenario.targets)))), fitness=1e9)
     before = b.allocator.export_plan()
     a.fragment_entries = 3
