@@ -64,5 +64,5 @@ def test_option_off_drops_the_entry_silently():
 
 
 def test_option_must_be_boolean():
-    with pytest.raises(ValueError, match="completion_releases must be true or false"):
+    with pytest.raises(ValueError, match="completion_releases"):
         make("cbaa", 0, completion_releases="yes")

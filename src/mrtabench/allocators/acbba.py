@@ -23,10 +23,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..geometry import Cell
-from . import register
-from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView, flag_param
+from .spec import register
+from ..params import Param
+from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView
 from .cbaa import outbids
-from .routes import NO_WINNER, ClaimTable, first_broken, insertion_cost, validate_depth
+from .routes import DEPTH, NO_WINNER, ClaimTable, first_broken, insertion_cost
 
 #: Decision-table actions (Johnson et al. 2010, Table 1).
 UPDATE, LEAVE, RESET, REFRESH = "update", "leave", "reset", "refresh"
@@ -135,15 +136,24 @@ class ACBBA(Allocator):
     """Asynchronous bundle auction with timestamped delta deconfliction and suffix release."""
 
     name = "acbba"
+    version = 2   # issue 18: the published table rules by default
     objective_specific = False
     default_params = {"shared": {"depth": 2, "lamport_clock": False, "ended_claims": False,
                                  "resend_identical": False}}
 
-    def __init__(self, **params):
-        super().__init__(**params)
-        self.depth = validate_depth(self.params, self.name, OPTIONS)
-        self.lamport_clock, self.ended_claims, self.resend_identical = (
-            flag_param(self.params, key, False, self.name) for key in OPTIONS)
+    parameters = (
+        DEPTH,
+        Param("lamport_clock", "bool", doc="ours: advance the counter past received stamps"),
+        Param("ended_claims", "bool", doc="ours: releases name the claim they end"),
+        Param("resend_identical", "bool", doc="ours: re-send a record identical to the last one"),
+    )
+
+    def __init__(self, *, depth: int = 2, lamport_clock: bool = False, ended_claims: bool = False,
+                 resend_identical: bool = False):
+        self.depth = depth
+        self.lamport_clock = lamport_clock
+        self.ended_claims = ended_claims
+        self.resend_identical = resend_identical
 
     def setup(self, robot_id, n_robots, objective, rng):
         super().setup(robot_id, n_robots, objective, rng)

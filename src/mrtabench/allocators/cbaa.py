@@ -20,8 +20,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..geometry import Cell, manhattan
-from . import register
-from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView, flag_param
+from .spec import register
+from ..params import Param
+from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView
 
 
 @dataclass(frozen=True, slots=True)
@@ -45,16 +46,15 @@ def outbids(bid: float, robot: int, other_bid: float, other: int) -> bool:
 @register
 class CBAA(Allocator):
     name = "cbaa"
+    version = 2   # issue 18: completion releases
     objective_specific = False
     default_params = {"shared": {"completion_releases": True}}
 
-    def __init__(self, **params):
-        super().__init__(**params)
-        unknown = sorted(set(self.params) - {"completion_releases"})
-        if unknown:
-            raise ValueError(f"allocator 'cbaa' has no parameter(s) {', '.join(unknown)} "
-                             f"(parameters: completion_releases)")
-        self.completion_releases = flag_param(self.params, "completion_releases", True, self.name)
+    parameters = (Param("completion_releases", "bool",
+                        doc="release a completed cell's entry (published); false: drop it silently (ours)"),)
+
+    def __init__(self, *, completion_releases: bool = True):
+        self.completion_releases = completion_releases
 
     def setup(self, robot_id, n_robots, objective, rng):
         super().setup(robot_id, n_robots, objective, rng)

@@ -30,7 +30,7 @@ RECORD_COLUMNS: tuple[str, ...] = (
 )
 EXTRA_COLUMNS: tuple[str, ...] = ("params", "channel", "sim_time_s", "path_failures", "error",
                                   "bytes_sent", "bytes_alloc", "bytes_per_step",
-                                  "compute_mode", "compute_delay_s", "alloc_entry_time_s")
+                                  "compute_mode", "compute_delay_s", "implementation", "alloc_entry_time_s")
 TIMING_COLUMNS: tuple[str, ...] = ("alloc_time_s", "alloc_entry_time_s")
 ROBOT_COLUMNS: tuple[str, ...] = ("trial_id", "robot", "steps", "first_completions", "alloc_calls",
                                   "alloc_time_s", "alloc_entry_time_s", "collision_preventions", "quarantines",

@@ -24,10 +24,11 @@ plan, recomputes its fitness locally, pools it and adopts it when better.
 from __future__ import annotations
 
 from ...geometry import Cell, manhattan
-from .. import register
-from ..base import Allocator, AllocatorMessage, RobotView, flag_param
+from ..spec import register
+from ..base import Allocator, AllocatorMessage, RobotView
+from ...params import Param, ParamError
 from ..prediction import PredictionTracker
-from .ops import KEY_SCALE, MINMAX, MINSUM, signature
+from .ops import KEY_SCALE, MINMAX, MINSUM
 from .plans import DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas, stack_raw
 from .search import BACKENDS, DgaConfig, Population, search
 
@@ -37,6 +38,7 @@ FRAME_PARAMS = ("frame_rebroadcast",)
 #: an implementation choice with identical results, not a setting. ``frame_rebroadcast``
 #: is the pre-allocation exchange option (off: the study's exchange).
 _DEFAULTS = {**DgaConfig().settings(), "frame_rebroadcast": False}
+_CAP = 10_000  # generous upper bounds: a typo such as generations=1000000000 fails at parse time
 
 
 @register
@@ -44,11 +46,50 @@ class DGA(Allocator):
     name = "dga"
     objective_specific = True
     default_params = {"minmax": dict(_DEFAULTS), "minsum": dict(_DEFAULTS)}
+    parameters = (
+        Param("generations", "int", 0, _CAP, doc="generations per triggered update"),
+        Param("population", "int", 2, 1000, doc="plans kept"),
+        Param("elites", "int", 0, 999, doc="plans copied unchanged (< population)"),
+        Param("tournament", "int", 1, 1000, doc="tournament size"),
+        Param("crossover", "float", 0.0, 1.0, doc="per-robot crossover probability"),
+        Param("mutation", "float", 0.0, 1.0, doc="per-child mutation probability"),
+        Param("commit_depth", "int", 1, 1000, doc="own-route targets committed"),
+        Param("pool_size", "int", 0, 1000, doc="received plans kept for seeding"),
+        Param("prediction_limit", "int", 1, 1000, doc="bad predictions that exclude a peer"),
+        Param("backend", "str", choices=tuple(sorted(BACKENDS)), doc="fast or reference (same results)"),
+        Param("frame_rebroadcast", "bool", doc="pre-allocation only: re-send the frame every round (ours)"),
+    )
+
+    def __init__(self, *, generations: int = _DEFAULTS["generations"], population: int = _DEFAULTS["population"],
+                 elites: int = _DEFAULTS["elites"], tournament: int = _DEFAULTS["tournament"],
+                 crossover: float = _DEFAULTS["crossover"], mutation: float = _DEFAULTS["mutation"],
+                 commit_depth: int = _DEFAULTS["commit_depth"], pool_size: int = _DEFAULTS["pool_size"],
+                 prediction_limit: int = _DEFAULTS["prediction_limit"], backend: str = DgaConfig.backend,
+                 frame_rebroadcast: bool = False):
+        self.config = DgaConfig(generations, population, elites, tournament, crossover, mutation, commit_depth,
+                                pool_size, prediction_limit, backend)
+        self.frame_rebroadcast = frame_rebroadcast
+
+    @classmethod
+    def validate_params(cls, params):
+        """The per-parameter ranges, then :class:`DgaConfig`'s cross checks (elites < population)."""
+        checked = super().validate_params(params)
+        try:
+            DgaConfig.from_params({k: v for k, v in checked.items() if k not in FRAME_PARAMS})
+        except ValueError as exc:
+            raise ParamError(f"allocator 'dga': {exc}") from None
+        return checked
+
+    @property
+    def params(self):
+        """The stored settings; ``backend`` only when it is not the default (it is no setting)."""
+        out = {**self.config.settings(), "frame_rebroadcast": self.frame_rebroadcast}
+        if self.config.backend != DgaConfig.backend:
+            out["backend"] = self.config.backend
+        return out
 
     def setup(self, robot_id, n_robots, objective, rng):
         super().setup(robot_id, n_robots, objective, rng)
-        self.config = DgaConfig.from_params({k: v for k, v in self.params.items() if k not in FRAME_PARAMS})
-        self.frame_rebroadcast = flag_param(self.params, "frame_rebroadcast", False, self.name)
         if objective not in ("minmax", "minsum"):
             raise ValueError(f"DGA objective must be minmax or minsum, got {objective!r}")
         self.objective_code = MINMAX if objective == "minmax" else MINSUM
@@ -74,13 +115,26 @@ class DGA(Allocator):
         self._pool_cache = None
         self._context_key = None
         self._context: PlanningContext | None = None
+        self._team_cache = None
+        self._best_eval = None
 
     # -- the planning snapshot ------------------------------------------------------------
     def team(self, view: RobotView) -> tuple[tuple[int, Cell], ...]:
-        """Self plus the peers with a known position that are still predictable."""
+        """Self plus the peers with a known position that are still predictable.
+
+        Cached while the own cell, the peer positions and the bad-prediction counts are
+        unchanged (a receiver asks for it at every received delta).
+        """
+        bad = self.tracker.bad
+        cached = self._team_cache
+        if (cached is not None and cached[0] == view.cell and cached[1] == view.peer_positions
+                and cached[2] == bad):
+            return cached[3]
         members = [(pid, cell) for pid, cell in view.peer_positions.items() if self.tracker.predictable(pid)]
         members.append((self.robot_id, view.cell))
-        return tuple(sorted(members))
+        team = tuple(sorted(members))
+        self._team_cache = (view.cell, dict(view.peer_positions), dict(bad), team)
+        return team
 
     def context(self, view: RobotView) -> PlanningContext:
         team = self.team(view)
@@ -194,17 +248,23 @@ class DGA(Allocator):
         ctx = self.context(view)
         if not ctx.candidates:
             return False
-        plans = [plan] if self.best is None else [plan, self.best]
-        evaluated = self._evaluate(plans, ctx)
-        if len(evaluated) == 2 and self._rank_key(evaluated, 0) >= self._rank_key(evaluated, 1):
+        backend = BACKENDS[self.config.backend]
+        challenger, better = backend.challenge(ctx.problem, plan.genes, ctx.lookups, self._evaluated_best(ctx))
+        if not better:
             return False
-        self.best = ctx.team_plan(evaluated, 0, plan.source, plan.solution_id)
+        self.best = ctx.team_plan(challenger, 0, plan.source, plan.solution_id)
+        self._best_eval = (ctx, self.best, challenger)
         self.rerun = True
         return True
 
-    @staticmethod
-    def _rank_key(population: Population, i: int):
-        return int(population.keys[i]), signature(population.plan_lists(i))
+    def _evaluated_best(self, ctx: PlanningContext) -> Population | None:
+        """The local best repaired to ``ctx`` (cached while neither changes)."""
+        if self.best is None:
+            return None
+        cached = self._best_eval
+        if cached is None or cached[0] is not ctx or cached[1] is not self.best:
+            cached = self._best_eval = (ctx, self.best, self._evaluate([self.best], ctx))
+        return cached[2]
 
     def on_target_removed(self, cell: Cell, by_self: bool, view: RobotView) -> None:
         if cell in self.committed:
