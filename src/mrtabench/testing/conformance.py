@@ -20,6 +20,7 @@ from ..allocators import Allocator, AllocatorSpec, get_allocator, resolve_settin
 from ..allocators.base import AllocatorMessage, RobotView
 from ..comms.channel import parse_channel
 from ..comms.models import LOSS_MODELS, LossModel
+from ..metrics.record import TIMING_COLUMNS
 from ..scenarios import generate_scenarios
 from ..sim.engine import TrialSpec, build_simulation, run_trial
 
@@ -52,7 +53,7 @@ def _setting(allocator: str | AllocatorSpec) -> AllocatorSpec:
 
 
 def _record_without_timing(record: dict) -> dict:
-    return {k: v for k, v in record.items() if k != "alloc_time_s"}
+    return {k: v for k, v in record.items() if k not in TIMING_COLUMNS}
 
 
 def check_registered_class(setting: AllocatorSpec) -> None:

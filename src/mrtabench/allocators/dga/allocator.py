@@ -17,6 +17,9 @@ For protocols that exchange complete plans (SPEC 8), DGA implements the
 :class:`~mrtabench.allocators.base.PlanExchanger` protocol: :meth:`DGA.export_plan`
 returns the best complete team plan and :meth:`DGA.offer_plan` validates a received
 complete plan, recomputes its fitness locally, pools it and adopts it when better.
+``frame_rebroadcast`` belongs to that protocol only (the asynchronous shell ignores it):
+``False`` (the study's exchange) publishes a frame once per new plan version, ``True``
+(our earlier rule, a named option) re-sends the current frame every round.
 """
 
 from __future__ import annotations
@@ -30,9 +33,12 @@ from .ops import KEY_SCALE, MINMAX, MINSUM
 from .plans import DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas, stack_raw
 from .search import BACKENDS, DgaConfig, Population, search
 
+#: Parameters of the pre-allocation frame exchange (SPEC 8), not of the GA.
+FRAME_PARAMS = ("frame_rebroadcast",)
 #: The published settings (SPEC 5.6), stated once in :class:`DgaConfig`; ``backend`` is
-#: an implementation choice with identical results, not a setting.
-_DEFAULTS = DgaConfig().settings()
+#: an implementation choice with identical results, not a setting. ``frame_rebroadcast``
+#: is the pre-allocation exchange option (off: the study's exchange).
+_DEFAULTS = {**DgaConfig().settings(), "frame_rebroadcast": False}
 _CAP = 10_000  # generous upper bounds: a typo such as generations=1000000000 fails at parse time
 
 
@@ -52,22 +58,25 @@ class DGA(Allocator):
         Param("pool_size", "int", 0, 1000, doc="received plans kept for seeding"),
         Param("prediction_limit", "int", 1, 1000, doc="bad predictions that exclude a peer"),
         Param("backend", "str", choices=tuple(sorted(BACKENDS)), doc="fast or reference (same results)"),
+        Param("frame_rebroadcast", "bool", doc="pre-allocation only: re-send the frame every round (ours)"),
     )
 
     def __init__(self, *, generations: int = _DEFAULTS["generations"], population: int = _DEFAULTS["population"],
                  elites: int = _DEFAULTS["elites"], tournament: int = _DEFAULTS["tournament"],
                  crossover: float = _DEFAULTS["crossover"], mutation: float = _DEFAULTS["mutation"],
                  commit_depth: int = _DEFAULTS["commit_depth"], pool_size: int = _DEFAULTS["pool_size"],
-                 prediction_limit: int = _DEFAULTS["prediction_limit"], backend: str = DgaConfig.backend):
+                 prediction_limit: int = _DEFAULTS["prediction_limit"], backend: str = DgaConfig.backend,
+                 frame_rebroadcast: bool = False):
         self.config = DgaConfig(generations, population, elites, tournament, crossover, mutation, commit_depth,
                                 pool_size, prediction_limit, backend)
+        self.frame_rebroadcast = frame_rebroadcast
 
     @classmethod
     def validate_params(cls, params):
         """The per-parameter ranges, then :class:`DgaConfig`'s cross checks (elites < population)."""
         checked = super().validate_params(params)
         try:
-            DgaConfig.from_params(checked)
+            DgaConfig.from_params({k: v for k, v in checked.items() if k not in FRAME_PARAMS})
         except ValueError as exc:
             raise ParamError(f"allocator 'dga': {exc}") from None
         return checked
@@ -75,7 +84,7 @@ class DGA(Allocator):
     @property
     def params(self):
         """The stored settings; ``backend`` only when it is not the default (it is no setting)."""
-        out = self.config.settings()
+        out = {**self.config.settings(), "frame_rebroadcast": self.frame_rebroadcast}
         if self.config.backend != DgaConfig.backend:
             out["backend"] = self.config.backend
         return out
