@@ -119,11 +119,22 @@ def holm(p_values) -> np.ndarray:
     return out
 
 
+def _zeros_or_ties(d: np.ndarray) -> bool:
+    """Whether differences hold a zero or tied absolute values (SciPy then leaves the exact test)."""
+    magnitudes = np.abs(d)
+    return bool(np.any(magnitudes == 0) or np.unique(magnitudes).size < magnitudes.size)
+
+
 def pairwise_wilcoxon(matrix: np.ndarray, methods) -> list[PairResult]:
     """All ``k (k - 1) / 2`` method pairs of one family, in column order.
 
-    One vectorized SciPy call over the difference columns (the same test, pair by pair,
-    as :func:`wilcoxon_pair`; the tests check they agree, ties and zeros included).
+    Vectorized SciPy calls over the difference columns, giving exactly the per-pair
+    answer of :func:`wilcoxon_pair`. SciPy's ``method="auto"`` picks the exact null
+    distribution, a permutation test or the normal approximation from whether the
+    sample has zeros or tied ranks, and a vectorized call decides that once for all
+    columns: one tied pair would switch every other pair to the approximation. So the
+    columns are called in two groups, with and without zeros/ties, each deciding as
+    its pairs would alone (the tests check this on data with ties in only some pairs).
     """
     x = np.asarray(matrix, dtype=float)
     methods = list(methods)
@@ -137,9 +148,11 @@ def pairwise_wilcoxon(matrix: np.ndarray, methods) -> list[PairResult]:
     stat = np.zeros(len(pairs))
     p = np.ones(len(pairs))
     live = nonzero > 0
-    if live.any():
-        res = stats.wilcoxon(d[:, live], axis=0, zero_method="wilcox", alternative="two-sided")
-        stat[live], p[live] = res.statistic, res.pvalue
+    irregular = np.array([_zeros_or_ties(d[:, c]) for c in range(len(pairs))], dtype=bool)
+    for group in (live & ~irregular, live & irregular):
+        if group.any():
+            res = stats.wilcoxon(d[:, group], axis=0, zero_method="wilcox", alternative="two-sided")
+            stat[group], p[group] = res.statistic, res.pvalue
     out = []
     for c, (i, j) in enumerate(pairs):
         note = "" if live[c] else "all pairs tied"

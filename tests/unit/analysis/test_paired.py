@@ -100,3 +100,22 @@ def test_vectorized_pairs_equal_pair_by_pair_tests_with_ties_and_zeros():
             ref = wilcoxon_pair(x[:, i], x[:, j], pr.method_a, pr.method_b)
             assert pr.p == pytest.approx(ref.p) and pr.statistic == pytest.approx(ref.statistic)
             assert pr.rank_biserial == pytest.approx(ref.rank_biserial) and pr.note == ref.note
+
+
+def test_pairs_with_ties_do_not_change_the_test_of_pairs_without():
+    """Ties in some pairs only: every pair must still get its own exact/permutation/normal choice."""
+    rng = np.random.default_rng(11)
+    differing = 0
+    for n in (6, 12, 20, 35, 50):
+        x = rng.normal(size=(n, 4))
+        x[:, 3] = np.round(x[:, 0] + rng.normal(size=n))  # pairs with column 3: ties (and maybe zeros)
+        x[: n // 3, 3] = x[: n // 3, 0]  # zero differences in pair (a, d)
+        pairs = pairwise_wilcoxon(x, list("abcd"))
+        for pr in pairs:
+            i, j = "abcd".index(pr.method_a), "abcd".index(pr.method_b)
+            ref = wilcoxon_pair(x[:, i], x[:, j], pr.method_a, pr.method_b)
+            assert pr.p == ref.p and pr.statistic == ref.statistic  # bit for bit
+        pooled = stats.wilcoxon(np.column_stack([x[:, 0] - x[:, 1]] + [x[:, 0] - x[:, 3]]), axis=0,
+                                zero_method="wilcox")
+        differing += pooled.pvalue[0] != pairs[0].p  # what one pooled call would have reported
+    assert differing >= 3  # the pooled call really disagrees, so the test above can fail
