@@ -29,9 +29,11 @@ def _store():
     return store
 
 
-def _optional(loader, *args, **kwargs) -> pd.DataFrame:
+def _optional(store, loader, *args, **kwargs) -> pd.DataFrame:
     try:
         frame = loader(*args, **kwargs)
+    except store.DamagedResultsError:
+        raise
     except (FileNotFoundError, KeyError, ValueError, LookupError):
         return pd.DataFrame()
     return frame if frame is not None else pd.DataFrame()
@@ -42,24 +44,23 @@ def load_campaigns(directories) -> CampaignData:
 
     Raises:
         FileNotFoundError: a directory does not exist.
-        ValueError: a directory holds neither trial nor pre-allocation records.
+        ValueError: a directory holds neither trial nor pre-allocation records, or a
+            results file is damaged (``DamagedResultsError``, naming the file).
     """
     store = _store()
     trials, prealloc, manifests = [], [], []
     for directory in map(Path, directories):
         if not directory.is_dir():
             raise FileNotFoundError(f"results directory {directory} does not exist")
-        try:
-            manifest = dict(store.load_manifest(directory))
-        except (FileNotFoundError, KeyError, ValueError):
-            manifest = {"campaign": directory.name}
+        manifest = dict(store.load_manifest(directory))
         if manifest.get("kind") == "prealloc":
-            tr, pre = pd.DataFrame(), _optional(store.load_results, directory)
+            tr, pre = pd.DataFrame(), _optional(store, store.load_results, directory)
         else:
-            tr, pre = _optional(store.load_results, directory), _optional(store.load_results, directory,
-                                                                          kind="prealloc")
+            tr, pre = (_optional(store, store.load_results, directory),
+                       _optional(store, store.load_results, directory, kind="prealloc"))
         if tr.empty and pre.empty:
-            raise ValueError(f"{directory} holds no trial or pre-allocation records")
+            raise ValueError(f"{directory} holds no trial or pre-allocation records yet "
+                             f"('mrtabench status {directory}' shows its progress)")
         from ..reference.campaign import attach_references
         tr, pre = attach_references(directory, tr, pre)  # opt_j_max/opt_j_sum and ratios, if stored
         manifest.setdefault("source", str(directory))

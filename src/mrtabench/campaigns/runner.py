@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
 
+from ..resources import WORKER_BYTES, ResourceError, check_workers, trial_memory_bytes
 from .config import CampaignConfig, ConfigError
 from .costs import CostModel
 from .executors import DaskExecutor, LocalExecutor
@@ -44,6 +45,7 @@ class RunSummary:
     workers: int = 0
     backend: str = "local"
     outputs: list[Path] = field(default_factory=list)
+    repairs: list[str] = field(default_factory=list)
 
     @property
     def complete(self) -> bool:
@@ -82,7 +84,7 @@ def resolve_workers(config: CampaignConfig, workers: int | None, serial: bool) -
 def run_campaign(config: CampaignConfig, out_dir: str | Path, *, workers: int | None = None,
                  backend: str = "local", scheduler: str | None = None, limit: int | None = None,
                  only: Sequence[str] | None = None, progress: bool = True,
-                 costs: dict[str, CostModel] | None = None, executor=None) -> RunSummary:
+                 costs: dict[str, CostModel] | None = None, executor=None, log=None) -> RunSummary:
     """Run (or resume) ``config`` into ``out_dir``.
 
     Args:
@@ -91,6 +93,8 @@ def run_campaign(config: CampaignConfig, out_dir: str | Path, *, workers: int | 
         limit: keep the first ``limit`` scenario ids of every cell.
         only: restrict to these algorithm names.
         executor: an object with ``run(tasks, on_result)`` replacing the backend (tests).
+        log: called with each repair made when the directory was opened (a damaged shard
+            moved aside, a damaged manifest rebuilt); also kept in ``RunSummary.repairs``.
 
     Raises:
         ConfigError: unknown allocator/parameter, bad worker count.
@@ -104,6 +108,15 @@ def run_campaign(config: CampaignConfig, out_dir: str | Path, *, workers: int | 
     kind = get_trial_kind(config.kind)
     plan = build_plan(config, limit=limit, strict=True, only=only, costs=costs)
     n_workers = resolve_workers(config, workers, kind.serial)
+    if not scheduler:  # processes on this machine
+        largest = max((trial_memory_bytes(c.scenario_set.grid_size, c.scenario_set.n_robots) for c in plan.cells),
+                      default=0)
+        try:
+            warning = check_workers(n_workers, WORKER_BYTES + largest)
+        except ResourceError as exc:
+            raise ConfigError(str(exc)) from None
+        if warning:
+            (log or (lambda _: None))(warning)
     thread_env = single_thread_env() if (config.timing or kind.serial) else {}
     if executor is None:
         if backend == "dask":
@@ -111,10 +124,13 @@ def run_campaign(config: CampaignConfig, out_dir: str | Path, *, workers: int | 
         else:
             executor = LocalExecutor(n_workers, thread_env, config.plugins)
     store = ResultStore.open(out_dir, plan, kind.tables)
+    for line in store.repairs:
+        (log or (lambda _: None))(f"repair: {line}")
     done = store.done_shards()
     pending = sorted((s for s in plan.shards if s.shard_id not in done), key=lambda s: (-s.cost_s, s.shard_id))
     summary = RunSummary(config.name, Path(out_dir), plan.n_trials, store.summary()["done_trials"],
-                         workers=n_workers, backend=backend if not scheduler else f"dask@{scheduler}")
+                         workers=n_workers, backend=backend if not scheduler else f"dask@{scheduler}",
+                         repairs=list(store.repairs))
     run = store.start_run(backend=summary.backend, workers=n_workers, limit=limit, pending_shards=len(pending),
                           threads_per_worker=1 if thread_env else None)
     bar = _progress(config.name, plan.n_trials, summary.done_trials, progress)

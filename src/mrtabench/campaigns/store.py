@@ -12,7 +12,11 @@ a file either exists complete or not at all. A shard's detail tables are written
 before its records file, and the records file is the commit mark: a shard is done
 iff its records file exists. The manifest is a summary rebuilt from the files on
 resume, so losing its last update (``kill -9``) loses nothing. A lock file keeps two
-runs out of one directory.
+runs out of one directory; it holds the owner's process id while the run lives.
+
+Each committed file's size and checksum go into the manifest (:mod:`.integrity`):
+reopening a directory moves a shard whose file no longer matches aside and redoes it,
+and the loaders refuse a damaged file by name instead of reading around it.
 """
 
 from __future__ import annotations
@@ -29,10 +33,11 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .. import __version__
+from .integrity import (MANIFEST, DamagedResultsError, file_digest, file_problem, move_aside, read_manifest,
+                        shard_problems)
 from .plan import Plan
 from .tasks import ShardResult
 
-MANIFEST = "manifest.json"
 FORMAT = 1
 _SAVE_EVERY_S = 2.0
 
@@ -62,13 +67,15 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
     os.replace(tmp, path)
 
 
-def atomic_write_table(path: Path, rows: list[dict]) -> None:
-    """Write rows as Parquet via a temporary file and an atomic rename."""
+def atomic_write_table(path: Path, rows: list[dict]) -> dict:
+    """Write rows as Parquet via a temporary file and an atomic rename; return its digest."""
     tmp = path.with_name(path.name + ".tmp")
     pq.write_table(pa.Table.from_pylist(rows), tmp)
     with open(tmp, "rb") as handle:
         os.fsync(handle.fileno())
+    digest = file_digest(tmp)
     os.replace(tmp, path)
+    return digest
 
 
 class ResultStore:
@@ -80,6 +87,7 @@ class ResultStore:
         self._lock_fd = lock_fd
         self._last_save = 0.0
         self.kind_dir = root / manifest["kind"]
+        self.repairs: list[str] = []
 
     # -- opening ------------------------------------------------------------------------
     @classmethod
@@ -98,8 +106,13 @@ class ResultStore:
         except BlockingIOError:
             os.close(lock_fd)
             raise ValueError(f"results directory {str(root)!r} is in use by another run") from None
+        rebuilt = None
         try:
-            manifest = cls._verified_manifest(root, plan, tables)
+            try:
+                manifest = cls._verified_manifest(root, plan, tables)
+            except DamagedResultsError:
+                rebuilt = move_aside(root, [root / MANIFEST])
+                manifest = _new_manifest(plan, tables)
         except BaseException:
             os.close(lock_fd)
             raise
@@ -108,6 +121,13 @@ class ResultStore:
         store = cls(root, manifest, lock_fd)
         for table in tables:
             (store.kind_dir / table).mkdir(parents=True, exist_ok=True)
+        if rebuilt is not None:
+            try:
+                store._check_files_belong(plan)
+            except BaseException:
+                os.close(lock_fd)
+                raise
+            store.repairs.append(f"the damaged {MANIFEST} was moved to {rebuilt}; rebuilt it from the shard files")
         store._reconcile()
         store.save_manifest(force=True)
         return store
@@ -120,7 +140,7 @@ class ResultStore:
             if (root / config.kind).exists():
                 raise ValueError(f"{str(root)!r} has result files but no {MANIFEST}; use a new --out directory")
             return _new_manifest(plan, tables)
-        manifest = json.loads(path.read_text())
+        manifest = read_manifest(root)
         if manifest.get("config_hash") != config.config_hash:
             raise CampaignMismatchError(
                 f"{str(root)!r} holds results of campaign {manifest.get('campaign')!r} (config hash "
@@ -145,13 +165,41 @@ class ResultStore:
                 f"{_now()}: resumed with mrtabench {__version__} (directory started with {manifest.get('version')})")
         return manifest
 
+    def _check_files_belong(self, plan: Plan) -> None:
+        """Refuse to adopt shard files whose trial ids are not the plan's (manifest rebuild)."""
+        expected = {s.shard_id: [f"{s.cell.key}/{sid}" for sid in s.scenario_ids] for s in plan.shards}
+        for path in sorted((self.kind_dir / "records").glob("*.parquet")):
+            try:
+                ids = pq.read_table(path, columns=["trial_id"]).column("trial_id").to_pylist()
+            except Exception:  # damaged: _reconcile moves it aside
+                continue
+            if sorted(ids) != sorted(expected.get(path.stem, [])):
+                raise CampaignMismatchError(
+                    f"{str(self.root)!r}: {path} does not hold the trials campaign {plan.config.name!r} plans "
+                    f"for shard {path.stem}: this directory was run with another config; use a new --out directory")
+
     def _reconcile(self) -> None:
-        """Make the manifest agree with the shard files on disk (the files are the truth)."""
+        """Make the manifest agree with the shard files on disk (the files are the truth).
+
+        A committed shard whose file fails its check is moved aside and set pending.
+        """
         for stray in self.kind_dir.glob("*/*.tmp"):
             stray.unlink()
+        tables = self.manifest["tables"]
         on_disk = {p.stem for p in (self.kind_dir / "records").glob("*.parquet")}
         for shard_id, entry in self.manifest["shards"].items():
+            if shard_id not in on_disk:
+                continue
+            problems = shard_problems(self.kind_dir, shard_id, entry, tables)
+            if problems:
+                files = [self.kind_dir / t / f"{shard_id}.parquet" for t in tables]
+                where = move_aside(self.root, files)
+                detail = "; ".join(f"{t}: {p}" for t, p in problems.items())
+                self.repairs.append(f"damaged shard {shard_id} ({detail}) moved to {where}; it will be run again")
+                on_disk.discard(shard_id)
+        for shard_id, entry in self.manifest["shards"].items():
             if shard_id in on_disk and entry["status"] != "done":
+                entry["files"] = {t: file_digest(self.kind_dir / t / f"{shard_id}.parquet") for t in tables}
                 frame = pq.read_table(self.kind_dir / "records" / f"{shard_id}.parquet").to_pandas()
                 errors = frame["termination"] == "error" if "termination" in frame else pd.Series(False, frame.index)
                 incomplete = (~errors & ~frame["completed"].astype(bool)) if "completed" in frame else errors & False
@@ -161,6 +209,7 @@ class ResultStore:
                              crashed=int(crashed.sum()), finished_utc=_now())
             elif shard_id not in on_disk and entry["status"] == "done":
                 entry.update(status="pending", errors=0, incomplete=0, crashed=0)
+                entry.pop("files", None)
 
     # -- writing ------------------------------------------------------------------------
     def done_shards(self) -> set[str]:
@@ -168,17 +217,21 @@ class ResultStore:
 
     def write_shard(self, result: ShardResult) -> None:
         tables = self.manifest["tables"]
+        files = {}
         for table in tables:
             if table != "records":
-                atomic_write_table(self.kind_dir / table / f"{result.shard_id}.parquet", result.tables.get(table, []))
-        atomic_write_table(self.kind_dir / "records" / f"{result.shard_id}.parquet", result.tables["records"])
+                files[table] = atomic_write_table(self.kind_dir / table / f"{result.shard_id}.parquet",
+                                                  result.tables.get(table, []))
+        files["records"] = atomic_write_table(self.kind_dir / "records" / f"{result.shard_id}.parquet",
+                                              result.tables["records"])
         self.manifest["shards"][result.shard_id].update(
-            status="done", errors=result.errors, incomplete=result.incomplete, crashed=result.crashed,
+            files=files, status="done", errors=result.errors, incomplete=result.incomplete, crashed=result.crashed,
             elapsed_s=round(result.elapsed_s, 3), finished_utc=_now())
         self.save_manifest()
 
     def start_run(self, **info) -> dict:
-        run = dict(started_utc=_now(), version=__version__, status="running", **info)
+        run = dict(started_utc=_now(), version=__version__, status="running", pid=os.getpid(),
+                   host=os.uname().nodename, **info)
         self.manifest["runs"].append(run)
         self.save_manifest(force=True)
         return run
@@ -226,11 +279,25 @@ def _new_manifest(plan: Plan, tables: tuple[str, ...]) -> dict:
 
 # -- loading ------------------------------------------------------------------------------
 def load_manifest(root: str | Path) -> dict:
-    """The manifest of a results directory (``campaign``, ``config``, ``config_hash``, ``version``, ``shards`` ...)."""
-    path = Path(root) / MANIFEST
-    if not path.is_file():
-        raise FileNotFoundError(f"{str(root)!r} is not a results directory (no {MANIFEST})")
-    return json.loads(path.read_text())
+    """The manifest of a results directory (``campaign``, ``config``, ``config_hash``, ``version``, ``shards`` ...).
+
+    Raises:
+        FileNotFoundError: not a results directory.
+        DamagedResultsError: the manifest is truncated or not JSON (the message says how to recover).
+    """
+    return read_manifest(Path(root))
+
+
+def _checked(root: Path, kind_dir: Path, table: str, files: list[Path], manifest: dict) -> list[Path]:
+    shards = manifest.get("shards", {}) if kind_dir.name == manifest.get("kind") else {}
+    for path in files:
+        entry = shards.get(path.stem, {})
+        problem = file_problem(path, entry.get("files", {}).get(table))
+        if problem is not None:
+            raise DamagedResultsError(f"damaged results file {path}: {problem}; 'mrtabench run CONFIG --out "
+                                      f"{root}' moves it aside and redoes its shard ('mrtabench status {root}' "
+                                      f"lists every damaged file)")
+    return files
 
 
 def _table_files(root: Path, table: str, kind: str | None) -> tuple[str, list[Path]]:
@@ -243,7 +310,12 @@ def _table_files(root: Path, table: str, kind: str | None) -> tuple[str, list[Pa
         raise ValueError(f"unknown table {table!r} (tables: {', '.join(manifest.get('tables', []))})")
     committed = {p.stem for p in (kind_dir / "records").glob("*.parquet")}
     files = sorted(p for p in (kind_dir / table).glob("*.parquet") if p.stem in committed)
-    return kind, files
+    if table != "records":
+        missing = sorted(committed - {p.stem for p in files})
+        if missing:
+            raise DamagedResultsError(f"{kind_dir / table}: shard {missing[0]} has a records file but no {table} "
+                                      f"file; 'mrtabench run CONFIG --out {root}' redoes it")
+    return kind, _checked(root, kind_dir, table, files, manifest)
 
 
 def _read(files: list[Path]) -> pd.DataFrame:
