@@ -46,13 +46,22 @@ class Analysis:
 
 
 def analyse(trials: pd.DataFrame | None = None, prealloc: pd.DataFrame | None = None,
-            config: AnalysisConfig = AnalysisConfig(), severities=SEVERITIES) -> Analysis:
-    """Run every analysis the given records support (either frame may be None or empty)."""
+            config: AnalysisConfig = AnalysisConfig(), severities=SEVERITIES, progress=None) -> Analysis:
+    """Run every analysis the given records support (either frame may be None or empty).
+
+    ``progress`` is called with a short message before each long step.
+    """
+    step = progress or (lambda _message: None)
     has_trials = trials is not None and not trials.empty
     has_pre = prealloc is not None and not prealloc.empty
     tr = prepare_trials(trials) if has_trials else pd.DataFrame()
     pre = prepare_prealloc(prealloc) if has_pre else pd.DataFrame()
+    if has_trials:
+        step(f"trial statistics: summaries with {config.n_boot:,} bootstrap resamples per CI, paired Wilcoxon "
+             f"tests with Holm correction, degradation slopes")
     trial = analyse_trials(tr, config, severities) if has_trials else None
+    if has_pre:
+        step("pre-allocation statistics")
     empty = pd.DataFrame(columns=list(TEST_COLUMNS))
     computation = mission_computation(tr) if has_trials else pd.DataFrame()
     agreement = static_async_agreement(pre, tr) if has_trials and has_pre else empty

@@ -14,6 +14,7 @@ from typing import Any
 
 from ..comms.models import LOSS_MODELS, parse_channel
 from ..sim.compute import parse_compute
+from ..resources import ResourceError, check_grid
 from ..scenarios import NOMINAL_SEED, ScenarioFileError, edge_even_starts, read_scenarios_csv
 from .spec import (OBJECTIVES, AlgorithmEntry, Condition, ConfigError, PartConfig, ScenarioSource,
                    canonical_channel)
@@ -119,6 +120,10 @@ def _scenario_entry(ctx: Ctx, entry: Any, where: str) -> list[ScenarioSource]:
                     raise ctx.fail(where, str(exc)) from None
                 if m > g * g - n:
                     raise ctx.fail(f"{where}.targets", f"{m} targets do not fit a {g}x{g} grid with {n} robots")
+                try:
+                    check_grid(g, n, "grid")
+                except ResourceError as exc:
+                    raise ctx.fail(f"{where}.grid", str(exc)) from None
                 set_id = f"g{g}_n{n}_m{m}" + ("" if seed == NOMINAL_SEED else f"_s{seed}")
                 out.append(ScenarioSource(set_id, g, n, m, trials, seed, None, density))
     if "name" in entry:

@@ -101,6 +101,25 @@ def selection_overrides(selection: pd.DataFrame, parameter: str = "depth") -> di
     return out
 
 
+def _check_request(root: Path, records: pd.DataFrame, parameter: str, conditions: Sequence[str],
+                   part: str | None) -> None:
+    """Refuse a parameter, condition or part the records do not contain (naming the valid ones)."""
+    if not conditions:
+        raise ValueError("no tuning conditions given")
+    channels = sorted(records["channel"].astype(str).unique())
+    unknown = [c for c in conditions if c not in channels]
+    if unknown:
+        raise ValueError(f"--conditions: {', '.join(map(repr, unknown))} not in {str(root)!r} "
+                         f"(its conditions: {', '.join(channels)})")
+    if part is not None and "part" in records and part not in set(records["part"]):
+        raise ValueError(f"no part {part!r} in {str(root)!r} (parts: {', '.join(sorted(set(records['part'])))})")
+    keys = sorted({kv.partition("=")[0] for text in records["params"].astype(str).unique()
+                   for kv in text.split(";") if kv})
+    if parameter not in keys:
+        raise ValueError(f"--parameter {parameter!r}: no record of {str(root)!r} has it "
+                         f"(parameters: {', '.join(keys) or 'none'})")
+
+
 def tune_directory(root: str | Path, parameter: str | None = None, conditions: Sequence[str] | None = None,
                    part: str | None = None) -> tuple[pd.DataFrame, list[Path]]:
     """Select ``B*`` from a results directory; write ``depth_selection.csv`` and ``.json`` into it.
@@ -116,9 +135,11 @@ def tune_directory(root: str | Path, parameter: str | None = None, conditions: S
     records = load_results(root)
     if records.empty:
         raise ValueError(f"{str(root)!r} has no records yet")
+    _check_request(root, records, parameter, conditions, part)
     selection = select_depth(records, parameter, conditions, part)
-    if selection.empty:
-        raise ValueError(f"no records with parameter {parameter!r} under {', '.join(conditions)} in {str(root)!r}")
+    if selection.empty or not selection["selected"].any():
+        raise ValueError(f"no value of {parameter!r} completed every scenario under {', '.join(conditions)} in "
+                         f"{str(root)!r}; nothing selected, existing selection files left unchanged")
     csv_path, json_path = root / "depth_selection.csv", root / "depth_selection.json"
     selection.to_csv(csv_path, index=False)
     json_path.write_text(json.dumps(selection_overrides(selection, parameter), indent=1, sort_keys=True) + "\n")

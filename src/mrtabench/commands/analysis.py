@@ -8,25 +8,45 @@ from __future__ import annotations
 
 import shutil
 import subprocess
+import time
 from pathlib import Path
 
+from ..paths import check_output_dir, check_output_file
+from .core import bounded_int, nonnegative_int
 
 
-def _load(args):
+class _Steps:
+    """One line per analysis step, with the time since the command started."""
+
+    def __init__(self, quiet: bool):
+        self.quiet = quiet
+        self.started = time.perf_counter()
+
+    def __call__(self, message: str) -> None:
+        if not self.quiet:
+            print(f"[{time.perf_counter() - self.started:5.1f} s] {message}", flush=True)
+
+
+def _load(args, step):
     """Load the directories and analyse them (imports pandas/SciPy only when a command runs)."""
+    step(f"loading {', '.join(map(str, args.dirs))}")
     from ..analysis.config import AnalysisConfig
     from ..analysis.load import load_campaigns
     from ..analysis.run import analyse
     config = AnalysisConfig(n_boot=args.n_boot, seed=args.seed)
     data = load_campaigns(args.dirs)
-    return data, analyse(data.trials, data.prealloc, config)
+    step(f"loaded {len(data.trials):,} trial and {len(data.prealloc):,} pre-allocation records")
+    return data, analyse(data.trials, data.prealloc, config, progress=step)
 
 
 def cmd_stats(args) -> int:
-    _, analysis = _load(args)
+    check_output_file(args.out)
+    step = _Steps(args.quiet)
+    _, analysis = _load(args, step)
     table = analysis.stats_table()
     args.out.parent.mkdir(parents=True, exist_ok=True)
     table.to_csv(args.out, index=False)
+    step("done")
     print(f"wrote {len(table)} tests to {args.out}")
     return 0
 
@@ -61,11 +81,20 @@ def print_pdf(html_path: Path, pdf_path: Path, timeout_s: float = 120.0) -> Path
 
 
 def cmd_report(args) -> int:
+    out = check_output_file(args.out, suffixes=(".html", ".htm"))
+    check_output_dir(out.with_name(out.stem + "_files"), "--out (its _files directory)")
+    if args.pdf:
+        check_output_file(out.with_suffix(".pdf"), "--pdf")
+        if find_chromium() is None:
+            raise ValueError("--pdf needs Chromium: install it with 'bash scripts/setup.sh --with-chromium' "
+                             "(or apt-get install chromium)")
     from ..analysis.report import build_report
-    data, analysis = _load(args)
-    out = args.out
+    step = _Steps(args.quiet)
+    data, analysis = _load(args, step)
+    step("writing the report, its figures and tables")
     out.parent.mkdir(parents=True, exist_ok=True)
     page = build_report(analysis, out, data.manifests)
+    step("done")
     print(f"report: {out.resolve()}")
     print(f"figures and tables: {page.files_dir.resolve()} ({len(page.figures)} figures, {page.n_tables} tables)")
     if page.missing:
@@ -78,12 +107,15 @@ def cmd_report(args) -> int:
 
 def _common(p) -> None:
     p.add_argument("dirs", nargs="+", type=Path, metavar="DIR", help="results directory (several are concatenated)")
-    p.add_argument("--n-boot", type=int, default=10_000, help="bootstrap resamples per CI (default 10000)")
-    p.add_argument("--seed", type=int, default=20260630, help="root seed of the bootstrap streams")
+    p.add_argument("--n-boot", type=bounded_int(100, "an integer >= 100"), default=10_000,
+                   help="bootstrap resamples per CI (default 10000)")
+    p.add_argument("--seed", type=nonnegative_int, default=20260630, help="root seed of the bootstrap streams")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
 
 
 def register(sub) -> None:
-    p = sub.add_parser("stats", help="every SPEC 10 test of a results directory, one CSV row per test")
+    p = sub.add_parser("stats", help="every statistical test of a results directory, one CSV row per test "
+                                         "(docs/benchmark.md)")
     _common(p)
     p.add_argument("--out", type=Path, required=True, help="CSV file to write")
     p.set_defaults(func=cmd_stats)

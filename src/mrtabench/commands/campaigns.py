@@ -6,11 +6,18 @@ from pathlib import Path
 
 from ..campaigns import build_plan, load_config, load_overrides_file, shipped_campaigns
 from ..campaigns.costs import cost_model, load_costs
+from ..paths import check_output_dir
 from .core import positive_int
 
 
 def _only(text: str | None):
-    return [t.strip().lower() for t in text.split(",") if t.strip()] if text else None
+    if text is None:
+        return None
+    names = [t.strip().lower() for t in text.split(",") if t.strip()]
+    if not names:
+        raise ValueError(f"--only {text!r} names no algorithm: give comma-separated names (e.g. --only cbaa,dga) "
+                         f"or leave --only out to run every algorithm")
+    return names
 
 
 def _config(args):
@@ -69,32 +76,33 @@ def cmd_plan(args) -> int:
 
 def cmd_run(args) -> int:
     from ..campaigns.runner import run_campaign
+    check_output_dir(args.out)
     config = _config(args)
     costs = load_costs(args.costs) if args.costs else None
     summary = run_campaign(config, args.out, workers=args.workers, backend=args.backend, scheduler=args.scheduler,
-                           limit=args.limit, only=_only(args.only), progress=not args.no_progress, costs=costs)
+                           limit=args.limit, only=_only(args.only), progress=not args.no_progress, costs=costs,
+                           log=print)
     for line in summary.lines():
         print(line)
     return 1 if summary.errors else 0
 
 
 def cmd_status(args) -> int:
-    from ..campaigns.store import load_manifest
-    m = load_manifest(args.dir)
-    s = m.get("summary", {})
-    print(f"campaign {m['campaign']} (kind {m['kind']}, config hash {m['config_hash'][:16]}, mrtabench "
-          f"{m['version']}): {m['status']}")
-    print(f"simulations {s.get('done_trials', 0):,}/{m['n_trials']:,}; shards {s.get('done_shards', 0)}/"
-          f"{s.get('shards', 0)}; failed trials {s.get('errors', 0)}; incomplete {s.get('incomplete', 0)}")
-    for run in m.get("runs", []):
-        print(f"  run {run.get('started_utc')}: {run.get('status')}, {run.get('trials_run', 0)} sims, "
-              f"{run.get('workers')} worker(s) {run.get('backend')}, {run.get('wall_s', 0)} s")
-    return 0
+    from ..campaigns.status import directory_status
+    status = directory_status(args.dir)
+    for line in status.lines():
+        print(line)
+    return 1 if status.damaged else 0
 
 
 def cmd_tune(args) -> int:
     from ..campaigns.tuning import tune_directory
-    conditions = [c.strip() for c in args.conditions.split(",")] if args.conditions else None
+    conditions = None
+    if args.conditions is not None:
+        conditions = [c.strip() for c in args.conditions.split(",") if c.strip()]
+        if not conditions:
+            raise ValueError(f"--conditions {args.conditions!r} names no channel: give e.g. "
+                             f"--conditions ideal,bernoulli:0.25, or leave it out for the config's [tuning]")
     selection, paths = tune_directory(args.dir, args.parameter, conditions)
     chosen = selection[selection["selected"]]
     param = selection.columns[2]
@@ -138,7 +146,8 @@ def register(sub) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
 
-    p = sub.add_parser("status", help="summarise a results directory from its manifest")
+    p = sub.add_parser("status", help="progress and health of a results directory, counted from its files "
+                                          "(exit 1 if a file is damaged)")
     p.add_argument("dir", type=Path)
     p.set_defaults(func=cmd_status)
 

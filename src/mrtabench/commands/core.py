@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 from dataclasses import replace
@@ -9,43 +10,54 @@ from pathlib import Path
 
 from ..allocators import ALLOCATORS, resolve_setting
 from ..comms.models import parse_channel
+from ..paths import check_output_file
+from ..resources import check_grid
 from ..scenarios import generate_scenarios, read_scenarios_csv, write_scenarios_csv
 from ..sim.compute import parse_compute
 from ..sim.engine import TrialSpec, run_trial
 
 
-def positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise ValueError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise ValueError(f"expected a positive integer, got {value}")
-    return value
+def bounded_int(low: int, what: str):
+    """An argparse type: an integer ``>= low`` (argparse prefixes the flag's name to the message)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {value}")
+        return value
+    parse.__name__ = what
+    return parse
+
+
+positive_int = bounded_int(1, "a positive integer")
+nonnegative_int = bounded_int(0, "a non-negative integer")
 
 
 def add_scenario_source(parser) -> None:
     """``(--scenario-id K | --scenarios FILE --row K)`` plus the grid/team/target factors."""
     src = parser.add_mutually_exclusive_group(required=True)
-    src.add_argument("--scenario-id", type=int, help="id in the generated set (nominal: seed 20260630)")
+    src.add_argument("--scenario-id", type=nonnegative_int, help="id in the generated set (nominal: seed 20260630)")
     src.add_argument("--scenarios", type=Path, help="scenario CSV file")
-    parser.add_argument("--row", type=int, help="trial_id within --scenarios")
+    parser.add_argument("--row", type=nonnegative_int, help="trial_id within --scenarios")
     parser.add_argument("--grid", type=positive_int, default=19)
     parser.add_argument("--robots", type=positive_int, default=4)
     parser.add_argument("--targets", type=positive_int, default=10)
-    parser.add_argument("--set-seed", type=int, default=20260630, help="scenario set seed")
+    parser.add_argument("--set-seed", type=nonnegative_int, default=20260630, help="scenario set seed")
 
 
 def scenario_from_args(args):
     """Resolve the scenario named by :func:`add_scenario_source` flags (ValueError if bad)."""
+    check_grid(args.grid, args.robots)
     if args.scenarios is not None:
+        if args.scenarios.is_dir():
+            raise ValueError(f"--scenarios {str(args.scenarios)!r} is a directory; give a scenario CSV file")
         if args.row is None:
             raise ValueError("--scenarios needs --row K (the trial_id of the row to run)")
         return read_scenarios_csv(args.scenarios, args.grid, args.robots, args.set_seed).by_id(args.row)
     if args.row is not None:
         raise ValueError("--row goes with --scenarios")
-    if args.scenario_id < 0:
-        raise ValueError(f"--scenario-id must be >= 0, got {args.scenario_id}")
     scenario_set = generate_scenarios(args.grid, args.robots, args.targets, args.scenario_id + 1, args.set_seed)
     return scenario_set.by_id(args.scenario_id)
 
@@ -57,7 +69,7 @@ def add_trial_flags(parser) -> None:
     parser.add_argument("--depth", type=positive_int, default=None, help="planning depth B (ACBBA, PI, HIPC)")
     parser.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                         help="allocator parameter override, e.g. generations=10 (repeatable)")
-    parser.add_argument("--seed", type=int, default=None, help="override the trial's simulator seed")
+    parser.add_argument("--seed", type=nonnegative_int, default=None, help="override the trial's simulator seed")
     parser.add_argument("--timing", action="store_true",
                         help="measure allocator wall time (alloc_time_s; otherwise NaN, keeping records bit-identical)")
     parser.add_argument("--compute", default="off",
@@ -87,11 +99,17 @@ def trial_spec_from_args(args, campaign: str = "adhoc") -> TrialSpec:
     if args.depth is not None:
         overrides["depth"] = args.depth
     setting = resolve_setting(args.algorithm.lower(), args.objective, **overrides)
-    parse_channel(args.comm)  # validate early: a clear message, exit 2
+    try:
+        parse_channel(args.comm)  # validate early: a clear message, exit 2
+    except ValueError as exc:
+        raise ValueError(f"--comm {args.comm!r}: {exc}") from None
+    try:
+        compute = parse_compute(getattr(args, "compute", "off"))
+    except ValueError as exc:
+        raise ValueError(f"--compute {args.compute!r}: {exc}") from None
     scenario = scenario_from_args(args)
     if args.seed is not None:
         scenario = replace(scenario, seed=int(args.seed))
-    compute = parse_compute(getattr(args, "compute", "off"))
     return TrialSpec(scenario, setting, args.comm, campaign=campaign, timing=args.timing, compute=compute)
 
 
@@ -120,7 +138,10 @@ def cmd_trial(args) -> int:
 
 
 def cmd_scenarios(args) -> int:
+    check_output_file(args.out)
+    check_grid(args.grid, args.robots)
     scenario_set = generate_scenarios(args.grid, args.robots, args.targets, args.trials, args.seed)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
     path = write_scenarios_csv(scenario_set, args.out)
     print(f"wrote {len(scenario_set)} scenarios to {path}")
     return 0
@@ -161,8 +182,8 @@ def register(sub) -> None:
     p.add_argument("--robots", type=positive_int, default=4)
     p.add_argument("--targets", type=positive_int, default=10)
     p.add_argument("--trials", type=positive_int, default=500)
-    p.add_argument("--seed", type=int, default=20260630)
-    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--seed", type=nonnegative_int, default=20260630, help="scenario set seed")
+    p.add_argument("--out", type=Path, required=True, help="CSV file to write (parent directories are created)")
     p.set_defaults(func=cmd_scenarios)
 
     p = sub.add_parser("algorithms", help="list registered allocators and their default settings")

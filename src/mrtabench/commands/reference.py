@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 
 from ..reference import DEFAULT_EXACT_LIMIT, OBJECTIVES, optimal_references
-from .core import add_scenario_source, scenario_from_args
+from ..reference.optimal import MAX_EXACT_TARGETS
+from .core import add_scenario_source, bounded_int, nonnegative_int, scenario_from_args
 
 
 def _solution_dict(solution) -> dict:
@@ -53,7 +55,8 @@ def cmd_references(args) -> int:
     from ..reference.campaign import REFERENCES_FILE, load_references, write_references
     out = Path(args.out)
     if not out.is_dir():
-        raise ValueError(f"results directory {out} does not exist")
+        what = "is a file, not a results directory" if out.exists() else "does not exist"
+        raise ValueError(f"--out {str(out)!r} {what}")
     config = load_config(args.config)
     plan = build_plan(config, strict=False)
     planned = {(c.scenario_set.set_id, sid) for c in plan.cells for sid in c.scenario_ids}
@@ -68,10 +71,9 @@ def cmd_references(args) -> int:
 
 
 def _limit(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise ValueError(f"--exact-limit expects an integer, got {text!r}") from None
+    value = bounded_int(0, f"an integer in 0..{MAX_EXACT_TARGETS}")(text)
+    if value > MAX_EXACT_TARGETS:
+        raise argparse.ArgumentTypeError(f"expected an integer in 0..{MAX_EXACT_TARGETS}, got {value}")
     return value
 
 
@@ -81,7 +83,7 @@ def register(sub) -> None:
     p.add_argument("--objective", choices=OBJECTIVES, default=None, help="solve one objective (default: both)")
     p.add_argument("--exact-limit", type=_limit, default=DEFAULT_EXACT_LIMIT,
                    help=f"largest target count solved exactly (default {DEFAULT_EXACT_LIMIT}, at most 16)")
-    p.add_argument("--iterations", type=int, default=60, help="local-search rounds of the heuristic beyond the limit")
+    p.add_argument("--iterations", type=nonnegative_int, default=60, help="local-search rounds of the heuristic beyond the limit")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_optimal)
 
@@ -93,6 +95,6 @@ def register(sub) -> None:
     p.add_argument("--heuristic", action="store_true",
                    help="also solve larger layouts with the heuristic and its lower bound (slow at 50+ targets)")
     p.add_argument("--overwrite", action="store_true", help="recompute every reference")
-    p.add_argument("--iterations", type=int, default=60,
+    p.add_argument("--iterations", type=nonnegative_int, default=60,
                    help="local-search rounds of the heuristic (fewer = faster on 75-100 target layouts)")
     p.set_defaults(func=cmd_references)

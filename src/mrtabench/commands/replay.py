@@ -1,24 +1,28 @@
-"""``mrtabench replay``: run one trial with tracing and write its replay page (SPEC 11)."""
+"""``mrtabench replay``: run one trial with tracing and write its replay page (docs/replay.md)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from ..paths import check_output_file
 from .core import add_trial_flags, trial_spec_from_args
 
 
 def cmd_replay(args) -> int:
     from ..replay import replay_trial
 
-    out = Path(args.out)
-    if out.suffix.lower() not in (".html", ".htm"):
-        raise ValueError(f"--out must name an .html file, got {str(out)!r}")
-    if args.gif is not None and Path(args.gif).suffix.lower() != ".gif":
-        raise ValueError(f"--gif must name a .gif file, got {str(args.gif)!r}")
-    for path in (out, args.gif, args.trace):
-        if path is not None and not Path(path).parent.exists():
-            raise ValueError(f"directory {str(Path(path).parent)!r} does not exist")
+    out = check_output_file(args.out, "--out", (".html", ".htm"))
+    if args.gif is not None:
+        check_output_file(args.gif, "--gif", (".gif",))
+    if not args.no_sidecars:
+        from ..replay.api import sibling_paths
+        default_trace, default_record = sibling_paths(out)
+        check_output_file(args.trace or default_trace, "--trace")
+        check_output_file(default_record, "--out (its record file)")
     spec = trial_spec_from_args(args, campaign="replay")
+    for path in (out, args.gif, args.trace):
+        if path is not None:
+            Path(path).parent.mkdir(parents=True, exist_ok=True)
     files = replay_trial(spec, out, gif_path=args.gif, trace_path=args.trace,
                          write_sidecars=not args.no_sidecars)
     record = files.result.record
