@@ -23,6 +23,11 @@ class ShellConfig:
     delay_s: float = 0.04
     delay_jitter_s: float = 0.01
     quarantine_s: tuple[float, ...] = (5.0, 15.0, 45.0, 120.0)
+    #: Each quarantine lasts ``d * (1 + quarantine_jitter * u)``, ``u ~ U[0, 1)`` from the
+    #: robot's own shell stream, so two robots quarantining the same target at the same
+    #: moment do not return in lock-step for ever (docs/design.md, "symmetric back-off").
+    #: 0 gives the bare durations.
+    quarantine_jitter: float = 0.2
     blocks_to_quarantine: int = 2
     stall_s: float = 120.0
     max_events: int = 20_000
@@ -41,5 +46,7 @@ class ShellConfig:
                 raise ValueError(f"shell config {name} must be positive, got {getattr(self, name)}")
         if self.settle_s <= self.delay_s + self.delay_jitter_s:
             raise ValueError("settle interval must exceed the maximum message delay (SPEC 3.3)")
+        if not 0.0 <= self.quarantine_jitter <= 1.0:
+            raise ValueError(f"shell config quarantine_jitter must be in [0, 1], got {self.quarantine_jitter}")
         if self.max_events < 1 or self.max_stagnant_events < 1:
             raise ValueError("event caps must be positive")

@@ -36,7 +36,8 @@ class Simulation:
         grid_size, starts, headings, targets: the scenario.
         allocators: one set-up allocator per robot.
         bus: the trial's bus (bound loss model).
-        rng: the shell's stream (first wakes, motion times).
+        rng: the shell's stream (first wakes, motion times); one child stream per robot
+            (``rng.spawn``, leaving ``rng``'s own draws unchanged) jitters quarantines.
         config: shell constants.
         tracer: optional event tracer (see :mod:`mrtabench.replay`); ``None`` costs nothing.
         clock: wall clock used to time allocator calls.
@@ -54,6 +55,7 @@ class Simulation:
         self.allocators = allocators
         self.bus = bus
         self.rng = rng
+        self.robot_rngs = rng.spawn(len(self.robots))
         self.cfg = config
         self.tracer = tracer
         self.clock = clock
@@ -280,7 +282,10 @@ class Simulation:
             return False
         level = robot.quarantine_level.get(goal, 0)
         durations = self.cfg.quarantine_s
-        robot.quarantine_until[goal] = self.now + durations[min(level, len(durations) - 1)]
+        duration = durations[min(level, len(durations) - 1)]
+        if self.cfg.quarantine_jitter > 0.0:
+            duration *= 1.0 + self.cfg.quarantine_jitter * float(self.robot_rngs[robot.rid].random())
+        robot.quarantine_until[goal] = self.now + duration
         robot.version += 1
         robot.quarantine_level[goal] = level + 1
         robot.goal_blocks.pop(goal, None)
