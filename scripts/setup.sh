@@ -1,10 +1,35 @@
 #!/usr/bin/env bash
 # Create .venv (if missing) and install mrtabench with its test extras into it.
+#   --with-chromium  also install headless Chromium (apt-get), used by 'mrtabench report --pdf'
+#                    and the browser tests (which are skipped, with the reason, without it).
+# Afterwards 'source .venv/bin/activate' puts the 'mrtabench' command on PATH.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+WITH_CHROMIUM=0
+for arg in "$@"; do
+  case "$arg" in
+    --with-chromium) WITH_CHROMIUM=1 ;;
+    *) echo "setup.sh: unknown option $arg (known: --with-chromium)" >&2; exit 2 ;;
+  esac
+done
 PY=${PYTHON:-python3}
 if [ ! -x .venv/bin/python ]; then
+  echo "setup: creating .venv with $("$PY" --version 2>&1)"
   "$PY" -m venv .venv
 fi
+echo "setup: installing mrtabench and its dependencies into .venv (a few minutes on a fresh machine)"
 .venv/bin/python -m pip install -q --upgrade pip >/dev/null 2>&1 || true
 .venv/bin/python -m pip install -q -e ".[test]"
+if [ "$WITH_CHROMIUM" = 1 ]; then
+  if command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1; then
+    echo "setup: chromium already installed"
+  elif command -v apt-get >/dev/null 2>&1; then
+    echo "setup: installing chromium with apt-get"
+    SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+    $SUDO env DEBIAN_FRONTEND=noninteractive apt-get update -qq
+    $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null
+  else
+    echo "setup: cannot install chromium here (no apt-get); install it with your package manager" >&2
+  fi
+fi
+echo "setup: done; run 'source .venv/bin/activate' to put 'mrtabench' on PATH (or call .venv/bin/mrtabench)"

@@ -28,22 +28,16 @@ def find_chromium() -> str | None:
 
 
 def ensure_chromium() -> tuple[str | None, str]:
-    """Path of Debian's chromium, installing it with apt-get when missing; else a reason."""
+    """Path of an installed Chromium, else ``None`` and the reason (the tests then skip).
+
+    The suite never installs system packages: ``bash scripts/setup.sh --with-chromium``
+    does (``.ci/run`` calls it).
+    """
     path = find_chromium()
     if path:
         return path, ""
-    if shutil.which("apt-get") is None:
-        return None, "chromium is not installed and apt-get is not available"
-    env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
-    try:
-        subprocess.run(["apt-get", "update"], check=True, capture_output=True, timeout=600, env=env)
-        subprocess.run(["apt-get", "install", "-y", "chromium"], check=True, capture_output=True,
-                       timeout=1200, env=env)
-    except (subprocess.SubprocessError, OSError) as exc:
-        detail = getattr(exc, "stderr", b"") or b""
-        return None, f"chromium could not be installed ({exc}; {detail.decode(errors='replace')[-300:]})"
-    path = find_chromium()
-    return (path, "") if path else (None, "apt-get install chromium finished but no chromium binary was found")
+    return None, ("chromium is not installed (install it with 'bash scripts/setup.sh --with-chromium', "
+                  "which .ci/run does)")
 
 
 class CdpError(RuntimeError):

@@ -69,6 +69,13 @@ def test_report_files_and_contents(smoke_dir, smoke_report):
     assert manifest["config_hash"] in text and manifest["version"] in text
     assert "trial records" in text and "Not shown" in text
     assert "no pre-allocation records" in text
+    # the reader gets findings and the headline figures before the detailed tables
+    assert text.index("<h2>Findings</h2>") < text.index("Travel vs channel severity") < text.index(
+        "Campaigns and records") < text.index("Impaired-condition summaries")
+    findings = text[text.index("<h2>Findings</h2>"):text.index("Travel vs channel severity")]
+    assert "MinMax (s_max, lower is better), over 24 degraded conditions: lowest mean" in findings
+    assert "significant pairwise wins" in findings and "under ideal communication" in findings
+    assert "SPEC" not in text and "Holm correction" in text
     files = smoke_report.with_name("REPORT_files")
     pngs = sorted((files / "figures").glob("*.png"))
     assert len(pngs) >= 7

@@ -1,4 +1,8 @@
-"""The campaign report (SPEC 11): one self-contained HTML file.
+"""The campaign report (docs/benchmark.md §11): one self-contained HTML file.
+
+It opens with what a reader wants first: the headline figures (travel vs channel
+severity for both objectives, the travel/publication trade-off) and a short list of
+findings computed from the tables (:mod:`.findings`), then the detailed tables.
 
 :func:`write_report` renders every table and figure the records support, embeds the
 figures as base64 PNG (so the HTML needs no other file), and also writes each figure as
@@ -23,6 +27,7 @@ from .. import __version__
 from . import figures as fg
 from . import tables as tb
 from .config import CHANNEL_FAMILIES, PRIMARY_OUTCOME, SEVERITIES, VIEWS
+from .findings import findings
 from .frames import at_primary_cell, channel_label, primary_cell
 from .optimality import optimality_section
 from .run import Analysis
@@ -189,6 +194,21 @@ def _summary_section(page: _Page, analysis: Analysis) -> None:
     page.table(dup, "duplicates_gini", "Duplicate visits and completion Gini per method and channel family")
 
 
+def _headline(page: _Page, analysis: Analysis) -> None:
+    """Findings first, then the headline figures (the detailed tables follow)."""
+    page.h(2, "Findings")
+    found = findings(analysis)
+    if found:
+        page.parts.append("<ul>" + "".join(f"<li>{html.escape(f)}</li>" for f in found) + "</ul>")
+        page.p("Computed from the impaired-condition summaries, the per-condition means and the pre-allocation "
+               "summary below; means are over complete paired blocks (one completed trial of every method for "
+               "the scenario).")
+    else:
+        page.p("The records support no comparison yet (no complete paired blocks).")
+    if analysis.trial is not None:
+        _figures_section(page, analysis)
+
+
 def _figures_section(page: _Page, analysis: Analysis) -> None:
     summary = analysis.trial.summary
     page.h(2, "Travel vs channel severity")
@@ -221,7 +241,6 @@ def _figures_section(page: _Page, analysis: Analysis) -> None:
             fg.plot_tradeoff(ax, summary, view, chosen, PRIMARY_OUTCOME[view])
         page.figure(fig, "tradeoff", "Mean travel vs mean M_step per method"
                     + (f" (missing: {', '.join(absent)})" if absent else "") + ".")
-    _degradation(page, analysis)
 
 
 def _degradation(page: _Page, analysis: Analysis) -> None:
@@ -232,8 +251,8 @@ def _degradation(page: _Page, analysis: Analysis) -> None:
         grid = " ".join(f"{q:g}" for q in SEVERITIES)
         for (family, present), rows in incomplete.groupby(["family", "severities_present"], sort=True):
             scales = ", ".join(sorted(rows["scale"].unique()))
-            page.missing.append(f"PRDS/PRDA for {family} at {scales}: severities present {present}; SPEC 10 needs "
-                                f"the full trajectory {grid}")
+            page.missing.append(f"PRDS/PRDA for {family} at {scales}: severities present {present}; the "
+                                f"slopes and areas need the full trajectory {grid}")
     if deg.empty or deg["prds"].isna().all():
         page.p("No complete severity trajectory (ideal and all eight severities for every method) in the records.")
         if cov.empty:
@@ -369,15 +388,19 @@ def build_report(analysis: Analysis, out_path: Path, manifests=(), title: str | 
     names = ", ".join(str(m.get("campaign", "?")) for m in manifests) or "records"
     title = title or f"mrtabench report: {names}"
     page.parts.append(f"<h1>{html.escape(title)}</h1>")
-    page.p(f"Generated {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC. Statistics per SPEC 10: the scenario is "
-           "the replicate; pairing key scenario_id within outcome, condition and objective view (MinMax view = "
-           "shared + minmax settings, MinSum view = shared + minsum settings).")
+    page.p(f"Generated {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC. Each scenario layout is run by every "
+           "method under every channel, and the scenario is the unit of replication: methods are compared on "
+           "complete paired blocks with Friedman tests (Kendall's W), paired Wilcoxon signed-rank tests with "
+           "Holm correction within each outcome and condition, rank-biserial correlations and paired "
+           "scenario-bootstrap 95% confidence intervals. The MinMax view holds the shared settings and the "
+           "MinMax settings, the MinSum view the shared settings and the MinSum settings.")
+    _headline(page, analysis)
     _records_section(page, analysis, manifests)
     if analysis.trial is not None:
         page.missing += [f"not analysed: {problem}" for problem in analysis.trial.problems]
         _blocks_section(page, analysis)
         _summary_section(page, analysis)
-        _figures_section(page, analysis)
+        _degradation(page, analysis)
         _pairwise_section(page, analysis)
         _scale_section(page, analysis)
     else:
@@ -394,7 +417,7 @@ def build_report(analysis: Analysis, out_path: Path, manifests=(), title: str | 
         page.parts.append('<ul class="missing">' + "".join(f"<li>{html.escape(m)}</li>" for m in page.missing)
                           + "</ul>")
     else:
-        page.p("Every SPEC 11 table and figure is shown.")
+        page.p("Every table and figure of the benchmark's standard report is shown.")
     body = "\n".join(page.parts)
     out_path.write_text(f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
                         f'<meta name="viewport" content="width=device-width, initial-scale=1">'
