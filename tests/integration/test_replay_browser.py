@@ -1,7 +1,7 @@
 """The replay page in headless Chromium: play, scrub to the end, counters equal the record.
 
-Chromium is Debian's ``chromium`` package, installed here with apt-get when missing;
-the test is skipped (with the reason) only when it cannot be installed. The browser is
+Chromium is installed by ``bash scripts/setup.sh --with-chromium`` (``.ci/run`` does);
+without it the test is skipped, with the reason. The browser is
 driven over the DevTools pipe (see ``_cdp.py``). Set ``MRTABENCH_SCREENSHOT_DIR`` to
 keep the screenshots.
 """

@@ -2,6 +2,8 @@
 
 import math
 
+import pytest
+
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -63,10 +65,64 @@ def test_cbaa_random_trials_are_safe_consistent_and_reproducible(scenario, chann
     assert record["termination"] == "all_visited"
 
 
-@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(scenario=scenarios(), channel=CHANNELS, pick=st.integers(0, 100))
-def test_every_registered_allocator_random_trials(scenario, channel, pick):
-    names = ALLOCATORS.names()
-    name = names[pick % len(names)]
-    record = _check_trial(scenario, resolve_setting(name, "minmax"), channel)
-    assert record["termination"] != "error", record["error"]
+def registered_settings():
+    """Every registered allocator setting: one per shared allocator, one per objective otherwise."""
+    from mrtabench.allocators import get_allocator
+    out = []
+    for name in ALLOCATORS.names():
+        objectives = ("minmax", "minsum") if get_allocator(name).objective_specific else ("minmax",)
+        out += [(name, objective) for objective in objectives]
+    return out
+
+
+class StepTracer(SafetyTracer):
+    """The strict collision rule plus: every move is one grid step from where the robot was."""
+
+    def moved(self, t, robot, cell, heading, first, is_target):
+        x, y = self.positions[robot]
+        if abs(cell[0] - x) + abs(cell[1] - y) != 1:
+            self.violations.append(f"t={t:.2f}: robot {robot} jumped from {(x, y)} to {cell}")
+        super().moved(t, robot, cell, heading, first, is_target)
+
+
+@st.composite
+def small_scenarios(draw):
+    g = draw(st.integers(4, 8))
+    n = draw(st.integers(1, min(3, g)))
+    m = draw(st.integers(1, 6))
+    seed = draw(st.integers(0, 2**31 - 1))
+    return generate_scenarios(g, n, m, 1, seed).by_id(0)
+
+
+def _whole_trial(name, objective, scenario, channel):
+    spec = TrialSpec(scenario, resolve_setting(name, objective), channel)
+    tracer = StepTracer(scenario.starts)
+    sim = build_simulation(spec, tracer)
+    termination = sim.run()
+    assert tracer.violations == [], tracer.violations[:3]
+    bus, n = sim.bus, scenario.n_robots
+    assert bus.delivered + bus.dropped + bus.in_flight_droppable() == \
+        (bus.published[STATE] + bus.published[ALLOC]) * (n - 1)
+    assert termination == "all_visited", f"{name}/{objective} {channel}: {termination}"
+    record = run_trial(spec).record
+    assert record["completed"] and record["termination"] == "all_visited"
+    assert record["m_sum"] == record["m_state"] + record["m_intent"] + record["m_alloc"]
+    assert record["s_sum"] == len(tracer.entries) and record["s_max"] <= record["s_sum"]
+
+
+SETTINGS = registered_settings()
+
+
+@pytest.mark.parametrize("name,objective", SETTINGS, ids=[f"{n}-{o}" for n, o in SETTINGS])
+@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenario=small_scenarios(), channel=CHANNELS)
+def test_every_registered_setting_completes_random_trials_safely(name, objective, scenario, channel):
+    _whole_trial(name, objective, scenario, channel)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name,objective", SETTINGS, ids=[f"{n}-{o}" for n, o in SETTINGS])
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenario=scenarios(), channel=CHANNELS)
+def test_every_registered_setting_completes_random_trials_safely_many(name, objective, scenario, channel):
+    _whole_trial(name, objective, scenario, channel)

@@ -79,9 +79,9 @@ def test_replay_command_matches_the_trial_command(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--out", "x.txt"], "--out must name an .html"),
-    (["--out", "{tmp}/missing/x.html"], "does not exist"),
-    (["--out", "{tmp}/x.html", "--gif", "{tmp}/x.png"], "--gif must name a .gif"),
+    (["--out", "x.txt"], "--out must name a .html or .htm file"),
+    (["--out", "{tmp}/x.html", "--trace", "{tmp}"], "is a directory"),
+    (["--out", "{tmp}/x.html", "--gif", "{tmp}/x.png"], "--gif must name a .gif file"),
     (["--out", "{tmp}/x.html", "--comm", "carrier-pigeon"], ""),
 ])
 def test_replay_command_rejects_bad_input(tmp_path, capsys, argv, message):
