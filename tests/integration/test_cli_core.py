@@ -64,3 +64,17 @@ def test_param_overrides_reach_the_setting(capsys):
     assert "generations=5" in record["params"] and "crossover=0.5" in record["params"]
     assert main(["trial", "--algorithm", "dga", "--param", "gens=5", "--scenario-id", "2"]) == 2
     assert "no parameter 'gens'" in capsys.readouterr().err
+
+
+def test_cli_trial_records_the_severity_a_campaign_records(capsys):
+    import math
+
+    from mrtabench.campaigns import load_config
+    from mrtabench.comms.severity import channel_severity
+    assert main(["trial", "--algorithm", "cbaa", "--comm", "bernoulli:0.5", "--scenario-id", "0", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["severity"] == 50.0
+    for name in ("smoke", "prealloc"):
+        for part in load_config(name).parts:
+            for condition in part.conditions:
+                assert channel_severity(condition.channel) == pytest.approx(condition.severity), condition
+    assert math.isnan(channel_severity("rayleigh:-80"))

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from ..allocators import ALLOCATORS, resolve_setting
 from ..comms.models import parse_channel
+from ..comms.severity import channel_severity
 from ..paths import check_output_file
 from ..resources import check_grid
 from ..scenarios import generate_scenarios, read_scenarios_csv, write_scenarios_csv
@@ -110,7 +111,8 @@ def trial_spec_from_args(args, campaign: str = "adhoc") -> TrialSpec:
     scenario = scenario_from_args(args)
     if args.seed is not None:
         scenario = replace(scenario, seed=int(args.seed))
-    return TrialSpec(scenario, setting, args.comm, campaign=campaign, timing=args.timing, compute=compute)
+    return TrialSpec(scenario, setting, args.comm, severity=channel_severity(args.comm), campaign=campaign,
+                     timing=args.timing, compute=compute)
 
 
 def json_safe(record: dict) -> dict:
