@@ -106,7 +106,7 @@ def run_campaign(config: CampaignConfig, out_dir: str | Path, *, workers: int | 
         raise ConfigError("--scheduler needs --backend dask")
     import_plugins(config.plugins)
     kind = get_trial_kind(config.kind)
-    plan = build_plan(config, limit=limit, strict=True, only=only, costs=costs)
+    plan = build_plan(config, limit=limit, only=only, costs=costs)
     n_workers = resolve_workers(config, workers, kind.serial)
     if not scheduler:  # processes on this machine
         largest = max((trial_memory_bytes(c.scenario_set.grid_size, c.scenario_set.n_robots) for c in plan.cells),

@@ -9,7 +9,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ..allocators import ALLOCATORS, resolve_setting
-from ..comms.models import parse_channel
+from ..comms.channel import parse_channel
 from ..comms.severity import channel_severity
 from ..paths import check_output_file
 from ..resources import check_grid
@@ -101,7 +101,7 @@ def trial_spec_from_args(args, campaign: str = "adhoc") -> TrialSpec:
         overrides["depth"] = args.depth
     setting = resolve_setting(args.algorithm.lower(), args.objective, **overrides)
     try:
-        parse_channel(args.comm)  # validate early: a clear message, exit 2
+        channel = parse_channel(args.comm)
     except ValueError as exc:
         raise ValueError(f"--comm {args.comm!r}: {exc}") from None
     try:
@@ -111,7 +111,7 @@ def trial_spec_from_args(args, campaign: str = "adhoc") -> TrialSpec:
     scenario = scenario_from_args(args)
     if args.seed is not None:
         scenario = replace(scenario, seed=int(args.seed))
-    return TrialSpec(scenario, setting, args.comm, severity=channel_severity(args.comm), campaign=campaign,
+    return TrialSpec(scenario, setting, channel, severity=channel_severity(channel), campaign=campaign,
                      timing=args.timing, compute=compute)
 
 
@@ -154,7 +154,9 @@ def cmd_algorithms(args) -> int:
     for name in ALLOCATORS.names():
         cls = get_allocator(name)
         kind = "objective-specific" if cls.objective_specific else "shared"
-        print(f"{name:<8} {kind:<19} {dict(cls.default_params)}")
+        print(f"{name:<8} {cls.implementation_id():<9} {kind:<19} {dict(cls.default_params)}")
+        for param in cls.parameters:
+            print(f"{'':<8}   {param.name:<17} {param.allowed:<28} {param.doc}")
     return 0
 
 
