@@ -69,7 +69,8 @@ FILES = {
     "bad_row.csv": "trial_id,target1_x,target1_y\n0,a,3\n",
     "params_bad.json": "{not json",
     "params_list.json": "[1, 2]",
-    "params_neg.json": json.dumps({"acbba": {"shared": {"depth": -5}}}),
+    "params_neg.json": json.dumps({"dga": {"minmax": {"population": -5}}}),
+    "sweep_ok.toml": _SWEEP % "generations = [5]",
 }
 
 TRIAL = ["trial", "--algorithm", "cbaa", "--scenario-id", "0"]
@@ -121,7 +122,7 @@ CASES = [
     ("sweep-text", ["run", "sweep_abc.toml", "--out", "o2", "--workers", "1"], "generations"),
     ("sweep-population-1", ["plan", "sweep_pop.toml"], "population"),
     ("sweep-huge", ["plan", "sweep_huge.toml"], "generations"),
-    ("params-file-negative", RUN + ["--out", "o3", "--params-file", "params_neg.json"], "depth"),
+    ("params-file-negative", ["plan", "sweep_ok.toml", "--params-file", "params_neg.json"], "population"),
     ("params-file-bad-json", RUN + ["--out", "o3", "--params-file", "params_bad.json"], "params_bad.json"),
     ("params-file-list", RUN + ["--out", "o3", "--params-file", "params_list.json"], "params_list.json"),
     # runs that would exhaust the machine
