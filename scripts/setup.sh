@@ -19,6 +19,7 @@ if [ ! -x .venv/bin/python ]; then
 fi
 echo "setup: installing mrtabench and its dependencies into .venv (a few minutes on a fresh machine)"
 .venv/bin/python -m pip install -q --upgrade pip >/dev/null 2>&1 || true
+echo "setup: pip ready, installing the packages"
 .venv/bin/python -m pip install -q -e ".[test]"
 if [ "$WITH_CHROMIUM" = 1 ]; then
   if command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1; then

@@ -240,6 +240,8 @@ def run_table(workdir: Path, cases) -> list[dict]:
 
 def test_every_malformed_input_exits_2_with_one_line(workdir):
     assert len(CASES) >= 60 and len({c[0] for c in CASES}) == len(CASES)
+    selection = workdir / "res" / "depth_selection.json"
+    selection.write_text('{"acbba": {"minmax": {"depth": 3}}}\n')
     results = run_table(workdir, CASES)
     bad = []
     for (name, argv, fragment), result in zip(CASES, results):
@@ -248,6 +250,7 @@ def test_every_malformed_input_exits_2_with_one_line(workdir):
     assert not bad, f"{len(bad)} of {len(CASES)} cases not clean:\n" + "\n".join(bad)
     assert not (workdir / "o1").exists() and not (workdir / "s.csv").exists()  # refused before any work
     assert json.loads((workdir / "res" / "manifest.json").read_text())["status"] == "complete"
+    assert selection.read_text() == '{"acbba": {"minmax": {"depth": 3}}}\n'  # a refused tune writes nothing
 
 
 @pytest.mark.parametrize("name", ["seed-minus-5", "report-out-is-dir"])
