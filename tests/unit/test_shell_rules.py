@@ -10,7 +10,7 @@ import pytest
 
 from mrtabench.allocators import Allocator, resolve_setting
 from mrtabench.comms.bus import ALLOC, INTENT, STATE, Bus
-from mrtabench.comms.models import parse_channel
+from mrtabench.comms.channel import parse_channel
 from mrtabench.geometry import EAST, WEST
 from mrtabench.scenarios import generate_scenarios
 from mrtabench.sim.config import ShellConfig
@@ -38,7 +38,7 @@ class Never(Allocator):
 def make_sim(starts, targets, config=ShellConfig(), g=6, tracer=None):
     n = len(starts)
     streams = [np.random.Generator(np.random.PCG64(k)) for k in range(3 + n)]
-    loss = parse_channel("ideal")
+    loss = parse_channel("ideal").build()
     loss.bind(n, streams[2])
     bus = Bus(n, loss, streams[1])
     allocators = []
