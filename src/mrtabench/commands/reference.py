@@ -83,7 +83,8 @@ def register(sub) -> None:
     p.add_argument("--objective", choices=OBJECTIVES, default=None, help="solve one objective (default: both)")
     p.add_argument("--exact-limit", type=_limit, default=DEFAULT_EXACT_LIMIT,
                    help=f"largest target count solved exactly (default {DEFAULT_EXACT_LIMIT}, at most 16)")
-    p.add_argument("--iterations", type=nonnegative_int, default=60, help="local-search rounds of the heuristic beyond the limit")
+    p.add_argument("--iterations", type=nonnegative_int, default=60,
+                   help="local-search rounds of the heuristic beyond the limit")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_optimal)
 
