@@ -5,7 +5,7 @@ import pytest
 
 from mrtabench.allocators import Allocator, AllocatorMessage
 from mrtabench.comms.bus import Bus
-from mrtabench.comms.models import parse_channel
+from mrtabench.comms.channel import parse_channel
 from mrtabench.geometry import NORTH, SOUTH
 from mrtabench.sim.config import ShellConfig
 from mrtabench.sim.shell import Simulation
@@ -49,7 +49,7 @@ class Calls:
 
 def run(cancels):
     streams = [np.random.Generator(np.random.PCG64(k)) for k in range(5)]
-    loss = parse_channel("ideal")
+    loss = parse_channel("ideal").build()
     loss.bind(2, streams[2])
     allocators = []
     for rid in range(2):
