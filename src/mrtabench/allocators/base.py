@@ -19,6 +19,9 @@ Lifecycle, driven by the robot shell:
 * ``on_collision_event(view)`` after a collision-prevention event; return ``True`` to
   clear the assignment (the methods that release their bundle on it).
 * ``recover(view)`` when the shell's stall recovery fires (reset tables).
+* ``on_target_added(cell, view)`` when a released target joins the local active set
+  (exactly once per robot and target; docs/dynamic_hetero.md). Return ``True`` to clear
+  the current goal so the robot re-plans at its next wake.
 
 Constructors only store parameters (scikit-learn style) so ``(name, params)`` rebuilds
 any allocator; per-robot state is created in ``setup``.
@@ -26,13 +29,16 @@ any allocator; per-robot state is created in ``setup``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import ClassVar, Mapping, Sequence
 
 import numpy as np
 
 from ..geometry import Cell
+
+#: The empty (read-only) target-tag mapping of an untagged scenario.
+_NO_TAGS: Mapping = MappingProxyType({})
 
 #: Float comparison tolerance shared by all allocators (SPEC 5 conventions).
 EPS = 1e-9
@@ -77,6 +83,11 @@ class RobotView:
         peer_positions: last known cell of each peer heard from (perception snapshot),
             keyed by robot id, in id order.
         current_goal: the goal the shell currently follows (``None`` at a call).
+        speed: this robot's speed factor (1 in a homogeneous team).
+        team_speeds: every robot's speed factor by id, known a priori like the team size
+            (``()``: all 1).
+        team_tags: every robot's capability tags by id (``()``: no tags).
+        target_tags: required tag of each tagged target the robot knows (empty: all open).
     """
 
     robot_id: int
@@ -91,9 +102,21 @@ class RobotView:
     valid_targets: tuple[Cell, ...]
     peer_positions: Mapping[int, Cell]
     current_goal: Cell | None = None
+    speed: float = 1.0
+    team_speeds: tuple[float, ...] = ()
+    team_tags: tuple[frozenset[str], ...] = ()
+    target_tags: Mapping[Cell, str] = field(default_factory=lambda: _NO_TAGS)
 
     def is_valid(self, cell: Cell) -> bool:
         return cell in self.valid_targets
+
+    def speed_of(self, robot: int) -> float:
+        return self.team_speeds[robot] if self.team_speeds else 1.0
+
+    def may_serve(self, robot: int, cell: Cell) -> bool:
+        """Whether ``robot`` holds the tag ``cell`` needs (always, for an untagged target)."""
+        tag = self.target_tags.get(cell)
+        return not tag or (bool(self.team_tags) and tag in self.team_tags[robot])
 
 
 def make_view(**fields) -> RobotView:
@@ -148,6 +171,9 @@ class Allocator:
 
     def recover(self, view: RobotView) -> None:
         return None
+
+    def on_target_added(self, cell: Cell, view: RobotView) -> bool:
+        return False
 
     # -- introspection for records and replay -------------------------------------------
     def current_route(self) -> tuple[Cell, ...]:

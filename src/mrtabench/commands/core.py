@@ -10,6 +10,7 @@ from pathlib import Path
 from ..allocators import ALLOCATORS, resolve_setting
 from ..comms.models import parse_channel
 from ..scenarios import generate_scenarios, read_scenarios_csv, write_scenarios_csv
+from ..scenarios.dynamic import apply_dynamics
 from ..sim.compute import parse_compute
 from ..sim.engine import TrialSpec, run_trial
 
@@ -121,6 +122,7 @@ def cmd_trial(args) -> int:
 
 def cmd_scenarios(args) -> int:
     scenario_set = generate_scenarios(args.grid, args.robots, args.targets, args.trials, args.seed)
+    scenario_set = apply_dynamics(scenario_set, args.arrivals, args.speeds, args.capabilities)
     path = write_scenarios_csv(scenario_set, args.out)
     print(f"wrote {len(scenario_set)} scenarios to {path}")
     return 0
@@ -162,6 +164,10 @@ def register(sub) -> None:
     p.add_argument("--targets", type=positive_int, default=10)
     p.add_argument("--trials", type=positive_int, default=500)
     p.add_argument("--seed", type=int, default=20260630)
+    p.add_argument("--arrivals", help="release times: poisson:RATE | batch:T1,T2,... | initial:K,poisson:RATE "
+                                      "(docs/dynamic_hetero.md); default: all targets at 0")
+    p.add_argument("--speeds", help="robot speed factors: V1,V2,... or spread:S; default: all 1")
+    p.add_argument("--capabilities", help="capability tags: none | split:P; default: none")
     p.add_argument("--out", type=Path, required=True)
     p.set_defaults(func=cmd_scenarios)
 

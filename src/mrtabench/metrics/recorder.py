@@ -11,7 +11,18 @@ from ..geometry import Cell
 
 
 class Recorder:
-    def __init__(self, n_robots: int, targets: tuple[Cell, ...]):
+    """Ground truth of one trial.
+
+    Args:
+        n_robots, targets: team size and target cells.
+        schedule: the trial's :class:`~mrtabench.sim.tasks.TaskSchedule` when targets are
+            released during the mission or robots differ in capability; an entry on a
+            target counts only once it is released and by a robot that may serve it.
+            ``None`` (static, homogeneous) keeps the original fast path.
+    """
+
+    def __init__(self, n_robots: int, targets: tuple[Cell, ...], schedule=None):
+        self.schedule = schedule
         self.n_robots = n_robots
         self.targets = targets
         self.target_index = {cell: k for k, cell in enumerate(targets)}
@@ -36,6 +47,9 @@ class Recorder:
         self.steps[robot] += 1
         k = self.target_index.get(cell)
         if k is None:
+            return False
+        schedule = self.schedule
+        if schedule is not None and not (schedule.released[k] and schedule.can_serve(robot, k)):
             return False
         if self.first_time[k] is None:
             self.first_time[k] = time_s

@@ -136,6 +136,18 @@ class Tracer:
     def stall_recovery(self, t: float, robot: int) -> None:
         self.events.append([t, "stall", robot])
 
+    def released(self, t: float, target: int, cell) -> None:
+        """A target became a task (dynamic scenarios); ``robot`` is -1 (the world)."""
+        self.events.append([t, "release", -1, int(target), cell[0], cell[1]])
+
+    def target_learned(self, t: float, robot: int, cell) -> None:
+        self.events.append([t, "learn", robot, cell[0], cell[1]])
+
+    def team(self, speeds, robot_tags, release_s, target_tags) -> None:
+        """Speed and capability of each robot, release time and tag of each target."""
+        self.header.update(speeds=[float(v) for v in speeds], robot_tags=[sorted(t) for t in robot_tags],
+                           release_s=[float(t) for t in release_s], target_tags=list(target_tags))
+
     # -- hook called by the bus (its ``observer``) ----------------------------------------
     def published(self, t: float, sender: int, category: str, message: Any,
                   delivered_to: list[int], dropped_to: list[int]) -> None:

@@ -9,6 +9,7 @@ Everything else draws from ``numpy.random.SeedSequence`` streams.
 
 from __future__ import annotations
 
+import math
 import random
 from dataclasses import dataclass
 from functools import lru_cache
@@ -47,13 +48,30 @@ def trial_seed(set_seed: int, scenario_id: int) -> int:
 
 @dataclass(frozen=True, slots=True)
 class Scenario:
-    """One trial layout: grid, robot starts (all facing east) and target cells."""
+    """One trial layout: grid, robot starts (all facing east) and target cells.
+
+    The optional trailing fields describe dynamic tasks and heterogeneous teams
+    (``docs/dynamic_hetero.md``); construct them by keyword. Their empty defaults mean
+    "every target known at time 0, every robot at speed 1, no capability tags", which
+    reproduces the static, homogeneous study bit for bit.
+
+    Attributes:
+        release_s: per-target release time in seconds (``()``: all 0).
+        speeds: per-robot speed factor, > 0 (``()``: all 1); motion and turn durations
+            are divided by it.
+        robot_tags: per-robot capability tags (``()``: no robot holds a tag).
+        target_tags: per-target required tag, ``""`` open to all (``()``: all open).
+    """
 
     scenario_id: int
     grid_size: int
     starts: tuple[Cell, ...]
     targets: tuple[Cell, ...]
     seed: int
+    release_s: tuple[float, ...] = ()
+    speeds: tuple[float, ...] = ()
+    robot_tags: tuple[frozenset[str], ...] = ()
+    target_tags: tuple[str, ...] = ()
 
     @property
     def n_robots(self) -> int:
@@ -66,6 +84,34 @@ class Scenario:
     @property
     def start_headings(self) -> tuple[int, ...]:
         return (EAST,) * len(self.starts)
+
+    @property
+    def releases(self) -> tuple[float, ...]:
+        """Release time of every target (zeros for a static scenario)."""
+        return self.release_s if self.release_s else (0.0,) * len(self.targets)
+
+    @property
+    def is_static(self) -> bool:
+        return not any(self.release_s)
+
+    @property
+    def is_homogeneous(self) -> bool:
+        """Every robot at speed 1 and no tagged target."""
+        return all(v == 1.0 for v in self.speeds) and not any(self.target_tags)
+
+    def speed_of(self, robot: int) -> float:
+        return float(self.speeds[robot]) if self.speeds else 1.0
+
+    def tags_of(self, robot: int) -> frozenset[str]:
+        return self.robot_tags[robot] if self.robot_tags else frozenset()
+
+    def tag_of(self, target: int) -> str:
+        return self.target_tags[target] if self.target_tags else ""
+
+    def can_serve(self, robot: int, target: int) -> bool:
+        """A robot may serve a target that is untagged or whose tag it holds."""
+        tag = self.tag_of(target)
+        return not tag or tag in self.tags_of(robot)
 
     def validate(self) -> None:
         """Raise ValueError naming the first problem (duplicates, bounds, start overlap)."""
@@ -89,6 +135,24 @@ class Scenario:
             targets.add(cell)
         if not self.targets:
             raise ValueError("a scenario needs at least one target")
+        self._validate_dynamic()
+
+    def _validate_dynamic(self) -> None:
+        n, m = len(self.starts), len(self.targets)
+        for name, values, size in (("release_s", self.release_s, m), ("speeds", self.speeds, n),
+                                   ("robot_tags", self.robot_tags, n), ("target_tags", self.target_tags, m)):
+            if values and len(values) != size:
+                raise ValueError(f"{name} has {len(values)} entries, expected {size}")
+        for k, t in enumerate(self.release_s):
+            if not (math.isfinite(t) and t >= 0.0):
+                raise ValueError(f"target {k + 1} release time must be a finite number >= 0, got {t!r}")
+        for i, v in enumerate(self.speeds):
+            if not (math.isfinite(v) and v > 0.0):
+                raise ValueError(f"robot {i + 1} speed factor must be a finite number > 0, got {v!r}")
+        held = set().union(*self.robot_tags) if self.robot_tags else set()
+        for k, tag in enumerate(self.target_tags):
+            if tag and tag not in held:
+                raise ValueError(f"target {k + 1} needs tag {tag!r}, which no robot holds")
 
 
 @dataclass(frozen=True)

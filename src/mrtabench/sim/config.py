@@ -34,6 +34,11 @@ class ShellConfig:
     #: wakes included, the robot being at rest). ``False``: only when a move completed
     #: (and at the first wake), the strictest reading of SPEC 3.1.
     sense_at_rest: bool = True
+    #: How robots learn of a target released during the mission (docs/dynamic_hetero.md):
+    #: ``instant`` (every robot at the release) or ``bus`` (the operator node announces it
+    #: through the trial's loss model and repeats it every ``announce_repeat_s``).
+    announce: str = "instant"
+    announce_repeat_s: float = 10.0
 
     def __post_init__(self):
         for name in ("turn_s", "settle_s", "motion_mean_s", "backoff_s", "idle_s", "stall_s"):
@@ -41,5 +46,9 @@ class ShellConfig:
                 raise ValueError(f"shell config {name} must be positive, got {getattr(self, name)}")
         if self.settle_s <= self.delay_s + self.delay_jitter_s:
             raise ValueError("settle interval must exceed the maximum message delay (SPEC 3.3)")
+        if self.announce not in ("instant", "bus"):
+            raise ValueError(f"shell config announce must be instant or bus, got {self.announce!r}")
+        if not self.announce_repeat_s > 0:
+            raise ValueError(f"shell config announce_repeat_s must be positive, got {self.announce_repeat_s}")
         if self.max_events < 1 or self.max_stagnant_events < 1:
             raise ValueError("event caps must be positive")

@@ -22,9 +22,12 @@ from ..scenarios.layout import Scenario
 from .compute import ComputeModel
 from .config import ShellConfig
 from .shell import Simulation
+from .tasks import Announcer, TaskSchedule
 
 # Spawn keys of a trial's streams: shell, bus delays, channel, then one per robot.
 _SHELL, _BUS, _CHANNEL, _ROBOTS = 0, 1, 2, 3
+#: Spawn key of the operator node's streams (bus announcement mode), above any team's keys.
+_OPERATOR_KEY = 1 << 20
 
 
 @dataclass(frozen=True)
@@ -88,8 +91,26 @@ def build_simulation(spec: TrialSpec, tracer=None) -> Simulation:
         allocator.setup(rid, n, spec.setting.objective, streams[_ROBOTS + rid])
         allocators.append(allocator)
     clock = time.perf_counter if spec.timed else _no_clock
+    schedule = announcer = None
+    if not (scenario.is_static and scenario.is_homogeneous):
+        serves = [[k for k in range(scenario.n_targets) if scenario.can_serve(i, k)] for i in range(n)]
+        schedule = TaskSchedule(scenario.targets, n, scenario.release_s, serves)
+        if spec.shell.announce == "bus" and not scenario.is_static:
+            operator_loss = parse_channel(spec.channel)
+            operator_loss.bind(n + 1, np.random.Generator(np.random.PCG64(_operator_seed(scenario.seed))))
+            centre = (scenario.grid_size // 2, scenario.grid_size // 2)
+            announcer = Announcer(n, operator_loss, np.random.Generator(np.random.PCG64(_operator_seed(scenario.seed, 1))),
+                                  centre, spec.shell.delay_s, spec.shell.delay_jitter_s, spec.shell.announce_repeat_s)
     return Simulation(scenario.grid_size, scenario.starts, scenario.start_headings, scenario.targets,
-                      allocators, bus, streams[_SHELL], spec.shell, tracer, clock, spec.compute)
+                      allocators, bus, streams[_SHELL], spec.shell, tracer, clock, spec.compute,
+                      schedule=schedule, speeds=scenario.speeds, team_tags=scenario.robot_tags,
+                      target_tags=scenario.target_tags, announcer=announcer)
+
+
+def _operator_seed(seed: int, stream: int = 0) -> np.random.SeedSequence:
+    """The operator node's streams: children ``N_ROBOTS_MAX + stream`` of the trial seed, disjoint
+    from :func:`trial_streams` (which spawns fewer) and independent of the team size."""
+    return np.random.SeedSequence(int(seed), spawn_key=(_OPERATOR_KEY + stream,))
 
 
 def _no_clock() -> float:

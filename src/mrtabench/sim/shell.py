@@ -10,6 +10,7 @@ robot lacks a valid goal; they see a :class:`RobotView` and their delivered mess
 from __future__ import annotations
 
 import time
+from types import MappingProxyType
 
 import numpy as np
 
@@ -23,6 +24,7 @@ from .events import WakeQueue
 from .planner import astar
 from .planner_fast import GridMasks
 from .robot import ANNOUNCE, MOVE, PLAN, TURNING, RobotState
+from .tasks import Announcer, TaskSchedule
 
 
 class InvalidGoalError(RuntimeError):
@@ -41,14 +43,33 @@ class Simulation:
         tracer: optional event tracer (see :mod:`mrtabench.replay`); ``None`` costs nothing.
         clock: wall clock used to time allocator calls.
         compute: compute-aware timing (:mod:`.compute`); ``None`` is the baseline (off).
+        schedule: release times and service rights (:mod:`.tasks`); ``None``: every target
+            known at 0 and open to every robot.
+        speeds: per-robot speed factors (``()``: all 1); motion and turn durations are
+            divided by them.
+        team_tags, target_tags: capability tags, passed to the views.
+        announcer: the operator node of the ``bus`` announcement mode (``None``: instant).
     """
 
     def __init__(self, grid_size: int, starts, headings, targets, allocators: list[Allocator],
                  bus: Bus, rng: np.random.Generator, config: ShellConfig = ShellConfig(),
-                 tracer=None, clock=time.perf_counter, compute: ComputeModel | None = None):
+                 tracer=None, clock=time.perf_counter, compute: ComputeModel | None = None,
+                 schedule: TaskSchedule | None = None, speeds=(), team_tags=(), target_tags=(),
+                 announcer: Announcer | None = None):
         self.g = grid_size
         self.targets = tuple(targets)
-        self.robots = [RobotState(i, c, h, self.targets) for i, (c, h) in enumerate(zip(starts, headings))]
+        self.schedule = schedule
+        initial = ((lambda i: schedule.initial(i)) if schedule is not None else (lambda i: self.targets))
+        self.robots = [RobotState(i, c, h, initial(i)) for i, (c, h) in enumerate(zip(starts, headings))]
+        n = len(self.robots)
+        self.speeds = tuple(float(v) for v in speeds) if speeds else (1.0,) * n
+        self.turn_s = [config.turn_s / v for v in self.speeds]
+        self.team_tags = tuple(team_tags)
+        self.target_tag = MappingProxyType({self.targets[k]: tag for k, tag in enumerate(target_tags) if tag})
+        self.announcer = announcer
+        self.known: list[set[Cell]] = [set(r.active) for r in self.robots]  # ever learned, per robot
+        self.learned_s: list[dict[Cell, float]] = [{} for _ in range(n)]
+        self.release_told = [0] * n  # on_target_added calls per robot
         self.masks = ([GridMasks(grid_size, r.visited, r.active) for r in self.robots]
                       if config.fast_planner else None)
         self.allocators = allocators
@@ -59,7 +80,7 @@ class Simulation:
         self.clock = clock
         self.n = len(self.robots)
         self.positions = [r.cell for r in self.robots]
-        self.recorder = Recorder(self.n, self.targets)
+        self.recorder = Recorder(self.n, self.targets, schedule)
         self.queue = WakeQueue()
         self.now = 0.0
         self.termination: str | None = None
@@ -84,6 +105,8 @@ class Simulation:
             cell=robot.cell, heading=robot.heading, start_cell=robot.start_cell,
             active_targets=active, quarantined=quarantined, valid_targets=valid,
             peer_positions=robot.peer_seen_sorted, current_goal=robot.goal,
+            speed=self.speeds[robot.rid], team_speeds=self.speeds, team_tags=self.team_tags,
+            target_tags=self.target_tag,
         )
         robot.view_key, robot.view_cache = key, view
         return view
@@ -135,7 +158,7 @@ class Simulation:
             if message.seq > robot.peer_seq.get(message.sender, 0):
                 robot.peer_seq[message.sender] = message.seq
                 robot.peer_live[message.sender] = message.loc
-            if message.loc in robot.active:
+            if message.loc in robot.active and self.peer_completes(robot, message.sender, message.loc):
                 self.remove_target(robot, message.loc, by_self=False)
         elif category == INTENT:
             if message.seq > robot.intent_seq_seen.get(message.sender, 0):
@@ -143,10 +166,72 @@ class Simulation:
                 robot.intent_live[message.sender] = (message.loc, message.intent)
         else:
             cell = message.cell
+            if self.announcer is not None and cell is not None and cell not in self.known[receiver]:
+                k = self.recorder.target_index.get(cell)
+                if k is not None and self.schedule.released[k] and self.schedule.can_serve(receiver, k):
+                    self.learn(robot, k)  # a peer's traffic told it of the task
             if cell is not None and cell not in robot.active and not message.is_release:
                 return
             if self.allocators[receiver].receive(message, self.view(robot)):
                 self.clear_goal(robot)
+
+    def peer_completes(self, robot: RobotState, sender: int, cell: Cell) -> bool:
+        """Whether a peer's state report on ``cell`` tells ``robot`` the target is done.
+
+        Always, in a static homogeneous trial. Otherwise only when the sender may serve the
+        target and the report cannot predate the release the robot learned of (it arrived
+        at least the maximum bus delay after it): both are local knowledge.
+        """
+        if self.schedule is None:
+            return True
+        k = self.recorder.target_index[cell]
+        if not self.schedule.can_serve(sender, k):
+            return False
+        release = self.schedule.release_s[k]
+        return release <= 0.0 or self.now >= release + self.cfg.delay_s + self.cfg.delay_jitter_s
+
+    # -- releases ---------------------------------------------------------------------------
+    def learn(self, robot: RobotState, k: int) -> None:
+        """``robot`` learns of released target ``k``: it joins the active set, the allocator is told."""
+        cell = self.targets[k]
+        rid = robot.rid
+        self.known[rid].add(cell)
+        self.learned_s[rid][cell] = self.now
+        robot.active.add(cell)
+        robot.active_sorted = tuple(sorted(robot.active))
+        if self.masks is not None:
+            self.masks[rid].targets[cell[0] * self.g + cell[1]] = 1
+        self.release_told[rid] += 1
+        if self.tracer is not None:
+            self.tracer.target_learned(self.now, rid, cell)
+        if self.allocators[rid].on_target_added(cell, self.view(robot)):
+            self.clear_goal(robot)
+
+    def release_due(self, now: float) -> None:
+        """Release every target due by ``now``; tell the robots (instant) or the operator (bus)."""
+        schedule = self.schedule
+        for k in schedule.pop_due(now):
+            if self.tracer is not None:
+                self.tracer.released(now, k, self.targets[k])
+            if self.announcer is not None:
+                self.announcer.publish(now, k, self.positions)
+                continue
+            for robot in self.robots:
+                if schedule.can_serve(robot.rid, k):
+                    self.learn(robot, k)
+        if self.announcer is not None:
+            first = self.recorder.first_time
+            for receiver, k in self.announcer.step(now, lambda j: first[j] is not None, self.positions):
+                if self.targets[k] not in self.known[receiver] and schedule.can_serve(receiver, k):
+                    self.learn(self.robots[receiver], k)
+
+    def waiting_for_release(self) -> bool:
+        """No released target is left unvisited but some are still to come (the team waits)."""
+        schedule = self.schedule
+        if schedule is None or not schedule.pending:
+            return False
+        first = self.recorder.first_time
+        return all(first[k] is not None for k in range(len(first)) if schedule.released[k])
 
     # -- the action cycle -----------------------------------------------------------------
     def act(self, robot: RobotState) -> float:
@@ -157,7 +242,7 @@ class Simulation:
             if robot.turns_left == 0:
                 robot.phase = ANNOUNCE
             self._trace_pose(robot)
-            return self.cfg.turn_s
+            return self.turn_s[robot.rid]
         if robot.phase == ANNOUNCE:
             return self.announce(robot)
         if robot.phase == MOVE:
@@ -215,7 +300,7 @@ class Simulation:
         robot.turns_left = turns - 1
         robot.phase = TURNING if robot.turns_left else ANNOUNCE
         self._trace_pose(robot)
-        return cfg.turn_s
+        return self.turn_s[robot.rid]
 
     def call_allocator(self, robot: RobotState) -> Cell | None:
         allocator = self.allocators[robot.rid]
@@ -335,7 +420,7 @@ class Simulation:
             self.remove_target(robot, nxt, by_self=True)
         self.flush(robot)
         motion = cfg.motion_mean_s + cfg.motion_jitter_s * (2.0 * self.rng.random() - 1.0)
-        return min(max(motion, cfg.motion_min_s), cfg.motion_max_s)
+        return min(max(motion, cfg.motion_min_s), cfg.motion_max_s) / self.speeds[robot.rid]
 
     def _trace_pose(self, robot: RobotState) -> None:
         if self.tracer is not None:
@@ -352,6 +437,9 @@ class Simulation:
         if self.tracer is not None:
             self.tracer.start(self.g, [r.cell for r in self.robots], [r.heading for r in self.robots],
                               self.targets)
+            if self.schedule is not None:
+                self.tracer.team(self.speeds, self.team_tags or [()] * self.n, self.schedule.release_s,
+                                 [self.target_tag.get(c, "") for c in self.targets])
         for robot in self.robots:
             self.publish_state(robot)
             self.publish_intent(robot, None)
@@ -362,16 +450,25 @@ class Simulation:
         recorder = self.recorder
         stagnant = 0
         last_key = (recorder.remaining, tuple(self.positions))
+        dynamic = self.schedule is not None and self.schedule.dynamic
+        counted = 0  # events towards the caps (waits for a release do not count)
         while True:
             now, _, rid = self.queue.pop()
             self.now = now
             recorder.events += 1
+            if dynamic:
+                self.release_due(now)
             for delivery in self.bus.due(now):
                 self.deliver(delivery.receiver, delivery.category, delivery.message)
             delay = self.act(self.robots[rid])
             if recorder.remaining == 0:
                 self.termination = "all_visited"
                 break
+            if dynamic and self.waiting_for_release():
+                stagnant = 0
+                self.queue.schedule(now + delay, rid)
+                continue
+            counted += 1
             key = (recorder.remaining, tuple(self.positions))
             if key == last_key:
                 stagnant += 1
@@ -381,7 +478,7 @@ class Simulation:
             else:
                 stagnant = 0
                 last_key = key
-            if recorder.events >= cfg.max_events:
+            if counted >= cfg.max_events:
                 self.termination = "event_cap"
                 break
             self.queue.schedule(now + delay, rid)
