@@ -192,7 +192,7 @@ class ACBBA(Allocator):
             best_bid = best_index = 0
             for cell in candidates:  # sorted by (x, y): ties go to the smaller cell
                 increase, index = insertion_cost(start, path, cell)
-                bid = REWARD - max(0, increase)
+                bid = REWARD - max(0, increase) / view.speed
                 entry = entries.get(cell)
                 if (entry is not None and entry.winner >= 0 and entry.winner != me
                         and not outbids(bid, me, entry.bid, entry.winner)):
@@ -278,6 +278,14 @@ class ACBBA(Allocator):
         self.released.pop(cell, None)
         self.disowned.pop(cell, None)
         self.outbox.pop(cell, None)
+
+    def on_target_added(self, cell, view):
+        """The table gains the released task (unowned); the bundle grows by the same greedy
+        marginal insertion while it holds fewer than ``depth`` tasks. True when the new task
+        went in front of the current goal."""
+        first = self.path[0] if self.path else None
+        self.build(view)
+        return bool(self.path) and self.path[0] != first
 
     def on_collision_event(self, view):
         """Release the whole bundle on a collision-avoidance event (SPEC 5.2)."""

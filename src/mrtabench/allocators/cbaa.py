@@ -5,6 +5,8 @@ task while it is valid and still won locally; otherwise it takes the highest-bid
 claimable valid cell (``bid = 5 - d1``). Table changes are gossiped as per-cell deltas,
 coalesced and not re-sent when unchanged. The own bid is refreshed at every flush (it
 grows as the robot approaches), so CBAA publishes about once per move.
+
+Heterogeneous teams: the bid prices time, ``5 - d1 / speed`` (docs/dynamic_hetero.md).
 """
 
 from __future__ import annotations
@@ -76,7 +78,7 @@ class CBAA(Allocator):
             self.task = None
         best, best_bid = None, 0.0
         for cell in view.valid_targets:  # sorted by (x, y): ties go to the smaller cell
-            bid = REWARD - manhattan(view.cell, cell)
+            bid = REWARD - manhattan(view.cell, cell) / view.speed
             if self.claimable(cell, bid) and (best is None or bid > best_bid + EPS):
                 best, best_bid = cell, bid
         for cell in [c for c, w in self.winner.items() if w == me and c != best]:
@@ -89,7 +91,7 @@ class CBAA(Allocator):
     def flush(self, view: RobotView):
         task = self.task
         if task is not None and self.winner.get(task) == self.robot_id:
-            bid = REWARD - manhattan(view.cell, task)
+            bid = REWARD - manhattan(view.cell, task) / view.speed
             if abs(bid - self.bid[task]) > EPS:
                 self._set(task, self.robot_id, bid)
         out = []
@@ -131,6 +133,11 @@ class CBAA(Allocator):
         self.outbox.pop(cell, None)
         if self.task == cell:
             self.task = None
+
+    def on_target_added(self, cell, view):
+        """A released task enters the table unowned; a robot holding a task keeps it (CBAA
+        assigns one task at a time) and an idle robot bids at its next planning event."""
+        return False
 
     def recover(self, view):
         for cell in [c for c, w in self.winner.items() if w == self.robot_id]:

@@ -208,6 +208,13 @@ class DGA(Allocator):
         self.rerun = True
         return True
 
+    def on_target_added(self, cell: Cell, view: RobotView) -> bool:
+        """A released task: the next update re-encodes the population for the new candidate set
+        and DGA's repair appends the task to each plan at its cheapest robot (Patel et al. 2020's
+        repair of plans to the current task set), then evolves; the goal is cleared for it."""
+        self.rerun = True
+        return True
+
     def recover(self, view: RobotView) -> None:
         """Stall recovery: reset the search tables and the prediction check, and count every
         known peer as mispredicted (it left the targets this robot planned for it undone

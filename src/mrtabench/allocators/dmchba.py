@@ -35,7 +35,11 @@ PSEUDO_TASK_COST = 1.0e6
 _TIE_BUDGET = 0.2
 
 
-def clone_cost_matrix(positions, targets) -> tuple[np.ndarray, int]:
+#: Cost of a clone x target pair whose robot may not serve the target (never kept).
+FORBIDDEN_COST = 1.0e9
+
+
+def clone_cost_matrix(positions, targets, speeds=None, allowed=None) -> tuple[np.ndarray, int]:
     """The square clone-expanded cost matrix and the clone count ``k``.
 
     Rows are ``agent * k + clone`` (agents in the given order), columns the targets in
@@ -44,33 +48,53 @@ def clone_cost_matrix(positions, targets) -> tuple[np.ndarray, int]:
     term (which carries the clone index and the agent rank) prefers lower clones and
     lower robot ids, the pair term pairs lower rows with lower cells. Each term sums to
     less than 0.2 over any assignment, so integer distance differences always win.
+
+    Heterogeneous teams (docs/dynamic_hetero.md): ``speeds`` (per agent) turn distances
+    into times, ``d1 / speed``; ``allowed`` (agents x targets booleans) marks the pairs an
+    agent may serve, the others cost :data:`FORBIDDEN_COST`, and ``k`` grows so that the
+    targets sharing one set of capable agents fit their clones (``ceil(count / holders)``).
     """
     n_agents, n_targets = len(positions), len(targets)
     if n_agents == 0:
         raise ValueError("the clone matrix needs at least one agent")
     k = max(1, math.ceil(n_targets / n_agents))
+    if allowed is not None:
+        allowed = np.asarray(allowed, bool).reshape(n_agents, n_targets)
+        patterns = [tuple(col) for col in allowed.T.tolist()]
+        for pattern in sorted(set(patterns)):
+            holders = sum(pattern)
+            if holders:
+                k = max(k, math.ceil(patterns.count(pattern) / holders))
     size = n_agents * k
     pos = np.asarray(positions, np.float64).reshape(-1, 2)
     cells = np.asarray(targets, np.float64).reshape(-1, 2)
     distance = np.abs(pos[:, None, :] - cells[None, :, :]).sum(axis=2)
+    if speeds is not None:
+        distance = distance / np.asarray(speeds, np.float64)[:, None]
     rows = np.arange(1, size + 1, dtype=np.float64)[:, None]
     eps_row = _TIE_BUDGET / (max(1, n_targets) * size)
     eps_pair = _TIE_BUDGET / (max(1, n_targets) ** 2 * size)
     cost = np.full((size, size), PSEUDO_TASK_COST)
     cost[:, :n_targets] = (np.repeat(distance, k, axis=0) - REWARD + eps_row * rows
                            + eps_pair * rows * (n_targets - np.arange(n_targets))[None, :])
+    if allowed is not None:
+        real = cost[:, :n_targets]
+        real[~np.repeat(allowed, k, axis=0)] = FORBIDDEN_COST
     return cost, k
 
 
-def clone_assignment(positions, targets) -> list[list[int]]:
-    """Solve the clone matrix once; return the target indices held by each agent (by clone)."""
+def clone_assignment(positions, targets, speeds=None, allowed=None) -> list[list[int]]:
+    """Solve the clone matrix once; return the target indices held by each agent (by clone).
+
+    A forbidden pair the solver had to use (no capable agent with a free clone) is dropped.
+    """
     held: list[list[int]] = [[] for _ in positions]
     if not targets:
         return held
-    cost, k = clone_cost_matrix(positions, targets)
+    cost, k = clone_cost_matrix(positions, targets, speeds, allowed)
     rows, cols = linear_sum_assignment(cost)
     for row, col in sorted(zip(rows.tolist(), cols.tolist())):
-        if col < len(targets):
+        if col < len(targets) and cost[row, col] < FORBIDDEN_COST:
             held[row // k].append(col)
     return held
 
@@ -113,7 +137,12 @@ class DMCHBA(Allocator):
         """One clone-Hungarian solve over the team: the targets each robot holds (by clone)."""
         team = self.team(view)
         targets = view.valid_targets
-        held = clone_assignment([cell for _, cell in team], targets)
+        speeds = allowed = None
+        if any(v != 1.0 for v in view.team_speeds):
+            speeds = [view.speed_of(rid) for rid, _ in team]
+        if view.target_tags:
+            allowed = [[view.may_serve(rid, c) for c in targets] for rid, _ in team]
+        held = clone_assignment([cell for _, cell in team], targets, speeds, allowed)
         return {rid: tuple(targets[c] for c in cols) for (rid, _), cols in zip(team, held)}
 
     def solve(self, view: RobotView) -> tuple[Cell, ...]:
@@ -139,6 +168,12 @@ class DMCHBA(Allocator):
                 self.must_solve = True
 
     def on_collision_event(self, view: RobotView) -> bool:
+        self.must_solve = True
+        return True
+
+    def on_target_added(self, cell: Cell, view: RobotView) -> bool:
+        """A released task: DMCHBA re-solves the clone matrix over the new target set at the
+        next wake (the paper's response to any change of the task set)."""
         self.must_solve = True
         return True
 

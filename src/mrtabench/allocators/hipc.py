@@ -13,6 +13,7 @@ peers, from a greedy over every known robot, so they can be re-admitted.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable, Mapping
 
 from ..geometry import Cell
 from . import register
@@ -46,7 +47,9 @@ class HipcRecord(AllocatorMessage):
 
 
 def greedy_team_assignment(ends: dict[int, Cell], cells: list[Cell], depth: int,
-                           claims: dict[Cell, tuple[int, float]] | None = None) -> dict[int, list[Cell]]:
+                           claims: dict[Cell, tuple[int, float]] | None = None,
+                           speeds: Mapping[int, float] | None = None,
+                           may_serve: Callable[[int, Cell], bool] | None = None) -> dict[int, list[Cell]]:
     """Greedy team-level assignment: repeatedly the best ``(robot, cell)`` pair.
 
     The score of a pair is ``REWARD - d1(robot's current route end, cell)``; each robot
@@ -63,6 +66,8 @@ def greedy_team_assignment(ends: dict[int, Cell], cells: list[Cell], depth: int,
         cells: the assignable cells, sorted.
         depth: B, the per-robot task limit.
         claims: known claims ``cell -> (winner, bid)`` that pairs must beat.
+        speeds: speed factor per robot (absent: 1); a score prices time, ``5 - d1 / speed``.
+        may_serve: ``may_serve(robot, cell)``; pairs it refuses are never formed.
     """
     remaining = list(cells)
     plans: dict[int, list[Cell]] = {r: [] for r in ends}
@@ -71,10 +76,13 @@ def greedy_team_assignment(ends: dict[int, Cell], cells: list[Cell], depth: int,
 
     def best_of(robot: int):
         ex, ey = ends[robot]
+        speed = speeds.get(robot, 1.0) if speeds else 1.0
         best = None
         best_score = 0.0
         for cell in remaining:
-            score = REWARD - (abs(ex - cell[0]) + abs(ey - cell[1]))
+            if may_serve is not None and not may_serve(robot, cell):
+                continue
+            score = REWARD - (abs(ex - cell[0]) + abs(ey - cell[1])) / speed
             if best is None or score > best_score + EPS:
                 claim = claims.get(cell)
                 if claim is not None and claim[0] != robot and outbids(claim[1], claim[0], score, robot):
@@ -166,7 +174,9 @@ class HIPC(Allocator):
                     continue  # won by a robot this robot does not plan for
                 claims[cell] = (entry.winner, entry.bid)
             cells.append(cell)
-        return greedy_team_assignment(ends, cells, self.depth, claims)
+        speeds = {r: view.speed_of(r) for r in ends} if view.team_speeds else None
+        may_serve = view.may_serve if view.target_tags else None
+        return greedy_team_assignment(ends, cells, self.depth, claims, speeds, may_serve)
 
     def plan(self, view: RobotView) -> Cell | None:
         """Repair, plan for the neighbourhood, claim the own part, predict the peers.
@@ -188,7 +198,7 @@ class HIPC(Allocator):
         own = plans[me]
         if own != self.path:
             self.release_suffix(0)
-            for cell, bid in zip(own, appended_bids(view.cell, own)):
+            for cell, bid in zip(own, appended_bids(view.cell, own, view.speed)):
                 self.clock += 1
                 self.table.set(cell, me, bid, self.clock)
                 self.pending_releases.pop(cell, None)
@@ -250,6 +260,12 @@ class HIPC(Allocator):
         self.removed.add(cell)
         self.table.pop(cell)
         self.pending_releases.pop(cell, None)
+
+    def on_target_added(self, cell, view):
+        """The claim table gains the released task; HIPC re-plans its neighbourhood at the
+        next wake (its greedy plan covers every valid cell), so the goal is cleared."""
+        self._plan_key = None
+        return True
 
     def on_collision_event(self, view):
         """Release the whole bundle on a collision-avoidance event (SPEC 5.4)."""

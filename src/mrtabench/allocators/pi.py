@@ -68,6 +68,8 @@ class PI(Allocator):
     def setup(self, robot_id, n_robots, objective, rng):
         super().setup(robot_id, n_robots, objective, rng)
         self.table = ClaimTable()
+        #: Own speed factor: impacts and significances are priced in time (docs/dynamic_hetero.md).
+        self.speed = 1.0
         self.path: list[Cell] = []
         self.clock = 0
         self.removed: set[Cell] = set()
@@ -83,6 +85,7 @@ class PI(Allocator):
         self.stale_scores = False
         table, me = self.table, self.robot_id
         for cell, significance in zip(self.path, removal_significances(start, self.path)):
+            significance = significance / self.speed
             entry = table.get(cell)
             if entry.winner != me or abs(entry.bid - significance) > EPS:
                 self.clock += 1
@@ -118,6 +121,7 @@ class PI(Allocator):
             taken_gain = 0.0
             for cell in candidates:  # sorted: ties go to the smaller cell
                 impact, index = insertion_cost(start, path, cell)
+                impact = impact / view.speed
                 entry = entries.get(cell)
                 if entry is None or entry.winner < 0 or entry.winner == me:
                     if free is None or impact < free_impact:
@@ -138,6 +142,7 @@ class PI(Allocator):
 
     # -- protocol ---------------------------------------------------------------------------
     def plan(self, view: RobotView) -> Cell | None:
+        self.speed = view.speed
         valid = set(view.valid_targets)
         me = self.robot_id
         self.remove_tasks(lambda c: c in valid and self.table.winner(c) == me)
@@ -173,6 +178,7 @@ class PI(Allocator):
         itself does not relay). A path still holding a just-completed task is not
         announced: the planning event due at the next wake settles it first.
         """
+        self.speed = view.speed
         entries = self.table.entries
         if any(c not in entries for c in self.path):
             return ()
@@ -200,6 +206,14 @@ class PI(Allocator):
         """
         self.removed.add(cell)
         self.table.pop(cell)
+
+    def on_target_added(self, cell, view):
+        """The table gains the released task; the path is filled with it by PI's own inclusion
+        rule while shorter than ``depth``. True when the new task went in front of the goal."""
+        first = self.path[0] if self.path else None
+        self.speed = view.speed
+        self.fill(view)
+        return bool(self.path) and self.path[0] != first
 
     def on_collision_event(self, view):
         """Release the whole path on a collision-avoidance event (SPEC 5.3)."""

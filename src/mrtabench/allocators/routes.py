@@ -83,12 +83,15 @@ def removal_significances(start: Cell, route: Sequence[Cell]) -> list[int]:
     return out
 
 
-def appended_bids(start: Cell, route: Sequence[Cell]) -> list[float]:
-    """Bids ``REWARD - d1(previous route end, task)`` of a route claimed in order (HIPC)."""
+def appended_bids(start: Cell, route: Sequence[Cell], speed: float = 1.0) -> list[float]:
+    """Bids ``REWARD - d1(previous route end, task) / speed`` of a route claimed in order (HIPC).
+
+    ``speed`` prices time rather than steps in a heterogeneous team (docs/dynamic_hetero.md).
+    """
     out = []
     prev = start
     for cell in route:
-        out.append(REWARD - _d1(prev, cell))
+        out.append(REWARD - _d1(prev, cell) / speed)
         prev = cell
     return out
 

@@ -172,6 +172,8 @@ def _layout_digest(scenario_set: ScenarioSet) -> str:
     h = hashlib.sha256()
     for s in scenario_set.scenarios:
         h.update(repr((s.scenario_id, s.grid_size, s.starts, s.targets, s.seed)).encode())
+        if not (s.is_static and s.is_homogeneous):  # static sets keep their digest (plan identity)
+            h.update(repr((s.release_s, s.speeds, tuple(sorted(t) for t in s.robot_tags), s.target_tags)).encode())
     return h.hexdigest()
 
 

@@ -9,12 +9,14 @@ from __future__ import annotations
 import hashlib
 import math
 import re
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from ..comms.models import LOSS_MODELS, parse_channel
 from ..sim.compute import parse_compute
 from ..scenarios import NOMINAL_SEED, ScenarioFileError, edge_even_starts, read_scenarios_csv
+from ..scenarios.dynamic import parse_arrivals, parse_capabilities, parse_speeds
 from .spec import (OBJECTIVES, AlgorithmEntry, Condition, ConfigError, PartConfig, ScenarioSource,
                    canonical_channel)
 
@@ -22,7 +24,8 @@ _NAME = re.compile(r"^[a-z0-9][a-z0-9_\-]*$")
 TOP_KEYS = ("campaign", "scenarios", "algorithms", "conditions", "parts", "tuning", "overrides")
 CAMPAIGN_KEYS = ("name", "description", "kind", "shard_size", "timing", "compute", "workers", "plugins")
 PART_KEYS = ("name", "scenarios", "algorithms", "conditions", "timing", "compute")
-SCENARIO_KEYS = ("name", "grid", "robots", "density", "targets", "trials", "seed", "file")
+SCENARIO_KEYS = ("name", "grid", "robots", "density", "targets", "trials", "seed", "file",
+                 "arrivals", "speeds", "capabilities")
 ALGORITHM_KEYS = ("name", "objectives", "params", "sweep", "views")
 CONDITION_KEYS = ("model", "severity", "level", "rho", "channel")
 TUNING_KEYS = ("parameter", "conditions", "part")
@@ -103,6 +106,7 @@ def _scenario_entry(ctx: Ctx, entry: Any, where: str) -> list[ScenarioSource]:
         if key not in entry:
             raise ctx.fail(where, f"missing key {key!r} (or give file = \"layouts.csv\")")
     trials = int_value(ctx, entry["trials"], f"{where}.trials", 1)
+    dynamics = _dynamics(ctx, entry, where)
     targets = [int_value(ctx, m, f"{where}.targets", 1) for m in list_value(entry["targets"])]
     out = []
     for g in grids:
@@ -120,11 +124,50 @@ def _scenario_entry(ctx: Ctx, entry: Any, where: str) -> list[ScenarioSource]:
                 if m > g * g - n:
                     raise ctx.fail(f"{where}.targets", f"{m} targets do not fit a {g}x{g} grid with {n} robots")
                 set_id = f"g{g}_n{n}_m{m}" + ("" if seed == NOMINAL_SEED else f"_s{seed}")
-                out.append(ScenarioSource(set_id, g, n, m, trials, seed, None, density))
+                for dyn in dynamics:
+                    _check_dynamics(ctx, where, dyn, g, n, m, seed)
+                    out.append(ScenarioSource(set_id + _dynamics_suffix(dyn), g, n, m, trials, seed, None, density,
+                                              *dyn))
     if "name" in entry:
         name = name_value(ctx, entry["name"], f"{where}.name")
-        out = [ScenarioSource(name if len(out) == 1 else f"{name}_{s.set_id}", s.grid_size, s.n_robots,
-                              s.n_targets, s.trials, s.seed, None, s.cells_per_robot) for s in out]
+        out = [replace(s, set_id=name if len(out) == 1 else f"{name}_{s.set_id}") for s in out]
+    return out
+
+
+def _dynamics(ctx: Ctx, entry: dict, where: str) -> list[tuple[str | None, str | None, str | None]]:
+    """The crossed ``arrivals`` x ``speeds`` x ``capabilities`` specs of an entry (each a string
+    or a list of strings; absent = static / homogeneous)."""
+    lists = []
+    for key in ("arrivals", "speeds", "capabilities"):
+        if key not in entry:
+            lists.append([None])
+            continue
+        values = list_value(entry[key])
+        if not values or not all(isinstance(v, str) for v in values):
+            raise ctx.fail(f"{where}.{key}", f"expected a spec string or a list of them, got {entry[key]!r}")
+        lists.append([v.strip().lower() for v in values])
+    return [(a, v, c) for a in lists[0] for v in lists[1] for c in lists[2]]
+
+
+def _check_dynamics(ctx: Ctx, where: str, dyn, g: int, n: int, m: int, seed: int) -> None:
+    arrivals, speeds, capabilities = dyn
+    checks = (("arrivals", arrivals, lambda v: parse_arrivals(v).release_times(m, seed, 0)),
+              ("speeds", speeds, lambda v: parse_speeds(v, n)),
+              ("capabilities", capabilities, lambda v: parse_capabilities(v, n)))
+    for key, value, check in checks:
+        if value is not None:
+            try:
+                check(value)
+            except ValueError as exc:
+                raise ctx.fail(f"{where}.{key}", str(exc)) from None
+
+
+def _dynamics_suffix(dyn) -> str:
+    """``_a<arrivals>_v<speeds>_c<capabilities>`` with punctuation made identifier-safe."""
+    out = ""
+    for tag, spec in zip("avc", dyn):
+        if spec is not None:
+            out += f"_{tag}" + "".join(ch if ch.isalnum() else "-" for ch in spec)
     return out
 
 

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..scenarios import ScenarioSet, generate_scenarios, read_scenarios_csv
+from ..scenarios.dynamic import apply_dynamics
 
 OBJECTIVES = ("minmax", "minsum")
 
@@ -24,6 +25,9 @@ class ScenarioSource:
         cells_per_robot: the density ``delta`` the team size came from (``N = ceil(g^2/delta)``),
             ``None`` when the team size was given directly.
         file: absolute path of the scenario CSV, ``None`` for generated sets.
+        arrivals, speeds, capabilities: ``--arrivals`` / ``--speeds`` / ``--capabilities``
+            specs applied to the generated layouts (:mod:`mrtabench.scenarios.dynamic`);
+            ``None`` keeps them static and homogeneous.
     """
 
     set_id: str
@@ -34,11 +38,15 @@ class ScenarioSource:
     seed: int
     file: str | None = None
     cells_per_robot: float | None = None
+    arrivals: str | None = None
+    speeds: str | None = None
+    capabilities: str | None = None
 
     def load(self) -> ScenarioSet:
         if self.file is not None:
             return read_scenarios_csv(self.file, self.grid_size, self.n_robots, self.seed)
-        return generate_scenarios(self.grid_size, self.n_robots, self.n_targets, self.trials, self.seed)
+        base = generate_scenarios(self.grid_size, self.n_robots, self.n_targets, self.trials, self.seed)
+        return apply_dynamics(base, self.arrivals, self.speeds, self.capabilities)
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 RECORD_COLUMNS: tuple[str, ...] = (
     "campaign", "trial_id", "scenario_id",
     "algorithm", "objective",
@@ -31,6 +33,13 @@ EXTRA_COLUMNS: tuple[str, ...] = ("params", "channel", "sim_time_s", "path_failu
                                   "bytes_sent", "bytes_alloc", "bytes_per_step",
                                   "compute_mode", "compute_delay_s")
 TIMING_COLUMNS: tuple[str, ...] = ("alloc_time_s",)
+#: Added (after the extras) only to records of trials with release times, speed factors
+#: or capability tags, so static homogeneous records keep exactly their columns; a table
+#: mixing both kinds has NaN there for the static rows (docs/dynamic_hetero.md).
+DYNAMIC_COLUMNS: tuple[str, ...] = ("last_release_s", "wait_mean_s", "wait_p95_s", "wait_max_s",
+                                    "post_release_s", "targets_visited", "m_announce", "release_notices")
+DYNAMIC_ROBOT_COLUMNS: tuple[str, ...] = ("speed", "tags")
+DYNAMIC_TARGET_COLUMNS: tuple[str, ...] = ("release_s", "wait_s", "tag")
 ROBOT_COLUMNS: tuple[str, ...] = ("trial_id", "robot", "steps", "first_completions", "alloc_calls",
                                   "alloc_time_s", "collision_preventions", "quarantines",
                                   "stall_recoveries")
@@ -48,6 +57,26 @@ def gini(values) -> float:
         return 0.0
     weighted = sum((i + 1) * x for i, x in enumerate(xs))
     return 2.0 * weighted / (n * total) - (n + 1) / n
+
+
+def dynamic_summary(release_s, first_visit_s, completed: bool, last_completion_s: float) -> dict:
+    """Waits of a trial with releases: ``wait = first visit - release`` per visited target.
+
+    Mean, 95th percentile (linear interpolation, ``numpy.percentile``'s default) and max
+    are over the visited targets (NaN when none was); ``post_release_s`` is the time from
+    the last release to the last first visit, NaN unless the mission completed.
+    """
+    waits = [f - r for r, f in zip(release_s, first_visit_s) if f is not None]
+    last_release = max(release_s) if len(release_s) else 0.0
+    nan = float("nan")
+    return dict(
+        last_release_s=float(last_release),
+        wait_mean_s=float(np.mean(waits)) if waits else nan,
+        wait_p95_s=float(np.percentile(waits, 95)) if waits else nan,
+        wait_max_s=float(max(waits)) if waits else nan,
+        post_release_s=float(last_completion_s - last_release) if completed else nan,
+        targets_visited=len(waits),
+    )
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ from .. import __version__
 from ..allocators import AllocatorSetting
 from ..comms.bus import ALLOC, INTENT, STATE, Bus
 from ..comms.models import parse_channel
-from ..metrics.record import EXTRA_COLUMNS, RECORD_COLUMNS, TrialResult, gini
+from ..metrics.record import EXTRA_COLUMNS, RECORD_COLUMNS, TrialResult, dynamic_summary, gini
 from ..scenarios.layout import Scenario
 from .compute import ComputeModel
 from .config import ShellConfig
@@ -165,6 +165,10 @@ def error_record(spec: TrialSpec, message: str) -> dict:
     return record
 
 
+def _target_wait(release_s: float, first_s: float | None, tag: str) -> dict:
+    return dict(release_s=release_s, wait_s=float("nan") if first_s is None else first_s - release_s, tag=tag)
+
+
 def _finish(spec: TrialSpec, sim: Simulation, termination: str, record: dict, tracer) -> TrialResult:
     rec, bus = sim.recorder, sim.bus
     steps = rec.steps
@@ -187,19 +191,27 @@ def _finish(spec: TrialSpec, sim: Simulation, termination: str, record: dict, tr
         bytes_per_step=(bytes_sent / s_sum) if s_sum else float("nan"),
         compute_delay_s=float(sum(sim.compute_delay_s)),
     )
+    dynamic = sim.schedule is not None
+    if dynamic:
+        record.update(dynamic_summary(sim.schedule.release_s, rec.first_time, termination == "all_visited",
+                                      rec.last_completion_s))
+        record.update(m_announce=sim.announcer.published if sim.announcer is not None else 0,
+                      release_notices=sum(sim.release_told))
     trial_id = record["trial_id"]
     robots = tuple(
         dict(trial_id=trial_id, robot=i, steps=steps[i], first_completions=rec.completions[i],
              alloc_calls=rec.alloc_calls[i],
              alloc_time_s=rec.alloc_time_s[i] if spec.timed else float("nan"),
              collision_preventions=rec.collision_preventions[i], quarantines=rec.quarantines[i],
-             stall_recoveries=rec.stall_recoveries[i])
+             stall_recoveries=rec.stall_recoveries[i],
+             **(dict(speed=sim.speeds[i], tags="|".join(sorted(spec.scenario.tags_of(i)))) if dynamic else {}))
         for i in range(sim.n))
     targets = tuple(
         dict(trial_id=trial_id, target=k, x=cell[0], y=cell[1],
              first_completion_s=rec.first_time[k] if rec.first_time[k] is not None else float("nan"),
              first_robot=rec.first_robot[k] if rec.first_robot[k] is not None else -1,
-             duplicates=rec.duplicates_per_target[k])
+             duplicates=rec.duplicates_per_target[k],
+             **(_target_wait(sim.schedule.release_s[k], rec.first_time[k], spec.scenario.tag_of(k)) if dynamic else {}))
         for k, cell in enumerate(sim.targets))
     if tracer is not None:
         tracer.finish(sim.now, record)
