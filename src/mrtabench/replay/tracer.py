@@ -37,6 +37,10 @@ EVENT_FIELDS: dict[str, tuple[str, ...]] = {
     "quar": ("t", "kind", "robot", "x", "y", "until_s"),
     # the shell's stall recovery reset the allocator
     "stall": ("t", "kind", "robot"),
+    # a target became a task (dynamic scenarios; ``robot`` is -1, the world)
+    "release": ("t", "kind", "robot", "target", "x", "y"),
+    # a robot learned of a released target (its allocator's on_target_added call)
+    "learn": ("t", "kind", "robot", "x", "y"),
 }
 
 TRACE_FORMAT = "mrtabench-trace"

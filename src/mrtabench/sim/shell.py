@@ -408,7 +408,7 @@ class Simulation:
         robot.goal_blocks.clear()
         first = self.recorder.record_entry(robot.rid, nxt, now)
         if self.tracer is not None:
-            self.tracer.moved(now, robot.rid, nxt, robot.heading, first, nxt in self.recorder.target_index)
+            self.tracer.moved(now, robot.rid, nxt, robot.heading, first, self._is_task(robot.rid, nxt))
         self.publish_state(robot)
         goal = robot.goal
         if goal is not None and nxt != goal:
@@ -421,6 +421,13 @@ class Simulation:
         self.flush(robot)
         motion = cfg.motion_mean_s + cfg.motion_jitter_s * (2.0 * self.rng.random() - 1.0)
         return min(max(motion, cfg.motion_min_s), cfg.motion_max_s) / self.speeds[robot.rid]
+
+    def _is_task(self, rid: int, cell: Cell) -> bool:
+        """Whether entering ``cell`` is a visit of a task (released, and the robot may serve it)."""
+        k = self.recorder.target_index.get(cell)
+        if k is None or self.schedule is None:
+            return k is not None
+        return self.schedule.released[k] and self.schedule.can_serve(rid, k)
 
     def _trace_pose(self, robot: RobotState) -> None:
         if self.tracer is not None:
