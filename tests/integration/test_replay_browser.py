@@ -109,3 +109,25 @@ def test_replay_page_of_an_incomplete_trial(browser, tmp_path):
     html_path = render_html(trace, tmp_path / "capped.html")
     _check_page(browser, html_path, result.record, tmp_path / "capped.png")
     assert "event_cap" in browser.evaluate("document.getElementById('meta').textContent")
+
+
+def test_replay_page_of_a_dynamic_heterogeneous_trial(browser, tmp_path):
+    from mrtabench.scenarios.dynamic import apply_dynamics
+    scenario = apply_dynamics(nominal_scenarios(2), "initial:3,poisson:0.1", "spread:0.5", "split:0.5").by_id(1)
+    result, trace = traced_trial(TrialSpec(scenario, resolve_setting("acbba"), "bernoulli:0.25"))
+    html_path = render_html(trace, tmp_path / "dynamic.html")
+    _check_page(browser, html_path, result.record, tmp_path / "dynamic.png")
+    meta = browser.evaluate("document.getElementById('meta').textContent")
+    assert "releases 7 during the mission" in meta and "speeds 0.50/" in meta
+    # Before the last release its target is not drawn: the canvas differs from the end state.
+    last = max(scenario.release_s)
+
+    def ink_at(t):
+        browser.evaluate(f"window.mrtabenchReplay.seek({t})")
+        browser.pump(0.2)
+        return browser.evaluate("""(() => { const c = document.getElementById('grid');
+            const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; let n = 0;
+            for (let i = 0; i < d.length; i += 4) if (d[i] > 240 && d[i + 1] > 190 && d[i + 1] < 220 && d[i + 2] < 120) n++;
+            return n; })()""")
+    assert ink_at(last + 0.01) > ink_at(last - 0.5)  # one more yellow (pending) target diamond
+    assert not _problems(browser.events)

@@ -24,6 +24,7 @@ from . import figures as fg
 from . import tables as tb
 from .config import CHANNEL_FAMILIES, PRIMARY_OUTCOME, SEVERITIES, VIEWS
 from .frames import at_primary_cell, channel_label, primary_cell
+from .dynamic_section import dynamic_section
 from .optimality import optimality_section
 from .run import Analysis
 
@@ -380,6 +381,7 @@ def build_report(analysis: Analysis, out_path: Path, manifests=(), title: str | 
         _figures_section(page, analysis)
         _pairwise_section(page, analysis)
         _scale_section(page, analysis)
+        dynamic_section(page, analysis)
     else:
         page.missing.append("asynchronous trial statistics: no trial records")
     _prealloc_section(page, analysis)

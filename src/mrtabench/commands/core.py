@@ -11,6 +11,7 @@ from ..allocators import ALLOCATORS, resolve_setting
 from ..comms.models import parse_channel
 from ..scenarios import generate_scenarios, read_scenarios_csv, write_scenarios_csv
 from ..scenarios.dynamic import apply_dynamics
+from ..sim.config import ShellConfig
 from ..sim.compute import parse_compute
 from ..sim.engine import TrialSpec, run_trial
 
@@ -48,7 +49,8 @@ def scenario_from_args(args):
     if args.scenario_id < 0:
         raise ValueError(f"--scenario-id must be >= 0, got {args.scenario_id}")
     scenario_set = generate_scenarios(args.grid, args.robots, args.targets, args.scenario_id + 1, args.set_seed)
-    return scenario_set.by_id(args.scenario_id)
+    dynamics = [getattr(args, k, None) for k in ("arrivals", "speeds", "capabilities")]
+    return apply_dynamics(scenario_set, *dynamics).by_id(args.scenario_id)
 
 
 def add_trial_flags(parser) -> None:
@@ -63,6 +65,12 @@ def add_trial_flags(parser) -> None:
                         help="measure allocator wall time (alloc_time_s; otherwise NaN, keeping records bit-identical)")
     parser.add_argument("--compute", default="off",
                         help="compute-aware timing: off, measured:FACTOR or modeled:BASE_S[,PER_PAIR_S]")
+    parser.add_argument("--arrivals", help="release the generated scenario's targets: poisson:RATE | "
+                                           "batch:T1,T2,... | initial:K,poisson:RATE (docs/dynamic_hetero.md)")
+    parser.add_argument("--speeds", help="robot speed factors of the generated scenario: V1,V2,... or spread:S")
+    parser.add_argument("--capabilities", help="capability tags of the generated scenario: none | split:P")
+    parser.add_argument("--announce", default="instant", choices=("instant", "bus"),
+                        help="how robots learn of a release: at once, or through the lossy bus (operator node)")
     add_scenario_source(parser)
 
 
@@ -92,8 +100,13 @@ def trial_spec_from_args(args, campaign: str = "adhoc") -> TrialSpec:
     scenario = scenario_from_args(args)
     if args.seed is not None:
         scenario = replace(scenario, seed=int(args.seed))
+    if args.scenarios is not None and any(getattr(args, k, None) for k in ("arrivals", "speeds", "capabilities")):
+        raise ValueError("--arrivals/--speeds/--capabilities apply to generated scenarios; a scenario CSV "
+                         "carries them as columns")
     compute = parse_compute(getattr(args, "compute", "off"))
-    return TrialSpec(scenario, setting, args.comm, campaign=campaign, timing=args.timing, compute=compute)
+    shell = ShellConfig(announce=getattr(args, "announce", "instant"))
+    return TrialSpec(scenario, setting, args.comm, campaign=campaign, timing=args.timing, compute=compute,
+                     shell=shell)
 
 
 def json_safe(record: dict) -> dict:

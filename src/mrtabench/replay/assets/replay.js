@@ -8,6 +8,9 @@
   var DATA = JSON.parse(document.getElementById('trace-data').textContent);
   var H = DATA.header, EV = DATA.events, REC = H.record || {};
   var N = H.n_robots, G = H.grid_size, TARGETS = H.targets, M = TARGETS.length;
+  // dynamic / heterogeneous trials (docs/dynamic_hetero.md): absent in static homogeneous traces
+  var RELEASE = H.release_s || null, TTAGS = H.target_tags || null, SPEEDS = H.speeds || null,
+      RTAGS = H.robot_tags || null;
   var END = H.end_s !== undefined ? H.end_s : (EV.length ? EV[EV.length - 1][0] : 0);
   var SLIDER_MAX = Math.max(1, Math.ceil(END * 1000));
   var FLASH_S = 0.6, BURST_S = 0.9, TURN_S = 0.3, MOTION_S = 1.6, MAX_MOTION_S = 1.7;
@@ -43,6 +46,7 @@
     var t = e[0], kind = e[1], rb = e[2], base = (i + 1) * NCOL, prev = i * NCOL;
     times[i] = t;
     for (var c = 0; c < NCOL; c++) cumulative[base + c] = cumulative[prev + c];
+    if (rb < 0) return;  // a world event (target release): no robot state
     if (OWN[kind] && t > lastOwn[rb]) {
       if (pending[rb] >= 0) {
         var f = frames[rb][pending[rb]];
@@ -226,6 +230,12 @@
     TARGETS.forEach(function (c, k) {
       var x = px(c[0]), y = py(c[1]), first = targetFirst[k];
       var done = first && first[0] <= t, dups = bisectRight(targetDups[k], t);
+      if (RELEASE && RELEASE[k] > t) return;  // not yet released: unknown to everyone
+      if (TTAGS && TTAGS[k]) {
+        ctx.fillStyle = '#5a3e00'; ctx.font = 'bold ' + Math.max(8, Math.round(view.cell * 0.26)) + 'px system-ui, sans-serif';
+        ctx.textAlign = 'left'; ctx.textBaseline = 'top'; ctx.fillText(TTAGS[k], x + h * 1.1, y + h * 0.6);
+        ctx.textBaseline = 'alphabetic';
+      }
       if (!done) {
         ctx.fillStyle = '#ffd166'; ctx.strokeStyle = '#b7791f'; ctx.lineWidth = 1.5;
         ctx.beginPath(); ctx.moveTo(x, y - h * 1.2); ctx.lineTo(x + h * 1.2, y); ctx.lineTo(x, y + h * 1.2);
@@ -298,6 +308,13 @@
       ctx.closePath(); ctx.fill(); ctx.strokeStyle = '#fff'; ctx.lineWidth = 1.2; ctx.stroke();
       ctx.fillStyle = '#fff'; ctx.font = 'bold ' + Math.max(9, Math.round(rad * 0.95)) + 'px system-ui, sans-serif';
       ctx.textAlign = 'center'; ctx.textBaseline = 'middle'; ctx.fillText(String(r), x, y + 0.5);
+      if (SPEEDS || RTAGS) {
+        var lab = (SPEEDS ? '\u00d7' + Number(SPEEDS[r]).toFixed(2) : '') +
+                  (RTAGS && RTAGS[r].length ? ' [' + RTAGS[r].join(',') + ']' : '');
+        ctx.fillStyle = '#222'; ctx.font = Math.max(8, Math.round(rad * 0.7)) + 'px system-ui, sans-serif';
+        ctx.textBaseline = 'top'; ctx.fillText(lab, x, y + rad + 2);
+      }
+      ctx.textBaseline = 'middle';
       ctx.textBaseline = 'alphabetic';
     });
   }
@@ -479,7 +496,9 @@
   document.getElementById('title').textContent = 'Trial replay \u2014 ' + (REC.algorithm || 'trial');
   document.getElementById('meta').textContent = ident.join(' \u00b7 ') + ' \u00b7 ' + G + '\u00d7' + G +
     ' grid, ' + N + ' robots, ' + M + ' targets \u00b7 ' + (REC.termination || '') +
-    (REC.mission_time_s !== undefined && REC.mission_time_s !== null ? ' in ' + Number(REC.mission_time_s).toFixed(2) + ' s' : '');
+    (REC.mission_time_s !== undefined && REC.mission_time_s !== null ? ' in ' + Number(REC.mission_time_s).toFixed(2) + ' s' : '') +
+    (RELEASE ? ' \u00b7 releases ' + RELEASE.filter(function (x) { return x > 0; }).length + ' during the mission' : '') +
+    (SPEEDS ? ' \u00b7 speeds ' + SPEEDS.map(function (v) { return Number(v).toFixed(2); }).join('/') : '');
   buildPanel(); checkRecord(); resize(); drawStrip(); seek(0);
   window.mrtabenchReplay = { seek: seek, countersAt: countersAt, end: END, state: state };
 })();
