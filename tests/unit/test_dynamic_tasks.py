@@ -211,3 +211,37 @@ def test_bus_mode_is_reproducible():
     spec = TrialSpec(scenario, resolve_setting("acbba"), "gilbert_elliott:0.3",
                      shell=ShellConfig(announce="bus"))
     assert repr(run_trial(spec).record) == repr(run_trial(spec).record)
+
+
+# -- campaigns ----------------------------------------------------------------------------------
+def _config(extra: str):
+    from mrtabench.campaigns.config import parse_config
+    import tomllib
+    text = ('[campaign]\nname = "d"\n[[scenarios]]\ntargets = 10\ntrials = 3\n' + extra +
+            '[[algorithms]]\nname = "cbaa"\n[[conditions]]\nmodel = "ideal"\n')
+    return parse_config(tomllib.loads(text), "d.toml")
+
+
+def test_campaign_scenario_keys_cross_and_validate():
+    from mrtabench.campaigns.config import ConfigError
+    config = _config('arrivals = ["poisson:0.1", "batch:0,50"]\nspeeds = "spread:0.5"\n')
+    sources = config.parts[0].scenarios
+    assert [s.set_id for s in sources] == ["g19_n4_m10_apoisson-0-1_vspread-0-5", "g19_n4_m10_abatch-0-50_vspread-0-5"]
+    loaded = sources[1].load()
+    assert loaded.scenarios[0].release_s[-1] == 50.0 and loaded.scenarios[0].speeds[0] == 0.5
+    assert loaded.scenarios[0].targets == nominal_scenarios(3).scenarios[0].targets  # paired with the static cells
+    with pytest.raises(ConfigError, match=r"scenarios\[0\]\.speeds: speeds 'spread:2'"):
+        _config('speeds = "spread:2"\n')
+    with pytest.raises(ConfigError, match=r"scenarios\[0\]\.arrivals"):
+        _config('arrivals = "initial:20,poisson:1"\n')
+    assert _config("").parts[0].scenarios[0].set_id == "g19_n4_m10"
+
+
+def test_shipped_dynamic_and_hetero_campaigns_plan():
+    from mrtabench.campaigns.config import load_config
+    from mrtabench.campaigns.plan import build_plan
+    dynamic = build_plan(load_config("dynamic"))
+    assert sum(len(c.scenario_ids) for c in dynamic.cells) == 8100 + 2700
+    assert {p.name for p in load_config("dynamic").parts} == {"rate0_05", "rate0_1", "rate0_2", "static"}
+    hetero = build_plan(load_config("hetero"))
+    assert sum(len(c.scenario_ids) for c in hetero.cells) == 10800
