@@ -7,7 +7,7 @@ import pytest
 
 from mrtabench.allocators import resolve_setting
 from mrtabench.cli import main
-from mrtabench.comms.models import parse_channel
+from mrtabench.comms.channel import parse_channel
 from mrtabench.geometry import EAST
 from mrtabench.replay import Tracer
 from mrtabench.scenarios import Scenario, nominal_scenarios, read_scenarios_csv, write_scenarios_csv
@@ -175,7 +175,7 @@ def test_speed_factors_scale_motion_and_turn_durations():
 
 # -- lossy announcements ------------------------------------------------------------------------
 def test_announcements_obey_the_loss_model():
-    loss = parse_channel("bernoulli:0.4")
+    loss = parse_channel("bernoulli:0.4").build()
     loss.bind(5, np.random.Generator(np.random.PCG64(3)))
     announcer = Announcer(4, loss, np.random.Generator(np.random.PCG64(4)), (9, 9), 0.04, 0.01, 1e9)
     positions = [(0, 0)] * 4

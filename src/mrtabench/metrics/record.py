@@ -31,7 +31,7 @@ RECORD_COLUMNS: tuple[str, ...] = (
 )
 EXTRA_COLUMNS: tuple[str, ...] = ("params", "channel", "sim_time_s", "path_failures", "error",
                                   "bytes_sent", "bytes_alloc", "bytes_per_step",
-                                  "compute_mode", "compute_delay_s")
+                                  "compute_mode", "compute_delay_s", "implementation")
 TIMING_COLUMNS: tuple[str, ...] = ("alloc_time_s",)
 #: Added (after the extras) only to records of trials with release times, speed factors
 #: or capability tags, so static homogeneous records keep exactly their columns; a table
