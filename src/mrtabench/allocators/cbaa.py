@@ -12,8 +12,10 @@ Heterogeneous teams: the bid prices time, ``5 - d1 / speed`` (docs/dynamic_heter
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 from ..geometry import Cell, manhattan
+from .bidding import outbids
 from .spec import register
 from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView
 
@@ -22,6 +24,9 @@ from .base import EPS, REWARD, Allocator, AllocatorMessage, RobotView
 class CbaaDelta(AllocatorMessage):
     """One winner-bid table entry ``(x, y, winner, bid)``; ``release`` marks a released claim."""
 
+    wire_tag: ClassVar[int] = 3
+    wire_robot_fields: ClassVar[tuple[str, ...]] = ("winner",)
+
     winner: int = -1
     bid: float = 0.0
     release: bool = False
@@ -29,11 +34,6 @@ class CbaaDelta(AllocatorMessage):
     @property
     def is_release(self) -> bool:
         return self.release
-
-
-def outbids(bid: float, robot: int, other_bid: float, other: int) -> bool:
-    """CBAA's deterministic comparison: higher bid, or equal bid (within eps) and lower id."""
-    return bid > other_bid + EPS or (abs(bid - other_bid) <= EPS and robot < other)
 
 
 @register

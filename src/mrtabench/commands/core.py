@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import argparse
+import importlib
 import json
 import math
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -14,6 +17,24 @@ from ..scenarios.dynamic import apply_dynamics
 from ..sim.config import ShellConfig
 from ..sim.compute import parse_compute
 from ..sim.engine import TrialSpec, run_trial
+
+
+class DeprecatedAlias(argparse.Action):
+    """Store like ``store``; when the old spelling (``deprecated``) is used, say so on stderr.
+
+    ``--seed`` used to mean three things (trial seed, scenario-set seed, bootstrap seed);
+    each meaning now has its own flag and ``--seed`` stays as the old spelling of each.
+    """
+
+    def __init__(self, option_strings, dest, deprecated: str = "--seed", **kwargs):
+        self.deprecated = deprecated
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        if option_string == self.deprecated:
+            preferred = next(o for o in self.option_strings if o != self.deprecated)
+            print(f"note: {self.deprecated} is deprecated here; use {preferred}", file=sys.stderr)
+        setattr(namespace, self.dest, values)
 
 
 def positive_int(text: str) -> int:
@@ -55,12 +76,15 @@ def scenario_from_args(args):
 
 def add_trial_flags(parser) -> None:
     parser.add_argument("--algorithm", required=True, help="allocator name (see --help of 'algorithms')")
+    parser.add_argument("--plugin", action="append", default=[], metavar="MODULE",
+                        help="import MODULE first (registers its allocators, e.g. mrtabench.allocators.policy)")
     parser.add_argument("--comm", default="ideal", help="MODEL[:LEVEL], e.g. bernoulli:0.25, rayleigh:-50.66")
     parser.add_argument("--objective", default="minmax", choices=("minmax", "minsum"))
     parser.add_argument("--depth", type=positive_int, default=None, help="planning depth B (ACBBA, PI, HIPC)")
     parser.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                         help="allocator parameter override, e.g. generations=10 (repeatable)")
-    parser.add_argument("--seed", type=int, default=None, help="override the trial's simulator seed")
+    parser.add_argument("--trial-seed", "--seed", dest="trial_seed", type=int, default=None, action=DeprecatedAlias,
+                        help="override the trial's simulator seed (--seed: deprecated spelling)")
     parser.add_argument("--timing", action="store_true",
                         help="measure allocator wall time (alloc_time_s; otherwise NaN, keeping records bit-identical)")
     parser.add_argument("--compute", default="off",
@@ -91,15 +115,24 @@ def parse_param(text: str) -> tuple[str, object]:
     return key, raw
 
 
+def import_plugins(modules) -> None:
+    for module in modules:
+        try:
+            importlib.import_module(module)
+        except Exception as exc:  # any failure to import a plugin is a usage problem
+            raise ValueError(f"--plugin {module}: cannot import it: {exc}") from None
+
+
 def trial_spec_from_args(args, campaign: str = "adhoc") -> TrialSpec:
+    import_plugins(getattr(args, "plugin", []))
     overrides = dict(parse_param(p) for p in getattr(args, "param", []))
     if args.depth is not None:
         overrides["depth"] = args.depth
     setting = resolve_setting(args.algorithm.lower(), args.objective, **overrides)
     channel = parse_channel(args.comm)
     scenario = scenario_from_args(args)
-    if args.seed is not None:
-        scenario = replace(scenario, seed=int(args.seed))
+    if args.trial_seed is not None:
+        scenario = replace(scenario, seed=int(args.trial_seed))
     if args.scenarios is not None and any(getattr(args, k, None) for k in ("arrivals", "speeds", "capabilities")):
         raise ValueError("--arrivals/--speeds/--capabilities apply to generated scenarios; a scenario CSV "
                          "carries them as columns")
@@ -134,7 +167,7 @@ def cmd_trial(args) -> int:
 
 
 def cmd_scenarios(args) -> int:
-    scenario_set = generate_scenarios(args.grid, args.robots, args.targets, args.trials, args.seed)
+    scenario_set = generate_scenarios(args.grid, args.robots, args.targets, args.trials, args.set_seed)
     scenario_set = apply_dynamics(scenario_set, args.arrivals, args.speeds, args.capabilities)
     path = write_scenarios_csv(scenario_set, args.out)
     print(f"wrote {len(scenario_set)} scenarios to {path}")
@@ -154,16 +187,12 @@ def cmd_algorithms(args) -> int:
 
 def cmd_demo(args) -> int:
     """A handful of nominal trials per registered algorithm, printed as a small table."""
-    scenario_set = generate_scenarios(19, 4, 10, args.trials)
+    from ..api import demo_records
     print(f"{'algorithm':<8} {'channel':<16} {'scen':>4} {'done':>5} {'s_max':>5} {'s_sum':>5} "
           f"{'m_sum':>5} {'dup':>4}")
-    for name in ALLOCATORS.names():
-        setting = resolve_setting(name, "minmax")
-        for channel in ("ideal", "bernoulli:0.25"):
-            for scenario in scenario_set.scenarios:
-                r = run_trial(TrialSpec(scenario, setting, channel, campaign="demo")).record
-                print(f"{name:<8} {channel:<16} {r['scenario_id']:>4} {str(r['completed']):>5} "
-                      f"{r['s_max']:>5} {r['s_sum']:>5} {r['m_sum']:>5} {r['duplicate_visits']:>4}")
+    for r in demo_records(args.trials):
+        print(f"{r['algorithm']:<8} {r['channel']:<16} {r['scenario_id']:>4} {str(r['completed']):>5} "
+              f"{r['s_max']:>5} {r['s_sum']:>5} {r['m_sum']:>5} {r['duplicate_visits']:>4}")
     return 0
 
 
@@ -178,7 +207,8 @@ def register(sub) -> None:
     p.add_argument("--robots", type=positive_int, default=4)
     p.add_argument("--targets", type=positive_int, default=10)
     p.add_argument("--trials", type=positive_int, default=500)
-    p.add_argument("--seed", type=int, default=20260630)
+    p.add_argument("--set-seed", "--seed", dest="set_seed", type=int, default=20260630, action=DeprecatedAlias,
+                   help="scenario set seed (as --set-seed of 'trial'; --seed: deprecated spelling)")
     p.add_argument("--arrivals", help="release times: poisson:RATE | batch:T1,T2,... | initial:K,poisson:RATE "
                                       "(docs/dynamic_hetero.md); default: all targets at 0")
     p.add_argument("--speeds", help="robot speed factors: V1,V2,... or spread:S; default: all 1")

@@ -31,6 +31,18 @@ class InvalidGoalError(RuntimeError):
     """An allocator returned a cell that is not one of its valid targets."""
 
 
+class DecisionPending(Exception):
+    """Raised from an allocator's ``plan`` to suspend the loop at this planning event.
+
+    :meth:`Simulation.advance` then returns ``None`` with the robot in ``paused``; the
+    next ``advance`` re-enters the same event (no new pop, no second delivery) and calls
+    ``plan`` again, which now answers. Everything the shell does before the call in a
+    planning event (sensing, dropping an invalid goal, leaving a cancelled move) is
+    idempotent, so the re-entered event is the event that would have run uninterrupted.
+    Used by :mod:`mrtabench.envs` to let an outside learner choose the goal.
+    """
+
+
 class Simulation:
     """One asynchronous trial. Build it, then call :meth:`run`.
 
@@ -87,6 +99,8 @@ class Simulation:
         self.compute = compute if compute is not None else ComputeModel()
         self.compute_delay_s = [0.0] * self.n  # simulated thinking time per robot
         self._think = [(0.0, False)] * self.n  # (cost, result was None) of the pending thought
+        self.paused: int | None = None  # robot whose planning event awaits a decision
+        self._stagnation = (0, None)  # (stagnant events, last progress key), kept across pauses
 
     # -- views ------------------------------------------------------------------------
     def view(self, robot: RobotState) -> RobotView:
@@ -440,6 +454,14 @@ class Simulation:
         ``first_wakes_s`` fixes the first wake times (hand-made tests); by default they
         are spread uniformly in ``[0, first_wake_max_s]``.
         """
+        self.start(first_wakes_s)
+        termination = self.advance()
+        if termination is None:
+            raise RuntimeError("an allocator suspended the loop (DecisionPending): drive it with advance()")
+        return termination
+
+    def start(self, first_wakes_s=None) -> None:
+        """Publish the initial state reports and intents and schedule the first wakes."""
         cfg = self.cfg
         if self.tracer is not None:
             self.tracer.start(self.g, [r.cell for r in self.robots], [r.heading for r in self.robots],
@@ -454,26 +476,40 @@ class Simulation:
             first = (float(self.rng.random()) * cfg.first_wake_max_s if first_wakes_s is None
                      else float(first_wakes_s[robot.rid]))
             self.queue.schedule(first, robot.rid)
-        recorder = self.recorder
+        self.paused = None
+        self._stagnation = (0, (self.recorder.remaining, tuple(self.positions)))
+        self._counted = 0
+
+    def advance(self) -> str | None:
+        """Process events until termination (returned) or a :class:`DecisionPending` (``None``)."""
+        cfg, recorder = self.cfg, self.recorder
         deliver_due, deliver = self.bus.deliver_due, self.deliver
-        stagnant = 0
-        last_key = (recorder.remaining, tuple(self.positions))
+        stagnant, last_key = self._stagnation
+        rid, now = self.paused, self.now
         dynamic = self.schedule is not None and self.schedule.dynamic
-        counted = 0  # events towards the caps (waits for a release do not count)
+        counted = self._counted  # events towards the caps (waits for a release do not count)
         while True:
-            now, _, rid = self.queue.pop()
-            self.now = now
-            recorder.events += 1
-            if dynamic:
-                self.release_due(now)
-            deliver_due(now, deliver)
-            delay = self.act(self.robots[rid])
+            if rid is None:
+                now, _, rid = self.queue.pop()
+                self.now = now
+                recorder.events += 1
+                if dynamic:
+                    self.release_due(now)
+                deliver_due(now, deliver)
+            try:
+                delay = self.act(self.robots[rid])
+            except DecisionPending:
+                self.paused = rid
+                self._stagnation = (stagnant, last_key)
+                self._counted = counted
+                return None
             if recorder.remaining == 0:
                 self.termination = "all_visited"
                 break
             if dynamic and self.waiting_for_release():
                 stagnant = 0
                 self.queue.schedule(now + delay, rid)
+                rid = None
                 continue
             counted += 1
             key = (recorder.remaining, tuple(self.positions))
@@ -489,4 +525,6 @@ class Simulation:
                 self.termination = "event_cap"
                 break
             self.queue.schedule(now + delay, rid)
+            rid = None
+        self.paused = None
         return self.termination
