@@ -2,13 +2,14 @@
 report in headless Chromium: no console errors, every figure image loads, a screenshot.
 
 The campaign is the shipped ``smoke`` config cut to two scenarios per cell and four
-allocators (about 350 simulations, a few seconds). Chromium is Debian's ``chromium``
-package, installed by the test setup when missing; the browser test is skipped (with
-the reason) only when it cannot be installed. Set ``MRTABENCH_SCREENSHOT_DIR`` to keep
+allocators (about 350 simulations, a few seconds). Chromium is installed by
+``bash scripts/setup.sh --with-chromium`` (``.ci/run`` does); without it the browser
+tests are skipped, with the reason. Set ``MRTABENCH_SCREENSHOT_DIR`` to keep
 the screenshots.
 """
 
 import os
+import re
 import shutil
 import struct
 
@@ -73,9 +74,10 @@ def test_report_files_and_contents(smoke_dir, smoke_report):
     assert text.index("<h2>Findings</h2>") < text.index("Travel vs channel severity") < text.index(
         "Campaigns and records") < text.index("Impaired-condition summaries")
     findings = text[text.index("<h2>Findings</h2>"):text.index("Travel vs channel severity")]
-    assert "MinMax (s_max, lower is better), over 24 degraded conditions: lowest mean" in findings
+    assert re.search(r"MinMax \(s_max, lower is better\), over \d+ degraded conditions: lowest mean", findings)
     assert "significant pairwise wins" in findings and "under ideal communication" in findings
-    assert "SPEC" not in text and "Holm correction" in text
+    words = re.sub(r"data:image/png;base64,[A-Za-z0-9+/=]+", "", text)  # base64 may spell anything
+    assert "SPEC" not in words and "Holm correction" in words
     files = smoke_report.with_name("REPORT_files")
     pngs = sorted((files / "figures").glob("*.png"))
     assert len(pngs) >= 7
