@@ -54,7 +54,7 @@ def time_settings(trials: int) -> dict[str, dict]:
         for trial in trials_run:
             events += run_planned(kind, trial)["records"][0]["events"]
         elapsed = time.perf_counter() - started
-        out[key] = dict(algorithm=cells[0].setting.algorithm, s_per_sim=elapsed / trials,
+        out[key] = dict(algorithm=cells[0].setting.name, s_per_sim=elapsed / trials,
                         sims_per_s=trials / elapsed, events_per_sim=events / trials, trials=trials)
     return out
 

@@ -6,13 +6,11 @@ commands runs, so that other commands start fast.
 
 from __future__ import annotations
 
-import shutil
-import subprocess
 import time
 from pathlib import Path
 
 from ..paths import check_output_dir, check_output_file
-from .core import bounded_int, nonnegative_int
+from .core import DeprecatedAlias, bounded_int, nonnegative_int
 
 
 class _Steps:
@@ -33,7 +31,7 @@ def _load(args, step):
     from ..analysis.config import AnalysisConfig
     from ..analysis.load import load_campaigns
     from ..analysis.run import analyse
-    config = AnalysisConfig(n_boot=args.n_boot, seed=args.seed)
+    config = AnalysisConfig(n_boot=args.n_boot, seed=args.boot_seed)
     data = load_campaigns(args.dirs)
     step(f"loaded {len(data.trials):,} trial and {len(data.prealloc):,} pre-allocation records")
     return data, analyse(data.trials, data.prealloc, config, progress=step)
@@ -51,40 +49,12 @@ def cmd_stats(args) -> int:
     return 0
 
 
-def find_chromium() -> str | None:
-    """Path of a Chromium/Chrome binary, or None."""
-    for name in ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable"):
-        path = shutil.which(name)
-        if path:
-            return path
-    return None
-
-
-def print_pdf(html_path: Path, pdf_path: Path, timeout_s: float = 120.0) -> Path:
-    """Print the report to PDF with headless Chromium, folded tables unfolded (ValueError without Chromium)."""
-    import tempfile
-    browser = find_chromium()
-    if browser is None:
-        raise ValueError("--pdf needs Chromium (apt-get install chromium)")
-    with tempfile.TemporaryDirectory() as profile:
-        printable = html_path.with_name(f".{html_path.stem}.print.html")  # beside it: relative links resolve
-        printable.write_text(html_path.read_text(encoding="utf-8").replace("<details>", "<details open>"),
-                             encoding="utf-8")
-        try:
-            subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                        "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                            f"--user-data-dir={profile}", "--no-pdf-header-footer", f"--print-to-pdf={pdf_path}",
-                            printable.resolve().as_uri()], check=True, capture_output=True, timeout=timeout_s)
-        finally:
-            printable.unlink(missing_ok=True)
-    return pdf_path
-
-
 def cmd_report(args) -> int:
     out = check_output_file(args.out, suffixes=(".html", ".htm"))
     check_output_dir(out.with_name(out.stem + "_files"), "--out (its _files directory)")
     if args.pdf:
         check_output_file(out.with_suffix(".pdf"), "--pdf")
+        from ..analysis.pdf import find_chromium
         if find_chromium() is None:
             raise ValueError("--pdf needs Chromium: install it with 'bash scripts/setup.sh --with-chromium' "
                              "(or apt-get install chromium)")
@@ -100,6 +70,7 @@ def cmd_report(args) -> int:
     if page.missing:
         print(f"not shown ({len(page.missing)}): see the report's last section")
     if args.pdf:
+        from ..analysis.pdf import print_pdf
         pdf = print_pdf(out, out.with_suffix(".pdf"))
         print(f"pdf: {pdf.resolve()}")
     return 0
@@ -109,7 +80,8 @@ def _common(p) -> None:
     p.add_argument("dirs", nargs="+", type=Path, metavar="DIR", help="results directory (several are concatenated)")
     p.add_argument("--n-boot", type=bounded_int(100, "an integer >= 100"), default=10_000,
                    help="bootstrap resamples per CI (default 10000)")
-    p.add_argument("--seed", type=nonnegative_int, default=20260630, help="root seed of the bootstrap streams")
+    p.add_argument("--boot-seed", "--seed", dest="boot_seed", type=nonnegative_int, default=20260630,
+                   action=DeprecatedAlias, help="root seed of the bootstrap streams (--seed: deprecated spelling)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
 
 
