@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Create .venv (if missing) and install mrtabench with its test extras into it.
+# Create .venv (if missing) and install mrtabench with its test and rl (Gymnasium, PettingZoo) extras.
 #   --with-chromium  also install headless Chromium (apt-get), used by 'mrtabench report --pdf'
 #                    and the browser tests (which are skipped, with the reason, without it).
 # Afterwards 'source .venv/bin/activate' puts the 'mrtabench' command on PATH.
@@ -20,7 +20,7 @@ fi
 echo "setup: installing mrtabench and its dependencies into .venv (a few minutes on a fresh machine)"
 .venv/bin/python -m pip install -q --upgrade pip >/dev/null 2>&1 || true
 echo "setup: pip ready, installing the packages"
-.venv/bin/python -m pip install -q -e ".[test]"
+.venv/bin/python -m pip install -q -e ".[test,rl]"
 if [ "$WITH_CHROMIUM" = 1 ]; then
   if command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1; then
     echo "setup: chromium already installed"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import math
 import sys
@@ -15,6 +16,8 @@ from ..comms.severity import channel_severity
 from ..paths import check_output_file
 from ..resources import check_grid
 from ..scenarios import generate_scenarios, read_scenarios_csv, write_scenarios_csv
+from ..scenarios.dynamic import apply_dynamics
+from ..sim.config import ShellConfig
 from ..sim.compute import parse_compute
 from ..sim.engine import TrialSpec, run_trial
 
@@ -79,11 +82,14 @@ def scenario_from_args(args):
     if args.row is not None:
         raise ValueError("--row goes with --scenarios")
     scenario_set = generate_scenarios(args.grid, args.robots, args.targets, args.scenario_id + 1, args.set_seed)
-    return scenario_set.by_id(args.scenario_id)
+    dynamics = [getattr(args, k, None) for k in ("arrivals", "speeds", "capabilities")]
+    return apply_dynamics(scenario_set, *dynamics).by_id(args.scenario_id)
 
 
 def add_trial_flags(parser) -> None:
     parser.add_argument("--algorithm", required=True, help="allocator name (see --help of 'algorithms')")
+    parser.add_argument("--plugin", action="append", default=[], metavar="MODULE",
+                        help="import MODULE first (registers its allocators, e.g. mrtabench.allocators.policy)")
     parser.add_argument("--comm", default="ideal", help="MODEL[:LEVEL], e.g. bernoulli:0.25, rayleigh:-50.66")
     parser.add_argument("--objective", default="minmax", choices=("minmax", "minsum"))
     parser.add_argument("--depth", type=positive_int, default=None, help="planning depth B (ACBBA, PI, HIPC)")
@@ -95,6 +101,12 @@ def add_trial_flags(parser) -> None:
                         help="measure allocator wall time (alloc_time_s; otherwise NaN, keeping records bit-identical)")
     parser.add_argument("--compute", default="off",
                         help="compute-aware timing: off, measured:FACTOR or modeled:BASE_S[,PER_PAIR_S]")
+    parser.add_argument("--arrivals", help="release the generated scenario's targets: poisson:RATE | "
+                                           "batch:T1,T2,... | initial:K,poisson:RATE (docs/dynamic_hetero.md)")
+    parser.add_argument("--speeds", help="robot speed factors of the generated scenario: V1,V2,... or spread:S")
+    parser.add_argument("--capabilities", help="capability tags of the generated scenario: none | split:P")
+    parser.add_argument("--announce", default="instant", choices=("instant", "bus"),
+                        help="how robots learn of a release: at once, or through the lossy bus (operator node)")
     add_scenario_source(parser)
 
 
@@ -115,7 +127,16 @@ def parse_param(text: str) -> tuple[str, object]:
     return key, raw
 
 
+def import_plugins(modules) -> None:
+    for module in modules:
+        try:
+            importlib.import_module(module)
+        except Exception as exc:  # any failure to import a plugin is a usage problem
+            raise ValueError(f"--plugin {module}: cannot import it: {exc}") from None
+
+
 def trial_spec_from_args(args, campaign: str = "adhoc") -> TrialSpec:
+    import_plugins(getattr(args, "plugin", []))
     overrides = dict(parse_param(p) for p in getattr(args, "param", []))
     if args.depth is not None:
         overrides["depth"] = args.depth
@@ -131,8 +152,12 @@ def trial_spec_from_args(args, campaign: str = "adhoc") -> TrialSpec:
     scenario = scenario_from_args(args)
     if args.trial_seed is not None:
         scenario = replace(scenario, seed=int(args.trial_seed))
+    if args.scenarios is not None and any(getattr(args, k, None) for k in ("arrivals", "speeds", "capabilities")):
+        raise ValueError("--arrivals/--speeds/--capabilities apply to generated scenarios; a scenario CSV "
+                         "carries them as columns")
+    shell = ShellConfig(announce=getattr(args, "announce", "instant"))
     return TrialSpec(scenario, setting, channel, severity=channel_severity(channel), campaign=campaign,
-                     timing=args.timing, compute=compute)
+                     timing=args.timing, compute=compute, shell=shell)
 
 
 def json_safe(record: dict) -> dict:
@@ -163,7 +188,7 @@ def cmd_scenarios(args) -> int:
     check_output_file(args.out)
     check_grid(args.grid, args.robots)
     scenario_set = generate_scenarios(args.grid, args.robots, args.targets, args.trials, args.set_seed)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
+    scenario_set = apply_dynamics(scenario_set, args.arrivals, args.speeds, args.capabilities)
     path = write_scenarios_csv(scenario_set, args.out)
     print(f"wrote {len(scenario_set)} scenarios to {path}")
     return 0
@@ -205,6 +230,10 @@ def register(sub) -> None:
     p.add_argument("--set-seed", "--seed", dest="set_seed", type=nonnegative_int, default=20260630,
                    action=DeprecatedAlias,
                    help="scenario set seed (as --set-seed of 'trial'; --seed: deprecated spelling)")
+    p.add_argument("--arrivals", help="release times: poisson:RATE | batch:T1,T2,... | initial:K,poisson:RATE "
+                                      "(docs/dynamic_hetero.md); default: all targets at 0")
+    p.add_argument("--speeds", help="robot speed factors: V1,V2,... or spread:S; default: all 1")
+    p.add_argument("--capabilities", help="capability tags: none | split:P; default: none")
     p.add_argument("--out", type=Path, required=True)
     p.set_defaults(func=cmd_scenarios)
 
