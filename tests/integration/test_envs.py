@@ -1,10 +1,7 @@
 """The learning environments: PettingZoo and Gymnasium conformance, equivalence, determinism."""
 
 import hashlib
-import importlib.util
-import sys
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,42 +12,13 @@ gymnasium = pytest.importorskip("gymnasium")
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 from pettingzoo.test import parallel_api_test, parallel_seed_test  # noqa: E402
 
-from mrtabench.allocators import ALLOCATORS, resolve_setting  # noqa: E402
-from mrtabench.allocators.policy import ensure_registered  # noqa: E402
+from mrtabench.allocators import resolve_setting  # noqa: E402
 from mrtabench.allocators.policy.policies import RandomPolicy, follow_suggestion  # noqa: E402
 from mrtabench.envs import GYM_ID, gym_env, parallel_env  # noqa: E402
 from mrtabench.scenarios import nominal_scenarios  # noqa: E402
 from mrtabench.sim.engine import TrialSpec, run_trial  # noqa: E402
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "greedy_nearest.py"
-IDENTITY = {"algorithm", "params", "trial_id", "objective", "campaign", "implementation"}
-
-
-# Importing the package registered "policy"; keep it registered only while these tests
-# run, so modules collected later (which list the registered allocators) do not see it.
-ALLOCATORS.remove("policy")
-
-
-@pytest.fixture(autouse=True, scope="module")
-def policy_registered():
-    ensure_registered()
-    yield
-    ALLOCATORS.remove("policy")
-
-
-@pytest.fixture
-def greedy():
-    spec = importlib.util.spec_from_file_location("greedy_nearest_example", EXAMPLE)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    yield module
-    ALLOCATORS.remove("greedy_nearest")
-    sys.modules.pop(spec.name, None)
-
-
-def outcome(record: dict) -> dict:
-    return {k: repr(v) for k, v in record.items() if k not in IDENTITY}
+from tests.policy_fixtures import greedy, outcome, policy_registered  # noqa: F401,E402
 
 
 @pytest.mark.parametrize("options", [dict(channel="bernoulli:0.25"), dict(message_size=3, channel="rayleigh:-50")])

@@ -1,14 +1,11 @@
 """PolicyAllocator: the observation encoder, policies and the allocator in real trials."""
 
-import importlib.util
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from mrtabench.allocators import ALLOCATORS, make_view, resolve_setting
-from mrtabench.allocators.policy import LearnedMessage, PolicyAllocator, ensure_registered
+from mrtabench.allocators import make_view, resolve_setting
+from mrtabench.allocators.policy import LearnedMessage, PolicyAllocator
 from mrtabench.allocators.policy.observation import ObservationEncoder, ObservationLayout
 from mrtabench.allocators.policy.policies import SlotPolicy, load_policy
 from mrtabench.comms.encoding import encoded_size
@@ -16,36 +13,7 @@ from mrtabench.scenarios import nominal_scenarios
 from mrtabench.sim.engine import TrialSpec, run_trial
 from mrtabench.testing import check_allocator
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "greedy_nearest.py"
-IDENTITY = {"algorithm", "params", "trial_id", "objective", "campaign", "implementation"}
-
-
-# Importing the package registered "policy"; keep it registered only while these tests
-# run, so modules collected later (which list the registered allocators) do not see it.
-ALLOCATORS.remove("policy")
-
-
-@pytest.fixture(autouse=True, scope="module")
-def policy_registered():
-    ensure_registered()
-    yield
-    ALLOCATORS.remove("policy")
-
-
-@pytest.fixture
-def greedy():
-    spec = importlib.util.spec_from_file_location("greedy_nearest_example", EXAMPLE)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    yield module
-    ALLOCATORS.remove("greedy_nearest")
-    sys.modules.pop(spec.name, None)
-
-
-def outcome(record: dict) -> dict:
-    """Every outcome column, as text (bit-for-bit, NaN equal to NaN)."""
-    return {k: repr(v) for k, v in record.items() if k not in IDENTITY}
+from tests.policy_fixtures import greedy, outcome, policy_registered  # noqa: F401
 
 
 def view(**changes):
