@@ -20,6 +20,8 @@ import math
 from pathlib import Path
 from typing import Iterable
 
+from .metrics.record import TIMING_COLUMNS
+
 GOLDEN_SETTINGS: tuple[tuple[str, str], ...] = (
     ("cbaa", "minmax"), ("acbba", "minmax"), ("dmchba", "minmax"),
     ("pi", "minmax"), ("pi", "minsum"), ("hipc", "minmax"), ("hipc", "minsum"),
@@ -27,8 +29,6 @@ GOLDEN_SETTINGS: tuple[tuple[str, str], ...] = (
 )
 GOLDEN_CHANNELS: tuple[str, ...] = ("ideal", "bernoulli:0.25", "gilbert_elliott:0.3", "rayleigh:-50.66")
 GOLDEN_SCENARIOS: tuple[int, ...] = (0, 17, 48)
-# Columns that depend on the machine or on the package version, not on behaviour.
-UNPINNED_COLUMNS: tuple[str, ...] = ("alloc_time_s",)
 
 
 def _clean(value):
@@ -41,7 +41,7 @@ def _clean(value):
 
 
 def _row(row: dict) -> dict:
-    return {k: _clean(v) for k, v in row.items() if k not in UNPINNED_COLUMNS}
+    return {k: _clean(v) for k, v in row.items() if k not in TIMING_COLUMNS}  # wall-clock columns are not behaviour
 
 
 def golden_cases() -> Iterable[tuple[str, str, str, int]]:
