@@ -36,6 +36,26 @@ def _median_ms(setting, scenarios) -> tuple[float, float]:
     return statistics.median(cpu) * 1e3, statistics.median(wall) * 1e3
 
 
+def _paired_oracle_cost(setting, scenarios) -> tuple[float, float]:
+    """Total CPU ms of the closed-form and the forced-fields trial, run interleaved.
+
+    Each scenario runs once with the closed-form oracle and once with BFS fields, one
+    right after the other, so machine drift and scenario mix cancel in the ratio of the
+    totals (medians of two separate passes moved by +-30 % between runs).
+    """
+    base = forced = 0.0
+    for scenario in scenarios:
+        c0 = time.process_time()
+        run_trial(TrialSpec(scenario, setting, CHANNEL))
+        c1 = time.process_time()
+        with _ForcedFields():
+            run_trial(TrialSpec(scenario, setting, CHANNEL))
+        c2 = time.process_time()
+        base += c1 - c0
+        forced += c2 - c1
+    return base * 1e3, forced * 1e3
+
+
 class _ForcedFields:
     """Context: build_oracle returns BFS fields even on an empty grid."""
 
@@ -64,17 +84,27 @@ def trial_costs(n_trials: int) -> None:
     print(f"\nper trial, {CHANNEL}, median of {n_trials} (CPU ms / wall ms); estimate = campaign cost model")
     print(f"{'setting':<14} {'nominal':>15} {'fields on nominal':>18} {'warehouse64':>15} {'ratio':>6} "
           f"{'est nominal':>11} {'est wh64':>9}")
+    added = []
     for name, objective in GOLDEN_SETTINGS:
         setting = resolve_setting(name, objective)
         base = _median_ms(setting, nominal)
         with _ForcedFields():
             forced = _median_ms(setting, nominal)
         mapped = _median_ms(setting, warehouse)
+        paired = _paired_oracle_cost(setting, nominal)
+        added.append((name + "/" + objective, paired))
         model = cost_model(name, None, setting.record_objective)
         print(f"{name + '/' + objective:<14} {base[0]:7.1f}/{base[1]:7.1f} {forced[0]:9.1f}/{forced[1]:8.1f} "
               f"{mapped[0]:7.1f}/{mapped[1]:7.1f} {mapped[0] / base[0]:6.1f} "
               f"{model.trial_s(19, 4, 10) * 1e3:11.1f} {model.trial_s(side, 4, 10) * 1e3:9.1f}")
     print(f"(warehouse64 equivalent side for the estimate: {side:.1f})")
+    print(f"\nwhat BFS fields add to a nominal trial (interleaved, total CPU over {n_trials} scenarios; target <= 10 %)")
+    for key, (base_ms, forced_ms) in added:
+        print(f"{key:<14} closed form {base_ms:9.1f} ms  fields {forced_ms:9.1f} ms  added {100 * (forced_ms / base_ms - 1):+6.1f} %")
+    total_base = sum(b for _, (b, _) in added)
+    total_forced = sum(f for _, (_, f) in added)
+    print(f"{'all nine':<14} closed form {total_base:9.1f} ms  fields {total_forced:9.1f} ms  "
+          f"added {100 * (total_forced / total_base - 1):+6.1f} %")
 
 
 if __name__ == "__main__":

@@ -51,3 +51,16 @@ def test_the_cache_is_per_code_revision_and_tolerates_a_bad_file(tmp_path):
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("{not json")
     assert calibration.read_cache() == {}
+
+
+def test_sets_of_one_size_on_different_worlds_are_measured_apart():
+    """A 64x64 warehouse costs several times the empty 64x64 grid: their costs must not share a key."""
+    plan = build_plan(load_config("maps"))
+    keys = set(calibration.size_groups(plan))
+    dga = sorted(k for k in keys if k.startswith("async|dga/minsum|"))
+    assert len(dga) == 4
+    assert any("/map=warehouse:64x64" in k for k in dga)
+    assert any(k.endswith("/map=empty:19x19") for k in dga)
+    dynamic = {k for k in calibration.size_groups(build_plan(load_config("dynamic")))
+               if k.startswith("async|cbaa/shared|")}
+    assert len(dynamic) == 4 and sum("/arrivals=poisson:" in k for k in dynamic) == 3

@@ -148,3 +148,25 @@ def test_bad_options_and_masked_actions_are_clear_errors():
     lenient.reset(seed=0)
     *_, info = lenient.step(99)
     assert info["invalid_actions"] == 1
+
+
+def test_dynamic_and_capability_missions_keep_one_observation_size(greedy):
+    """Released targets fill the next slots (the first view holds only the initial ones and the
+    serviceable ones); the observation keeps its size, and following greedy_nearest still gives
+    that allocator's records, in the environment and through PolicyAllocator in a trial."""
+    from mrtabench.scenarios.dynamic import apply_dynamics
+    scenarios = apply_dynamics(nominal_scenarios(3), "initial:3,poisson:0.2", None, "split:0.5").scenarios
+    assert all(max(s.release_s) > 0 for s in scenarios)
+    env = parallel_env(protocol="greedy_nearest", scenarios=scenarios, channel="bernoulli:0.25")
+    size = env.observation_space(env.possible_agents[0])["observation"].shape
+
+    def checked_follow(obs):
+        assert obs["observation"].shape == size and len(obs["action_mask"]) == 11
+        return follow_suggestion(obs)
+
+    for scenario in scenarios:
+        expected = run_trial(TrialSpec(scenario, resolve_setting("greedy_nearest"), "bernoulli:0.25")).record
+        assert outcome(_play(env, checked_follow, scenario.scenario_id)) == outcome(expected)
+        setting = resolve_setting("policy", policy="follow", protocol="greedy_nearest")
+        got = run_trial(TrialSpec(scenario, setting, "bernoulli:0.25")).record
+        assert got["error"] == "" and outcome(got) == outcome(expected)

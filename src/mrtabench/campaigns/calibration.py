@@ -61,10 +61,20 @@ def cache_path() -> Path:
 
 
 def size_key(kind: str, cell: Cell) -> str:
+    """The cache key of a cell's per-trial cost: kind, setting, layout size and world.
+
+    Two sets of the same size cost differently when their world differs (a 64x64
+    warehouse costs several times an empty 64x64 grid) or their task stream or team
+    does (arrivals, speeds, capabilities), so the map, the scenario file and those
+    specs are part of the key; an empty-grid static set keeps the plain size key.
+    """
     s = cell.scenario_set
     timed = "/timed" if cell.timing else ""
     compute = f"/compute={cell.compute}" if cell.compute != "off" else ""
-    return f"{kind}|{cell.setting.key}|g{s.grid_size}_n{s.n_robots}_m{s.n_targets}{timed}{compute}"
+    world = "".join(f"/{name}={value}" for name, value in (
+        ("map", s.map), ("file", s.file), ("arrivals", s.arrivals), ("speeds", s.speeds),
+        ("capabilities", s.capabilities)) if value is not None)
+    return f"{kind}|{cell.setting.key}|g{s.grid_size}_n{s.n_robots}_m{s.n_targets}{world}{timed}{compute}"
 
 
 def read_cache(path: Path | None = None) -> dict[str, Measured]:

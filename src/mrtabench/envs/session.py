@@ -60,7 +60,7 @@ class AllocationSession:
         self.sim = build_simulation(self.spec)
         self.driver = _Driver()
         for allocator in self.sim.allocators:
-            allocator.use_policy(self.driver)
+            allocator.use_policy(self.driver, scenario.n_targets)
         self.decisions = 0
         self.sim.start()
         self.robot: int | None = None  # the robot that must decide now

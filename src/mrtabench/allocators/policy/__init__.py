@@ -86,9 +86,15 @@ class PolicyAllocator(Allocator):
             raise ParamError(f"allocator {cls.name!r} parameter policy: {exc}") from None
         return params
 
-    def use_policy(self, policy) -> None:
-        """Inject a callable in place of the reference (after ``setup``; the environments do)."""
+    def use_policy(self, policy, n_targets: int | None = None) -> None:
+        """Inject a callable in place of the reference (after ``setup``; the environments do).
+
+        ``n_targets`` fixes the observation's slot count (the environments pass the
+        scenario's target count, so a dynamic mission keeps one observation size).
+        """
         self.decide = policy
+        if n_targets is not None:
+            self.encoder.expect_targets(n_targets)
 
     def setup(self, robot_id, n_robots, objective, rng):
         super().setup(robot_id, n_robots, objective, rng)
@@ -169,6 +175,13 @@ class PolicyAllocator(Allocator):
             return False
         released = self.companion.receive(message, view)
         return bool(released) and self.goal is not None and self.goal == self.choice
+
+    def on_target_added(self, cell, view):
+        """A released target takes the next observation slot; the companion hears of it too."""
+        self.encoder.note_added(cell)
+        if self.companion is not None:
+            return bool(self.companion.on_target_added(cell, view))
+        return False
 
     def on_target_removed(self, cell, by_self, view):
         self.encoder.note_removed(cell, by_self, view)

@@ -7,9 +7,21 @@ unchanged in the other. Everything is computed from the robot's own
 allocator: never from the world. The layout is documented in ``docs/learning.md``.
 
 Action indices: ``0`` is *wait* (no goal: the robot idles 0.5 s and decides again),
-``k >= 1`` is the ``k``-th mission target in ``(x, y)`` order. The mission's targets
-are all known at time zero (SPEC 1); the encoder rebuilds that set from the first view
-it sees plus every target removed before it (``on_target_removed`` reports those).
+``k >= 1`` is the target in slot ``k - 1``. Slots are given in order of first sight:
+the targets of the first view plus every target removed before it (``on_target_removed``
+reports those), in ``(x, y)`` order, then each target released later (dynamic
+missions, ``on_target_added``) in the next free slot. In a static mission every target
+is in the first view, so the slots are the mission's targets in ``(x, y)`` order.
+
+The slot count ``M`` is fixed when it is known: a trained policy declares it (its
+layout) and the environments pass the scenario's target count, so a dynamic or
+capability-restricted mission fills its slots as targets appear and a released target
+beyond ``M`` is an error. A policy without a declared count (``random``, ``follow``,
+a bare callable) gets ``M`` = the first view's count, grown by one for each later
+release; only such policies see the vector lengthen.
+
+Distances are the trial's path distances (``view.distance``: Manhattan on the empty
+grid, shortest paths on a map), scaled by ``2 (g - 1)``.
 """
 
 from __future__ import annotations
@@ -25,8 +37,8 @@ AGE_CLIP_S = 60.0
 #: Message counts are scaled by (team size - 1) and clipped at this many per peer.
 MESSAGES_CLIP = 4.0
 OWN_FEATURES = 6  # x, y, heading one-hot (N, E, S, W)
-TARGET_FEATURES = 5  # valid, active, x, y, Manhattan distance from the robot
-PEER_FEATURES = 5  # known, x, y, Manhattan distance from the robot, age
+TARGET_FEATURES = 5  # valid, active, x, y, path distance from the robot
+PEER_FEATURES = 5  # known, x, y, path distance from the robot, age
 SUMMARY_FEATURES = 5  # peer removals, own removals, messages, time since decision, active share
 
 
@@ -129,21 +141,47 @@ class ObservationEncoder:
         self.messages = 0
         self.payload_sum = np.zeros(message_size)
 
+    def expect_targets(self, n_targets: int) -> None:
+        """Fix the slot count before the first view (the environments: the scenario's count)."""
+        if self.mission is not None:
+            raise RuntimeError("the slot count is fixed before the first view")
+        self._shape = self._shape[:3] + (n_targets,)
+
     def note_view(self, view) -> None:
-        """Learn the mission targets (first view) and refresh the peer sighting times."""
+        """Learn the mission targets (first view, later releases) and refresh the peer sighting times."""
         if self.mission is None:
-            cells = set(view.active_targets) | set(self._removed_early)
+            cells = sorted(set(view.active_targets) | set(self._removed_early))
             n_robots, message_size, suggestion, n_targets = self._shape
-            if n_targets is not None and len(cells) != n_targets:
+            if n_targets is not None and len(cells) > n_targets:
                 raise ValueError(f"the policy was built for {n_targets} targets, the mission has {len(cells)}")
-            self.mission = tuple(sorted(cells))
+            self.mission = tuple(cells)
             self.slot = {cell: k for k, cell in enumerate(self.mission)}
-            self.layout = ObservationLayout(n_robots, len(cells), message_size, suggestion)
+            self.layout = ObservationLayout(n_robots, len(cells) if n_targets is None else n_targets,
+                                            message_size, suggestion)
+        else:
+            slot = self.slot
+            for cell in view.active_targets:
+                if cell not in slot:  # released (the shell calls on_target_added; this is the backstop)
+                    self.note_added(cell)
         seen = self._peer_seen
         for peer, cell in view.peer_positions.items():
             old = seen.get(peer)
             if old is None or old[0] != cell:
                 seen[peer] = (cell, view.time_s)
+
+    def note_added(self, cell: Cell) -> None:
+        """A target released after the first view takes the next free slot."""
+        if self.mission is None or cell in self.slot:
+            return
+        n_robots, message_size, suggestion, n_targets = self._shape
+        k = len(self.mission)
+        if n_targets is not None and k >= n_targets:
+            raise ValueError(f"the policy was built for {n_targets} targets, the mission released a "
+                             f"{k + 1}-th at {cell}")
+        self.mission = self.mission + (cell,)
+        self.slot[cell] = k
+        if n_targets is None:
+            self.layout = ObservationLayout(n_robots, k + 1, message_size, suggestion)
 
     def note_removed(self, cell: Cell, by_self: bool, view) -> None:
         if self.mission is None:
@@ -180,6 +218,8 @@ class ObservationEncoder:
         slot = self.slot
         valid = set(view.valid_targets)
         base = OWN_FEATURES
+        here = view.cell
+        distance = view.distance
         for cell in view.active_targets:
             k = slot[cell]
             at = base + TARGET_FEATURES * k
@@ -190,7 +230,7 @@ class ObservationEncoder:
             out[at + 1] = 1.0
             out[at + 2] = tx / s
             out[at + 3] = ty / s
-            out[at + 4] = (abs(tx - x) + abs(ty - y)) / two_s
+            out[at + 4] = distance(here, cell) / two_s
         now = view.time_s
         at = layout.peers_at
         seen = self._peer_seen
@@ -202,7 +242,7 @@ class ObservationEncoder:
                 out[at] = 1.0
                 out[at + 1] = px / s
                 out[at + 2] = py / s
-                out[at + 3] = (abs(px - x) + abs(py - y)) / two_s
+                out[at + 3] = distance(here, (px, py)) / two_s
                 out[at + 4] = min(now - since, AGE_CLIP_S) / AGE_CLIP_S
             at += PEER_FEATURES
         peers = max(n - 1, 1)
