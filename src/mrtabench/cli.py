@@ -48,9 +48,14 @@ def main(argv=None) -> int:
     except CliError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except (ValueError, KeyError, FileNotFoundError) as exc:
-        text = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+    except KeyError as exc:
+        text = exc.args[0] if exc.args else ""
+        if not (isinstance(text, str) and " " in text):
+            raise  # a bare missing key ('view') is a bug in mrtabench, not bad input: keep the traceback
         print(f"error: {text}", file=sys.stderr)
+        return 2
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

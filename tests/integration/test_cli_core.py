@@ -78,3 +78,27 @@ def test_cli_trial_records_the_severity_a_campaign_records(capsys):
             for condition in part.conditions:
                 assert channel_severity(condition.channel) == pytest.approx(condition.severity), condition
     assert math.isnan(channel_severity("rayleigh:-80"))
+
+
+def _parser_raising(exc):
+    import argparse
+
+    def fail(args):
+        raise exc
+
+    def build():
+        parser = argparse.ArgumentParser()
+        parser.set_defaults(func=fail)
+        return parser
+    return build
+
+
+def test_an_internal_key_error_keeps_its_traceback(monkeypatch, capsys):
+    """Bad input is one line and exit 2; a bare missing key inside mrtabench is a bug and must
+    not pass for bad input (the hetero report once printed just 'error: view')."""
+    monkeypatch.setattr("mrtabench.cli.build_parser", _parser_raising(KeyError("view")))
+    with pytest.raises(KeyError):
+        main([])
+    monkeypatch.setattr("mrtabench.cli.build_parser", _parser_raising(KeyError("no scenario with id 7 (ids 0..4)")))
+    assert main([]) == 2
+    assert capsys.readouterr().err == "error: no scenario with id 7 (ids 0..4)\n"
