@@ -66,3 +66,22 @@ def test_option_off_drops_the_entry_silently():
 def test_option_must_be_boolean():
     with pytest.raises(ValueError, match="completion_releases"):
         make("cbaa", 0, completion_releases="yes")
+
+
+def test_a_relayed_release_is_still_sent_when_the_report_follows():
+    """The completer's release reaches robot 1 before the state report: robot 1 clears the entry
+    and queues the relay; the report (the target leaves robot 1's active set) must not unsend it."""
+    r0, r1 = claimed_pair()
+    r0.on_target_removed(A, True, view(0, A, [B]))
+    for message in r0.flush(view(0, A, [B])):
+        r1.receive(message, view(1, (12, 12), [A, B]))
+    r1.on_target_removed(A, False, view(1, (12, 12), [B]))
+    relays = [m for m in r1.flush(view(1, (12, 12), [B])) if m.cell == A]
+    assert len(relays) == 1 and relays[0].release and relays[0].winner == 0
+
+
+def test_option_off_drops_a_queued_relay_too():
+    r0, r1 = claimed_pair(completion_releases=False)
+    r1.receive(CbaaDelta(0, A, 0, r1.bid[A], True), view(1, (12, 12), [A, B]))   # a release, relayed
+    r1.on_target_removed(A, False, view(1, (12, 12), [B]))
+    assert not [m for m in r1.flush(view(1, (12, 12), [B])) if m.cell == A]

@@ -11,8 +11,12 @@ table still holds an entry for it, the robot releases that entry, so that a peer
 missed the state report does not keep a claim it cannot outbid standing in for the
 completion. The completer sends it in the flush right after its visit; a robot that
 learned the completion from a peer's report sends it after its next allocator call.
-``completion_releases=False`` is our earlier rule (the entry is dropped silently),
-kept as a named option (docs/allocators_cbaa.md).
+A release already queued for the cell when the completion arrives (typically the relay
+of the completer's own release, received just before its state report) is an ordinary
+allocator message and is still sent: the completion does not unsend it (cbaa/3).
+``completion_releases=False`` is our earlier rule (the entry is dropped silently, and
+with it any message queued for the cell), kept as a named option
+(docs/allocators_consensus.md).
 
 Heterogeneous teams: the bid prices time, ``5 - d1 / speed`` (docs/dynamic_hetero.md).
 """
@@ -48,7 +52,7 @@ class CbaaDelta(AllocatorMessage):
 @register
 class CBAA(Allocator):
     name = "cbaa"
-    version = 2   # issue 18: completion releases
+    version = 3   # issue 18: completion releases; cbaa/3: a queued release survives the completion
     objective_specific = False
     default_params = {"shared": {"completion_releases": True}}
 
@@ -150,7 +154,9 @@ class CBAA(Allocator):
 
     def on_target_removed(self, cell, by_self, view):
         winner, bid = self.winner.pop(cell, None), self.bid.pop(cell, None)
-        self.outbox.pop(cell, None)
+        queued = self.outbox.pop(cell, None)
+        if self.completion_releases and queued is not None and queued.release:
+            self.outbox[cell] = queued   # already a message: the completion does not unsend it
         if self.completion_releases and winner is not None:
             release = CbaaDelta(self.robot_id, cell, winner, bid, True)
             if by_self:
