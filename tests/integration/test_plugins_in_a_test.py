@@ -130,7 +130,7 @@ def test_a_small_campaign_and_the_analysis_use_the_declarations(plugins, tmp_pat
     assert summary.ran_trials == 3 * 3 * 6
     records = load_results(tmp_path / "out")
     assert set(records.comm_model) == {"ideal", "t_cutoff"}
-    assert set(records.implementation) == {"t_spread/1", "cbaa/2"}
+    assert set(records.implementation) == {"t_spread/1", "cbaa/3"}
     assert (records.termination != "error").all()
 
     conditions = [{"comm_model": m, "comm_level": lv} for m, lv in (("t_cutoff", 5.0), ("ideal", 0.0))]

@@ -10,7 +10,7 @@ def test_import_is_lazy_and_one_import_runs_a_trial():
     code = ("import sys, mrtabench; heavy = [m for m in ('mrtabench.sim.engine', 'pandas', 'numpy') "
             "if m in sys.modules]; assert not heavy, heavy; "
             "r = mrtabench.trial('cbaa', 'bernoulli:0.25', scenario_id=3).record; "
-            "assert r['completed'] and r['implementation'] == 'cbaa/2' and r['comm_level'] == 0.25, r; "
+            "assert r['completed'] and r['implementation'] == 'cbaa/3' and r['comm_level'] == 0.25, r; "
             "print(r['s_max'])")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
