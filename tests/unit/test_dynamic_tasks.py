@@ -253,3 +253,19 @@ def test_shipped_dynamic_and_hetero_campaigns_plan():
     assert {p.name for p in load_config("dynamic").parts} == {"rate0_05", "rate0_1", "rate0_2", "static"}
     hetero = build_plan(load_config("hetero"))
     assert sum(len(c.scenario_ids) for c in hetero.cells) == 10800
+
+
+def test_a_target_released_under_a_standing_robot_is_reached_in_place():
+    """Nominal layout 49 at Poisson 0.05 (a `dynamic` campaign cell that stalled): robot 3 stands
+    on (8, 17) when it is released at 116.9 s. Its allocator picks its own cell; the shell
+    records the visit there, with no step (before: an empty path, the goal quarantined, the
+    peers blocked by the parked robot, and stagnation at 435 s)."""
+    scenario = apply_dynamics(nominal_scenarios(50), "poisson:0.05").by_id(49)
+    k = scenario.targets.index((8, 17))
+    result, trace = _traced(scenario, "acbba", "minmax")
+    assert result.record["termination"] == "all_visited"
+    arrivals = [e for e in trace.events if e[1] == "move" and (e[3], e[4]) == (8, 17) and e[6]]
+    assert len(arrivals) == 1 and arrivals[0][2] == 3 and arrivals[0][0] >= scenario.release_s[k]
+    poses = [e for e in trace.events if e[1] in ("move", "pose") and e[2] == 3 and e[0] < arrivals[0][0]]
+    assert (poses[-1][3], poses[-1][4]) == (8, 17)   # it was already there: reached without moving
+    assert result.targets[k]["first_robot"] == 3

@@ -48,6 +48,10 @@ class Recorder:
     def record_entry(self, robot: int, cell: Cell, time_s: float) -> bool:
         """A robot entered ``cell``; return True when it is a target's first completion."""
         self.steps[robot] += 1
+        return self.record_arrival(robot, cell, time_s)
+
+    def record_arrival(self, robot: int, cell: Cell, time_s: float) -> bool:
+        """A robot is at ``cell`` as a visit (an entry, or a goal reached in place: no step)."""
         k = self.target_index.get(cell)
         if k is None:
             return False

@@ -359,6 +359,8 @@ class Simulation:
             robot.goal_distance = self.oracle.distance(robot.cell, goal)
         robot.none_since = None
         goal = robot.goal
+        if goal == robot.cell:
+            return self.reach_in_place(robot)
         blocked = set(robot.peer_seen.values())
         blocked |= robot.temp_blocked
         robot.temp_blocked = set()
@@ -391,6 +393,27 @@ class Simulation:
         robot.phase = TURNING if robot.turns_left else ANNOUNCE
         self._trace_pose(robot)
         return self.turn_s[robot.rid]
+
+    def reach_in_place(self, robot: RobotState) -> float:
+        """The goal is the robot's own cell: a target released while the robot stood on it.
+
+        Only a dynamic mission gets here (in a static one a robot on a task cell has
+        visited it). The robot is at its goal, so the visit is recorded now, as on an
+        arrival but without a step, and the rest is the arrival's: state report, local
+        completion, flush; the robot plans again after ``settle_s``. Before this rule the
+        planner's empty path counted as a path failure, the goal was quarantined and,
+        with the robot parked on the cell, no peer could enter it: the mission stalled
+        (docs/dynamic_hetero.md).
+        """
+        cell, now = robot.cell, self.now
+        first = self.recorder.record_arrival(robot.rid, cell, now)
+        if self.tracer is not None:
+            self.tracer.moved(now, robot.rid, cell, robot.heading, first, self._is_task(robot.rid, cell))
+        self.publish_state(robot)
+        if cell in robot.active:
+            self.remove_target(robot, cell, by_self=True)
+        self.flush(robot)
+        return self.cfg.settle_s
 
     def call_allocator(self, robot: RobotState) -> Cell | None:
         allocator = self.allocators[robot.rid]
