@@ -269,3 +269,20 @@ def test_a_target_released_under_a_standing_robot_is_reached_in_place():
     poses = [e for e in trace.events if e[1] in ("move", "pose") and e[2] == 3 and e[0] < arrivals[0][0]]
     assert (poses[-1][3], poses[-1][4]) == (8, 17)   # it was already there: reached without moving
     assert result.targets[k]["first_robot"] == 3
+
+
+def test_an_idle_robot_parked_on_a_task_it_may_not_serve_makes_way():
+    """Nominal layout 58, speeds spread:0.5, capabilities split:0.3 (a `hetero` campaign cell
+    that stalled): robot 2 (tag a) stops on (14, 3), which needs tag b, and idles there. It
+    steps aside, and a tag-b robot visits the target (before: quarantines, then stagnation)."""
+    scenario = apply_dynamics(nominal_scenarios(60), None, "spread:0.5", "split:0.3").by_id(58)
+    k = scenario.targets.index((14, 3))
+    assert scenario.target_tags[k] == "b" and "b" not in scenario.robot_tags[2]
+    result, trace = _traced(scenario, "cbaa", "minmax")
+    assert result.record["termination"] == "all_visited"
+    assert "b" in scenario.robot_tags[result.targets[k]["first_robot"]]
+    moves = [e for e in trace.events if e[1] == "move" and e[2] == 2]
+    onto = [i for i, e in enumerate(moves) if (e[3], e[4]) == (14, 3)]
+    assert onto and onto[-1] + 1 < len(moves)   # robot 2 left the cell after stopping on it
+    step = moves[onto[-1] + 1]
+    assert abs(step[3] - 14) + abs(step[4] - 3) == 1 and (step[3], step[4]) not in scenario.targets

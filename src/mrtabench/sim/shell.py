@@ -382,6 +382,10 @@ class Simulation:
             return cfg.backoff_s
         if nxt in robot.protected_seen:
             return self.block(robot, nxt)
+        return self.start_step(robot, nxt)
+
+    def start_step(self, robot: RobotState, nxt: Cell) -> float:
+        """Begin the turn/announce/move cycle towards the neighbouring cell ``nxt``."""
         new_heading = STEPS.index((nxt[0] - robot.cell[0], nxt[1] - robot.cell[1]))
         turns = quarter_turns(robot.heading, new_heading)
         robot.next_cell = nxt
@@ -456,6 +460,9 @@ class Simulation:
 
     def idle(self, robot: RobotState) -> float:
         self.publish_intent(robot, None)
+        aside = self.make_way(robot) if self.schedule is not None and self.schedule.serves is not None else None
+        if aside is not None:
+            return self.start_step(robot, aside)
         if robot.active:
             if robot.none_since is None:
                 robot.none_since = self.now
@@ -466,6 +473,31 @@ class Simulation:
                 if self.tracer is not None:
                     self.tracer.stall_recovery(self.now, robot.rid)
         return self.cfg.idle_s
+
+    def make_way(self, robot: RobotState) -> Cell | None:
+        """The neighbour an idle robot steps to when it is parked on a task it may not serve.
+
+        Capability tags only (docs/dynamic_hetero.md, "Making way"): a robot without the
+        tag of a released, unvisited target may stop on its cell (it is a plain cell to
+        that robot) and, idle, would stay there for ever, while the robots that may serve
+        the target cannot enter a peer's cell. The idle robot steps to the first free
+        neighbour in N, E, S, W order that is no target cell (else any free neighbour);
+        ``None`` when it is not on such a cell or no neighbour is free.
+        """
+        cell = robot.cell
+        k = self.recorder.target_index.get(cell)
+        schedule = self.schedule
+        if (k is None or not schedule.released[k] or self.recorder.first_time[k] is not None
+                or schedule.can_serve(robot.rid, k)):
+            return None
+        taken = set(robot.peer_seen.values()) | robot.protected_seen | self.static_blocked
+        g, targets = self.g, self.recorder.target_index
+        free = [(cell[0] + dx, cell[1] + dy) for dx, dy in STEPS]
+        free = [c for c in free if 0 <= c[0] < g and 0 <= c[1] < g and c not in taken]
+        for c in free:
+            if c not in targets:
+                return c
+        return free[0] if free else None
 
     def count_goal_block(self, robot: RobotState, goal: Cell) -> bool:
         """Count a block of ``goal`` in this move cycle; quarantine it on the second.
