@@ -403,20 +403,13 @@ class Simulation:
 
         Only a dynamic mission gets here (in a static one a robot on a task cell has
         visited it). The robot is at its goal, so the visit is recorded now, as on an
-        arrival but without a step, and the rest is the arrival's: state report, local
-        completion, flush; the robot plans again after ``settle_s``. Before this rule the
+        arrival but without a step, and the rest is the arrival's (:meth:`arrive`):
+        state report, local completion, flush; the robot plans again after ``settle_s``. Before this rule the
         planner's empty path counted as a path failure, the goal was quarantined and,
         with the robot parked on the cell, no peer could enter it: the mission stalled
         (docs/dynamic_hetero.md).
         """
-        cell, now = robot.cell, self.now
-        first = self.recorder.record_arrival(robot.rid, cell, now)
-        if self.tracer is not None:
-            self.tracer.moved(now, robot.rid, cell, robot.heading, first, self._is_task(robot.rid, cell))
-        self.publish_state(robot)
-        if cell in robot.active:
-            self.remove_target(robot, cell, by_self=True)
-        self.flush(robot)
+        self.arrive(robot, self.recorder.record_arrival(robot.rid, robot.cell, self.now))
         return self.cfg.settle_s
 
     def call_allocator(self, robot: RobotState) -> Cell | None:
@@ -554,21 +547,27 @@ class Simulation:
         robot.phase = PLAN
         robot.next_cell = None
         robot.goal_blocks.clear()
-        first = self.recorder.record_entry(robot.rid, nxt, now)
+        self.arrive(robot, self.recorder.record_entry(robot.rid, nxt, now))
+        motion = cfg.motion_mean_s + cfg.motion_jitter_s * (2.0 * self.uniform() - 1.0)
+        return min(max(motion, cfg.motion_min_s), cfg.motion_max_s) / self.speeds[robot.rid]
+
+    def arrive(self, robot: RobotState, first: bool) -> None:
+        """What follows a visit of ``robot.cell`` (a move, or a goal reached in place):
+        trace, state report, goal progress, local completion, flush. ``first``: the
+        recorder counted the target's first completion."""
+        cell, now = robot.cell, self.now
         if self.tracer is not None:
-            self.tracer.moved(now, robot.rid, nxt, robot.heading, first, self._is_task(robot.rid, nxt))
+            self.tracer.moved(now, robot.rid, cell, robot.heading, first, self._is_task(robot.rid, cell))
         self.publish_state(robot)
         goal = robot.goal
-        if goal is not None and nxt != goal:
-            distance = self.oracle.distance(nxt, goal)
+        if goal is not None and cell != goal:
+            distance = self.oracle.distance(cell, goal)
             if robot.goal_distance is not None and distance < robot.goal_distance:
                 robot.quarantine_level.pop(goal, None)
             robot.goal_distance = distance
-        if nxt in robot.active:
-            self.remove_target(robot, nxt, by_self=True)
+        if cell in robot.active:
+            self.remove_target(robot, cell, by_self=True)
         self.flush(robot)
-        motion = cfg.motion_mean_s + cfg.motion_jitter_s * (2.0 * self.uniform() - 1.0)
-        return min(max(motion, cfg.motion_min_s), cfg.motion_max_s) / self.speeds[robot.rid]
 
     def _is_task(self, rid: int, cell: Cell) -> bool:
         """Whether entering ``cell`` is a visit of a task (released, and the robot may serve it)."""
