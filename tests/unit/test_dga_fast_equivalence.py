@@ -70,6 +70,21 @@ def test_repair_matches_reference(hetero):
         assert_feasible(fast, problem)
 
 
+def test_rank_order_matches_reference_on_ties_and_repeats():
+    """Ranking sorts by key, then signature, stably; converged populations are full of equal
+    keys and repeated plans, so draw small problems where most plans tie."""
+    for seed in range(60):
+        rng = np.random.default_rng(seed)
+        problem = random_problem(rng, n_slots=int(rng.integers(1, 4)), n_cand=int(rng.integers(1, 5)))
+        raw, lens = random_raw(rng, problem, 30)
+        population = FAST.repair(problem, raw, lens)
+        population = population.take(rng.integers(0, len(population), 40))  # repeats in random order
+        ranked = FAST.rank(problem, population)
+        expected = dga_ops.rank([population.plan_lists(i) for i in range(len(population))], problem)
+        assert [ranked.plan_lists(i) for i in range(len(ranked))] == expected
+        assert np.all(np.diff(ranked.keys) >= 0)
+
+
 @HETERO
 def test_greedy_and_current_path_seeds_match_reference(hetero):
     for seed in range(40):
