@@ -64,3 +64,19 @@ def test_sets_of_one_size_on_different_worlds_are_measured_apart():
     dynamic = {k for k in calibration.size_groups(build_plan(load_config("dynamic")))
                if k.startswith("async|cbaa/shared|")}
     assert len(dynamic) == 4 and sum("/arrivals=poisson:" in k for k in dynamic) == 3
+
+
+def test_every_condition_of_a_size_is_measured(tmp_path, monkeypatch):
+    """Conditions differ in cost as much as sizes: a group is measured under each of its
+    conditions even when fewer trials are asked for."""
+    config = write_config(tmp_path / "cond.toml", name="cond", trials=3, shard_size=3)
+    plan = build_plan(load_config(config))
+    groups = calibration.size_groups(plan)
+    (key, cells), = groups.items()
+    assert len(cells) == 4 and calibration.trials_for(cells, 2) == 4 and calibration.trials_for(cells, 9) == 9
+    seen = []
+    from mrtabench.campaigns import worker
+    monkeypatch.setattr(worker, "run_planned", lambda kind, trial: seen.append(trial))
+    calibration.calibrate(plan, trials=1, refresh=True)
+    assert len(seen) == 1 + 4  # seen[0]: the warm-up
+    assert len({trial.trial_id for trial in seen[1:]}) == 4  # one trial id per condition

@@ -116,6 +116,27 @@ def test_mirror_rebuilds_prefix_plan_and_ignores_stale_slot_updates():
     assert DgaPrefixDelta(1, (3, 3), removed=True).is_release
 
 
+def test_mirror_plan_and_genes_match_a_plan_built_from_its_prefixes():
+    """After every delta of a random stream (new owners, grown, shrunk and removed slots,
+    stale updates), the mirror's plan is the one its prefixes give, and its cached gene
+    table is the table that plan computes from scratch."""
+    rng = np.random.default_rng(3)
+    mirror, stamp = PeerPlanMirror(), 0
+    for _ in range(400):
+        owner, order, size = int(rng.integers(6)), int(rng.integers(4)), int(rng.integers(5))
+        stamp += 1
+        late = rng.random() < 0.2
+        msg = DgaPrefixDelta(2, (int(rng.integers(19)), int(rng.integers(19))), 1, 0, 1.0, owner, order, size,
+                             stamp - 5 if late else stamp, removed=bool(rng.random() < 0.2))
+        mirror.apply(msg)
+        plan = mirror.plan(2, stamp, 1.0)
+        expected = tuple((o, mirror.prefix(o)) for o in sorted(mirror.sizes) if mirror.prefix(o))
+        assert plan.routes == expected
+        fresh = TeamPlan(expected, 1.0, 2, stamp)
+        assert plan.genes.dtype == fresh.genes.dtype and np.array_equal(plan.genes, fresh.genes)
+        assert plan.genes.shape == fresh.genes.shape
+
+
 def test_messages_after_an_update_and_none_when_nothing_changed():
     allocator = dga(0)
     view = view_for(0, STARTS, TARGETS)

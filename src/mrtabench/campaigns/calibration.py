@@ -5,7 +5,11 @@ which badly underestimates campaigns far from that size (16 robots and 100 targe
 cost DGA hundreds of times a nominal mission, not the ``(16/4)^2.5 (100/10)^0.6``
 the exponents say). A *calibration* therefore runs, for every (setting, layout size)
 of a plan, a few of the plan's own trials (the first scenario ids, spread over the
-setting's conditions) and keeps the mean process CPU seconds per trial.
+setting's conditions, at least one under every condition) and keeps the mean process
+CPU seconds per trial. Conditions differ in cost as much as sizes do: in ``core`` a
+DGA-MinSum mission costs about 0.3 s under ideal delivery and several times that
+under heavy loss, so two trials under the first two conditions put the whole
+campaign at a third of what it takes.
 
 Measurements are cached in ``costs-<code>.json`` under ``$MRTABENCH_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/mrtabench``, else ``~/.cache/mrtabench``. ``<code>`` is a digest of
@@ -133,10 +137,16 @@ def measure_group(plan: Plan, cells: list[Cell], trials: int) -> Measured:
                     os.getloadavg()[0])
 
 
+def trials_for(cells: list[Cell], trials: int) -> int:
+    """Trials measured for a size group: ``trials``, but at least one per condition (cell)."""
+    return max(trials, len(cells))
+
+
 def calibrate(plan: Plan, trials: int = 1, refresh: bool = False, progress=None) -> dict[str, Measured]:
     """Measured costs for every size group of ``plan``, running the ones not cached.
 
-    A first warm-up trial of each setting (imports, compiled-code caches) is not counted.
+    Each group runs :func:`trials_for` trials. A first warm-up trial of each setting
+    (imports, compiled-code caches) is not counted.
     """
     cached = read_cache()
     groups = size_groups(plan)
@@ -147,7 +157,7 @@ def calibrate(plan: Plan, trials: int = 1, refresh: bool = False, progress=None)
         if cells[0].setting.key not in warmed:
             measure_group(plan, cells[:1], 1)
             warmed.add(cells[0].setting.key)
-        cached[key] = measure_group(plan, cells, trials)
+        cached[key] = measure_group(plan, cells, trials_for(cells, trials))
         if progress is not None:
             progress(n + 1, len(missing), key, cached[key])
         write_cache(cached)
