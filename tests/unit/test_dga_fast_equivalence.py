@@ -202,6 +202,19 @@ def test_search_draws_one_block_from_the_given_stream():
     assert a.random() == b.random()
 
 
+def test_a_reused_draw_buffer_gives_the_same_search_and_stream():
+    """Searches drawing into one reused (growing, then shrinking) buffer return what
+    fresh draws give and leave the generator at the same state."""
+    from mrtabench.allocators.dga.search import DrawBuffer
+    buffer = DrawBuffer()
+    for seed, (n_slots, n_cand) in enumerate([(2, 3), (4, 10), (3, 6), (4, 12), (1, 2)]):
+        problem = random_problem(np.random.default_rng(seed), n_slots, n_cand)
+        a, b = np.random.default_rng(seed), np.random.default_rng(seed)
+        assert_same(search(problem, DgaConfig(generations=6), a, draws=buffer),
+                    search(problem, DgaConfig(generations=6), b))
+        assert a.random() == b.random()
+
+
 @pytest.mark.parametrize("hetero", [False, True], ids=["homogeneous", "speeds+tags"])
 def test_a_nominal_trial_is_identical_with_the_reference_backend(hetero):
     scenario = nominal_scenarios(3).by_id(2)

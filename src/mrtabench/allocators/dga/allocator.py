@@ -37,7 +37,7 @@ from ...params import Param, ParamError
 from ..prediction import PredictionTracker
 from .ops import KEY_SCALE, MINMAX, MINSUM
 from .plans import DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas, stack_raw
-from .search import BACKENDS, DgaConfig, Population, search
+from .search import BACKENDS, DgaConfig, DrawBuffer, Population, search
 
 #: Parameters of the pre-allocation frame exchange (SPEC 8), not of the GA.
 FRAME_PARAMS = ("frame_rebroadcast",)
@@ -102,6 +102,7 @@ class DGA(Allocator):
             raise ValueError(f"DGA objective must be minmax or minsum, got {objective!r}")
         self.objective_code = MINMAX if objective == "minmax" else MINSUM
         self.tracker = PredictionTracker(self.config.prediction_limit)
+        self._draws = DrawBuffer()
         self.last_sent: dict[int, tuple[Cell, ...]] = {}
         self.outbox: list[DgaPrefixDelta] = []
         self.timestamp = 0
@@ -188,7 +189,7 @@ class DGA(Allocator):
             parts.append(ctx.encode_population(self.population, self.population_context))
         raw_seeds = stack_raw(parts)
         forced = [ctx.index[cell] for cell in self.committed if cell in ctx.index]
-        population = search(ctx.problem, self.config, self.rng, forced, raw_seeds)
+        population = search(ctx.problem, self.config, self.rng, forced, raw_seeds, self._draws)
         self.population, self.population_context = population, ctx
         self.generation += self.config.generations
         self.updates += 1

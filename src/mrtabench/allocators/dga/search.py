@@ -251,8 +251,29 @@ def empty_seeds(n_slots: int) -> tuple[np.ndarray, np.ndarray]:
     return np.full((0, n_slots, 1), -1, np.int64), np.zeros((0, n_slots), np.int64)
 
 
+class DrawBuffer:
+    """A reusable block for a search's uniform draws.
+
+    ``rng.random(out=...)`` fills it with exactly the values ``rng.random(n)`` would
+    return, without allocating ~17,000 doubles (130 kB) per update: a nominal DGA
+    update draws 16,800 and the allocation was a third of the draw time here.
+    """
+
+    __slots__ = ("block",)
+
+    def __init__(self):
+        self.block = np.empty(0, np.float64)
+
+    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        if self.block.shape[0] < n:
+            self.block = np.empty(max(n, 2 * self.block.shape[0]), np.float64)
+        out = self.block[:n]
+        rng.random(out=out)
+        return out
+
+
 def search(problem: GaProblem, config: DgaConfig, rng: np.random.Generator, forced=(),
-           raw_seeds: tuple[np.ndarray, np.ndarray] | None = None) -> Population:
+           raw_seeds: tuple[np.ndarray, np.ndarray] | None = None, draws: DrawBuffer | None = None) -> Population:
     """One GA update; returns the final population, ranked (best first).
 
     Seeds (SPEC 5.6): the greedy plan, the current-path plan (greedy with ``forced``,
@@ -260,11 +281,13 @@ def search(problem: GaProblem, config: DgaConfig, rng: np.random.Generator, forc
     ``raw_seeds`` (previous population, received pool, local best; repaired here).
     The seeds are ranked, repeated plans dropped and the best ``population`` kept;
     random balanced plans fill the rest. All draws come from ``rng`` in one block,
-    drawn after the seeding (its size depends on how many random plans are needed).
+    drawn after the seeding (its size depends on how many random plans are needed),
+    into ``draws`` when given (the same values; the block is not kept by the result).
     """
     backend = BACKENDS[config.backend]
     raw, raw_lens = raw_seeds if raw_seeds is not None else empty_seeds(problem.n_slots)
     pool = backend.prepare(problem, raw, raw_lens, np.asarray(forced, np.int64), config.population)
     n_random = config.population - len(pool)
-    draws = rng.random(config.draws_needed(problem.n_slots, problem.n_candidates, n_random))
-    return backend.finish(problem, pool, n_random, config, draws)
+    n_draws = config.draws_needed(problem.n_slots, problem.n_candidates, n_random)
+    block = rng.random(n_draws) if draws is None else draws.draw(rng, n_draws)
+    return backend.finish(problem, pool, n_random, config, block)
