@@ -75,8 +75,17 @@ def setting_key(setting) -> str:
 
 
 def time_missions(setting, jobs) -> dict:
+    from mrtabench.sim import engine
     from mrtabench.sim.engine import TrialSpec, run_trial
     run_trial(TrialSpec(jobs[0][0], setting, jobs[0][1]))  # warm-up: imports, Numba caches
+    # A timed trial first warms its (setting, channel) with one whole untimed trial
+    # (engine.warm_up), once per process. Do that here, outside the clocks: otherwise the
+    # first timed mission under each channel also pays a second mission (every nominal
+    # mission here, as there is one per core condition), which doubled the numbers.
+    warm_up = getattr(engine, "warm_up", None)
+    if warm_up is not None:
+        for channel in dict.fromkeys(channel for _, channel in jobs):
+            warm_up(TrialSpec(jobs[0][0], setting, channel, timing=True))
     wall, cpu, alloc, calls, completed, digest = [], [], [], [], 0, hashlib.sha256()
     for scenario, channel in jobs:
         w0, c0 = time.perf_counter(), time.process_time()

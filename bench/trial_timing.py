@@ -10,15 +10,18 @@ from __future__ import annotations
 import statistics
 import time
 
-from mrtabench.sim.engine import TrialSpec, run_trial
+from mrtabench.sim.engine import TrialSpec, run_trial, warm_up
 
 
 def time_trials(setting, scenarios, channel: str, timing: bool = False):
     """Run every scenario once; return (wall seconds, CPU seconds, records), per trial.
 
-    A warm-up trial first loads the Numba caches so they do not count.
+    A warm-up trial first loads the Numba caches so they do not count (and, when timed,
+    the engine's own per-setting warm-up runs before the clocks start).
     """
     run_trial(TrialSpec(scenarios[0], setting, channel))
+    if timing:  # a timed trial's one-off warm-up trial (engine.warm_up) runs here, unclocked
+        warm_up(TrialSpec(scenarios[0], setting, channel, timing=True))
     wall, cpu, records = [], [], []
     for scenario in scenarios:
         w0, c0 = time.perf_counter(), time.process_time()
