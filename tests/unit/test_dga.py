@@ -291,3 +291,29 @@ def test_stall_recovery_plans_alone_until_a_peer_matches_a_prediction_again():
     # the peer's own plan matches the prediction made for it (its nearest candidate): re-admitted
     a.receive(DgaPrefixDelta(1, (5, 6), 1, 25, 1.0, 1, 0, 1, 1), view)
     assert a.tracker.predictable(1)
+
+
+def test_planning_snapshot_tables_equal_the_oracle_and_lookup_construction():
+    """The compiled snapshot tables (lookups, Manhattan matrices) equal the NumPy/oracle
+    construction, including an empty candidate set and sparse robot ids."""
+    from mrtabench.allocators.dga.plans import PlanningContext
+    from mrtabench.maps.oracle import EmptyGridOracle
+    rng = np.random.default_rng(5)
+    for trial in range(40):
+        g = int(rng.integers(5, 35))
+        oracle = EmptyGridOracle(g)
+        cells = sorted({(int(a), int(b)) for a, b in rng.integers(0, g, (int(rng.integers(0, 12)), 2))})
+        ids = sorted(rng.choice(30, int(rng.integers(1, 8)), replace=False).tolist())
+        team = tuple((rid, (int(rng.integers(g)), int(rng.integers(g)))) for rid in ids)
+        ctx = PlanningContext(tuple(cells), team, ids[0], MINMAX, g, oracle)
+        pos, cand = [c for _, c in team], cells
+        assert np.array_equal(ctx.problem.start_dist, oracle.matrix(pos, cand).reshape(len(pos), len(cand)))
+        assert np.array_equal(ctx.problem.cell_dist, oracle.matrix(cand, cand).reshape(len(cand), len(cand)))
+        assert ctx.problem.start_dist.dtype == np.int64 and ctx.problem.cell_dist.dtype == np.int64
+        slot = np.full(max(ids) + 1, -1)
+        slot[ids] = np.arange(len(ids))
+        assert np.array_equal(ctx.slot_lookup, slot)
+        lookup = np.full(g * g, -1)
+        for i, (x, y) in enumerate(cells):
+            lookup[x * g + y] = i
+        assert np.array_equal(ctx.cell_lookup, lookup)

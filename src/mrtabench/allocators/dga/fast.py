@@ -576,6 +576,40 @@ def encode_genes(genes, counts, slot_lookup, cell_lookup, grid_size, n_slots):
 
 
 @njit(cache=True)
+def snapshot_tables(team_ids, positions, candidates, grid_size, manhattan):
+    """A planning snapshot's lookups and, on an obstacle-free grid, its distance matrices.
+
+    Returns ``(slot_lookup, cell_lookup, start, dist)``: ``slot_lookup[robot id]`` is the
+    robot's team slot (-1: not in the team), ``cell_lookup[x * g + y]`` the cell's
+    candidate index (-1: not a candidate); with ``manhattan`` ``start[r, c]`` and
+    ``dist[c, c']`` are the Manhattan distances (``EmptyGridOracle.matrix``), else they
+    are empty and the caller asks the trial's oracle. One call instead of some twenty
+    small NumPy operations (~190 us per snapshot here at 24 robots).
+    """
+    n_slots, n_cand = positions.shape[0], candidates.shape[0]
+    top = 0
+    for r in range(n_slots):
+        top = max(top, team_ids[r])
+    slot_lookup = np.full(top + 1, -1, np.int64)
+    for r in range(n_slots):
+        slot_lookup[team_ids[r]] = r
+    cell_lookup = np.full(grid_size * grid_size, -1, np.int64)
+    for c in range(n_cand):
+        cell_lookup[candidates[c, 0] * grid_size + candidates[c, 1]] = c
+    if not manhattan:
+        return slot_lookup, cell_lookup, np.empty((0, 0), np.int64), np.empty((0, 0), np.int64)
+    start = np.empty((n_slots, n_cand), np.int64)
+    for r in range(n_slots):
+        for c in range(n_cand):
+            start[r, c] = abs(positions[r, 0] - candidates[c, 0]) + abs(positions[r, 1] - candidates[c, 1])
+    dist = np.empty((n_cand, n_cand), np.int64)
+    for a in range(n_cand):
+        for c in range(n_cand):
+            dist[a, c] = abs(candidates[a, 0] - candidates[c, 0]) + abs(candidates[a, 1] - candidates[c, 1])
+    return slot_lookup, cell_lookup, start, dist
+
+
+@njit(cache=True)
 def remap_population(routes, lens, cell_map, slot_map, raw, raw_lens):
     """Re-encode a population of another snapshot into ``raw``/``raw_lens`` (rows 0..n-1).
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from array import array
 from bisect import insort
+from itertools import chain
 from dataclasses import dataclass
 from typing import ClassVar
 from functools import cached_property
@@ -23,7 +24,7 @@ import numpy as np
 from ...geometry import Cell
 from ..base import AllocatorMessage
 from .ops import KEY_SCALE, GaProblem
-from .fast import encode_genes, remap_population
+from .fast import encode_genes, remap_population, snapshot_tables
 from .search import Population
 
 
@@ -211,14 +212,13 @@ class PlanningContext:
         self.team = tuple(rid for rid, _ in team)
         self.slot = {rid: i for i, rid in enumerate(self.team)}
         self.grid_size = g = int(grid_size)
-        self.slot_lookup = np.full(max(self.team) + 1, -1, np.int64)
-        self.slot_lookup[list(self.team)] = np.arange(len(self.team))
-        cand = np.asarray(candidates, np.int64).reshape(-1, 2)
-        self.cell_lookup = np.full(g * g, -1, np.int64)
-        self.cell_lookup[cand[:, 0] * g + cand[:, 1]] = np.arange(len(candidates))
-        pos = np.asarray([cell for _, cell in team], np.int64).reshape(-1, 2)
-        start = oracle.matrix(pos, cand)
-        dist = oracle.matrix(cand, cand)
+        ids = np.fromiter(self.team, np.int64, len(self.team))
+        pos = np.fromiter(chain.from_iterable(cell for _, cell in team), np.int64, 2 * len(team)).reshape(-1, 2)
+        cand = np.fromiter(chain.from_iterable(candidates), np.int64, 2 * len(candidates)).reshape(-1, 2)
+        manhattan = bool(oracle.closed_form)
+        self.slot_lookup, self.cell_lookup, start, dist = snapshot_tables(ids, pos, cand, g, manhattan)
+        if not manhattan:
+            start, dist = oracle.matrix(pos, cand), oracle.matrix(cand, cand)
         speed = None if speed_of is None else np.array([speed_of(rid) for rid in self.team], np.float64)
         allowed = None if may_serve is None else np.array(
             [[may_serve(rid, cell) for cell in candidates] for rid in self.team], np.bool_,
@@ -251,9 +251,8 @@ class PlanningContext:
 
     def team_plan(self, population: Population, i: int, source: int, solution_id: int) -> TeamPlan:
         candidates = self.candidates
-        routes = tuple(
-            (rid, tuple(candidates[c] for c in population.routes[i, s, :population.lens[i, s]].tolist()))
-            for s, rid in enumerate(self.team))
+        rows, lens = population.routes[i].tolist(), population.lens[i].tolist()  # two conversions, not one per slot
+        routes = tuple((rid, tuple(candidates[c] for c in rows[s][:lens[s]])) for s, rid in enumerate(self.team))
         return TeamPlan(routes, float(population.keys[i]) / KEY_SCALE, source, solution_id)
 
 
