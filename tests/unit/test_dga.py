@@ -317,3 +317,18 @@ def test_planning_snapshot_tables_equal_the_oracle_and_lookup_construction():
         for i, (x, y) in enumerate(cells):
             lookup[x * g + y] = i
         assert np.array_equal(ctx.cell_lookup, lookup)
+
+
+def test_stacking_seed_batches_equals_the_numpy_construction():
+    from mrtabench.allocators.dga.plans import stack_raw, stack_raw_reference
+    rng = np.random.default_rng(8)
+    for trial in range(30):
+        n_slots = int(rng.integers(1, 6))
+        parts = [(rng.integers(-1, 9, (int(rng.integers(0, 5)), n_slots, int(rng.integers(1, 7)))),
+                  rng.integers(0, 7, (0, n_slots)))
+                 for _ in range(int(rng.integers(1, 4)))]
+        parts = [(raw.astype(np.int64), rng.integers(0, 7, (raw.shape[0], n_slots)).astype(np.int64))
+                 for raw, _ in parts]
+        raw, lens = stack_raw(parts)
+        ref_raw, ref_lens = stack_raw_reference(parts)
+        assert raw.dtype == ref_raw.dtype and np.array_equal(raw, ref_raw) and np.array_equal(lens, ref_lens)

@@ -609,6 +609,30 @@ def snapshot_tables(team_ids, positions, candidates, grid_size, manhattan):
     return slot_lookup, cell_lookup, start, dist
 
 
+@njit(cache=True, inline="always")
+def _copy_rows(out, out_lens, row, raw, raw_lens):
+    for i in range(raw.shape[0]):
+        for r in range(raw.shape[1]):
+            out_lens[row + i, r] = raw_lens[i, r]
+            for k in range(raw.shape[2]):
+                out[row + i, r, k] = raw[i, r, k]
+    return row + raw.shape[0]
+
+
+@njit(cache=True)
+def stack_three(raw_a, lens_a, raw_b, lens_b, raw_c, lens_c):
+    """Stack three raw plan batches of different widths, padding with -1 (the seeds of an
+    update: the received pool, the local best, the previous population)."""
+    n_slots = lens_a.shape[1]
+    width = max(raw_a.shape[2], max(raw_b.shape[2], raw_c.shape[2]))
+    out = np.full((raw_a.shape[0] + raw_b.shape[0] + raw_c.shape[0], n_slots, width), -1, np.int64)
+    out_lens = np.empty((out.shape[0], n_slots), np.int64)
+    row = _copy_rows(out, out_lens, 0, raw_a, lens_a)
+    row = _copy_rows(out, out_lens, row, raw_b, lens_b)
+    _copy_rows(out, out_lens, row, raw_c, lens_c)
+    return out, out_lens
+
+
 @njit(cache=True)
 def remap_population(routes, lens, cell_map, slot_map, raw, raw_lens):
     """Re-encode a population of another snapshot into ``raw``/``raw_lens`` (rows 0..n-1).

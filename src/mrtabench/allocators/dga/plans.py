@@ -24,7 +24,7 @@ import numpy as np
 from ...geometry import Cell
 from ..base import AllocatorMessage
 from .ops import KEY_SCALE, GaProblem
-from .fast import encode_genes, remap_population, snapshot_tables
+from .fast import encode_genes, remap_population, snapshot_tables, stack_three
 from .search import Population
 
 
@@ -257,7 +257,21 @@ class PlanningContext:
 
 
 def stack_raw(parts) -> tuple[np.ndarray, np.ndarray]:
-    """Concatenate raw plan batches ``(raw, lens)`` of different widths (padding with -1)."""
+    """Concatenate up to three raw plan batches ``(raw, lens)`` of different widths (padding with -1).
+
+    One compiled call (:func:`.fast.stack_three`); :func:`stack_raw_reference` is the
+    NumPy version it is tested against.
+    """
+    if not 1 <= len(parts) <= 3:
+        raise ValueError(f"stack_raw takes one to three batches, got {len(parts)}")
+    n_slots = parts[0][1].shape[1]
+    empty = (np.empty((0, n_slots, 1), np.int64), np.empty((0, n_slots), np.int64))
+    (raw_a, lens_a), (raw_b, lens_b), (raw_c, lens_c) = list(parts) + [empty] * (3 - len(parts))
+    return stack_three(raw_a, lens_a, raw_b, lens_b, raw_c, lens_c)
+
+
+def stack_raw_reference(parts) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`stack_raw` in NumPy."""
     width = max(raw.shape[2] for raw, _ in parts)
     n_slots = parts[0][0].shape[1]
     out = np.full((sum(raw.shape[0] for raw, _ in parts), n_slots, width), -1, np.int64)
@@ -266,4 +280,3 @@ def stack_raw(parts) -> tuple[np.ndarray, np.ndarray]:
         out[row:row + raw.shape[0], :, :raw.shape[2]] = raw
         row += raw.shape[0]
     return out, np.concatenate([lens for _, lens in parts])
-
