@@ -6,10 +6,10 @@ cost DGA hundreds of times a nominal mission, not the ``(16/4)^2.5 (100/10)^0.6`
 the exponents say). A *calibration* therefore runs, for every (setting, layout size)
 of a plan, a few of the plan's own trials (the first scenario ids, spread over the
 setting's conditions, at least one under every condition) and keeps the mean process
-CPU seconds per trial. Conditions differ in cost as much as sizes do: in ``core`` a
-DGA-MinSum mission costs about 0.3 s under ideal delivery and several times that
-under heavy loss, so two trials under the first two conditions put the whole
-campaign at a third of what it takes.
+CPU seconds per trial. Conditions differ in cost: in ``core`` DGA-MinSum measured
+202 ms per trial under the first two of its 25 conditions and 253 ms over all 25
+(DGA-MinMax 111 vs 118 ms, CBAA 26 vs 24 ms), so measuring only the first ones
+underestimated the campaign's DGA cost by about a fifth.
 
 Measurements are cached in ``costs-<code>.json`` under ``$MRTABENCH_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/mrtabench``, else ``~/.cache/mrtabench``. ``<code>`` is a digest of
