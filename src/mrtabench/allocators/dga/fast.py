@@ -305,42 +305,35 @@ def random_seeds(start, dist, speed, allowed, timed, objective, n_seeds, draws):
 
 
 @njit(cache=True, inline="always")
-def _precedes(routes_a, lens_a, key_a, routes_b, lens_b, key_b):
-    """Plan a ranks before plan b: lower key, then lower signature (:func:`.ops.signature`)."""
-    if key_a != key_b:
-        return key_a < key_b
-    for r in range(lens_a.shape[0]):
-        if lens_a[r] != lens_b[r]:
-            return lens_a[r] < lens_b[r]
-    for r in range(lens_a.shape[0]):
-        for k in range(lens_a[r]):
-            if routes_a[r, k] != routes_b[r, k]:
-                return routes_a[r, k] < routes_b[r, k]
+def _signature_less(routes_a, lens_a, i, routes_b, lens_b, j):
+    """Plan ``i`` of ``routes_a`` has a lower signature than plan ``j`` of ``routes_b``
+    (:func:`.ops.signature`: route lengths first, then the cells in slot order). Plans
+    are addressed by index, so no array view is made per comparison."""
+    n_slots = lens_a.shape[1]
+    for r in range(n_slots):
+        if lens_a[i, r] != lens_b[j, r]:
+            return lens_a[i, r] < lens_b[j, r]
+    for r in range(n_slots):
+        for k in range(lens_a[i, r]):
+            if routes_a[i, r, k] != routes_b[j, r, k]:
+                return routes_a[i, r, k] < routes_b[j, r, k]
     return False
 
 
 @njit(cache=True, inline="always")
-def _signature_less(i, j, routes, lens):
-    """Plan ``i``'s signature is lower than plan ``j``'s (:func:`.ops.signature`): route
-    lengths first, then the cells in slot order (what :func:`_precedes` does after the key)."""
-    n_slots = lens.shape[1]
-    for r in range(n_slots):
-        if lens[i, r] != lens[j, r]:
-            return lens[i, r] < lens[j, r]
-    for r in range(n_slots):
-        for k in range(lens[i, r]):
-            if routes[i, r, k] != routes[j, r, k]:
-                return routes[i, r, k] < routes[j, r, k]
-    return False
+def _precedes(routes_a, lens_a, i, key_a, routes_b, lens_b, j, key_b):
+    """Plan ``i`` of ``routes_a`` ranks before plan ``j`` of ``routes_b``: lower key, then lower signature."""
+    return key_a < key_b or (key_a == key_b and _signature_less(routes_a, lens_a, i, routes_b, lens_b, j))
 
 
 @njit(cache=True)
 def rank_order(routes, lens, keys):
     """Stable insertion sort of the plan indices by ``(key, signature)``.
 
-    Runs once per generation. The key is compared first and the signature only on
-    equal keys, by index into the population arrays (no per-comparison array views):
-    this halved the time of a generation's ranking. The order is :func:`_precedes`'s.
+    Runs once per generation. The order is :func:`_precedes`'s, written out here: the
+    key first and the signature only on equal keys, by index into the population
+    arrays (no per-comparison array views); this halved the time of a generation's
+    ranking, and calling :func:`_precedes` itself measured twice as slow.
     """
     n = keys.shape[0]
     order = np.arange(n)
@@ -348,14 +341,10 @@ def rank_order(routes, lens, keys):
         item = order[a]
         key = keys[item]
         b = a - 1
-        while b >= 0:
-            other = order[b]
-            other_key = keys[other]
-            if key < other_key or (key == other_key and _signature_less(item, other, routes, lens)):
-                order[b + 1] = other
-                b -= 1
-            else:
-                break
+        while b >= 0 and (key < keys[order[b]] or (key == keys[order[b]] and
+                                                  _signature_less(routes, lens, item, routes, lens, order[b]))):
+            order[b + 1] = order[b]
+            b -= 1
         order[b + 1] = item
     return order
 
@@ -711,7 +700,7 @@ def challenge(genes, slot_lookup, cell_lookup, grid_size, start, dist, speed, al
     routes, lens, keys = repair_batch(raw, raw_lens, start, dist, speed, allowed, timed, objective)
     if best_keys.shape[0] == 0:
         return routes, lens, keys, True
-    better = _precedes(routes[0], lens[0], keys[0], best_routes[0], best_lens[0], best_keys[0])
+    better = _precedes(routes, lens, 0, keys[0], best_routes, best_lens, 0, best_keys[0])
     return routes, lens, keys, better
 
 

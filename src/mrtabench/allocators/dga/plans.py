@@ -25,7 +25,7 @@ from ...geometry import Cell
 from ..base import AllocatorMessage
 from .ops import KEY_SCALE, GaProblem
 from .fast import encode_genes, remap_population, snapshot_tables, stack_three
-from .search import Population
+from .search import Population, empty_seeds
 
 
 @dataclass(frozen=True)
@@ -264,8 +264,7 @@ def stack_raw(parts) -> tuple[np.ndarray, np.ndarray]:
     """
     if not 1 <= len(parts) <= 3:
         raise ValueError(f"stack_raw takes one to three batches, got {len(parts)}")
-    n_slots = parts[0][1].shape[1]
-    empty = (np.empty((0, n_slots, 1), np.int64), np.empty((0, n_slots), np.int64))
+    empty = empty_seeds(parts[0][1].shape[1])
     (raw_a, lens_a), (raw_b, lens_b), (raw_c, lens_c) = list(parts) + [empty] * (3 - len(parts))
     return stack_three(raw_a, lens_a, raw_b, lens_b, raw_c, lens_c)
 
