@@ -6,6 +6,7 @@ import pytest
 from mrtabench.allocators import make_view, resolve_setting
 from mrtabench.allocators.dga import DGA
 from mrtabench.allocators.dga.ops import KEY_SCALE, MINMAX, MINSUM, GaProblem
+from mrtabench.allocators.dga.fast import encode_genes
 from mrtabench.allocators.dga.plans import DgaPrefixDelta, PeerPlanMirror, TeamPlan, prefix_deltas
 from mrtabench.allocators.dga.search import DgaConfig, search
 from mrtabench.geometry import open_route_length
@@ -116,25 +117,47 @@ def test_mirror_rebuilds_prefix_plan_and_ignores_stale_slot_updates():
     assert DgaPrefixDelta(1, (3, 3), removed=True).is_release
 
 
-def test_mirror_plan_and_genes_match_a_plan_built_from_its_prefixes():
-    """After every delta of a random stream (new owners, grown, shrunk and removed slots,
-    stale updates), the mirror's plan is the one its prefixes give, and its cached gene
-    table is the table that plan computes from scratch."""
+def _encoded_routes(genes, slot_lookup, cell_lookup, grid_size, n_slots):
+    raw, lens = encode_genes(genes, np.array([len(genes)], np.int64), slot_lookup, cell_lookup, grid_size, n_slots)
+    return [raw[0, s, :lens[0, s]].tolist() for s in range(n_slots)]
+
+
+def test_mirror_prefixes_and_gene_table_follow_the_newest_updates():
+    """After every delta of a random stream (new owners in any order, grown, shrunk and
+    removed slots, stale updates), the mirror's prefixes are the ones the newest size and
+    slot updates give (modelled independently here), its padded gene table holds exactly
+    that plan's gene rows in order and encodes as the plan's compact table, and a table
+    it handed out earlier is not changed by later deltas (the pool keeps them)."""
     rng = np.random.default_rng(3)
     mirror, stamp = PeerPlanMirror(), 0
+    sizes, slots = {}, {}  # the model: owner -> (stamp, size); (owner, order) -> (stamp, cell or None)
+    g, held = 19, []
     for _ in range(400):
-        owner, order, size = int(rng.integers(6)), int(rng.integers(4)), int(rng.integers(5))
+        owner, order, size = int(rng.integers(7)), int(rng.integers(5)), int(rng.integers(5))
         stamp += 1
         late = rng.random() < 0.2
-        msg = DgaPrefixDelta(2, (int(rng.integers(19)), int(rng.integers(19))), 1, 0, 1.0, owner, order, size,
-                             stamp - 5 if late else stamp, removed=bool(rng.random() < 0.2))
-        mirror.apply(msg)
-        plan = mirror.plan(2, stamp, 1.0)
-        expected = tuple((o, mirror.prefix(o)) for o in sorted(mirror.sizes) if mirror.prefix(o))
-        assert plan.routes == expected
-        fresh = TeamPlan(expected, 1.0, 2, stamp)
-        assert plan.genes.dtype == fresh.genes.dtype and np.array_equal(plan.genes, fresh.genes)
-        assert plan.genes.shape == fresh.genes.shape
+        ts, removed = (stamp - 5 if late else stamp), bool(rng.random() < 0.2)
+        cell = (int(rng.integers(g)), int(rng.integers(g)))
+        if owner not in sizes or ts >= sizes[owner][0]:
+            sizes[owner] = (ts, size)
+        if (owner, order) not in slots or ts >= slots[(owner, order)][0]:
+            slots[(owner, order)] = (ts, None if removed else cell)
+        mirror.apply(DgaPrefixDelta(2, cell, 1, 0, 1.0, owner, order, size, ts, removed=removed))
+        prefixes = {o: tuple(slots[(o, k)][1] for k in range(sizes[o][1])
+                             if (o, k) in slots and slots[(o, k)][1] is not None) for o in sorted(sizes)}
+        expected = tuple((o, p) for o, p in prefixes.items() if p)
+        assert mirror.plan(2, stamp, 1.0).routes == expected
+        assert all(mirror.prefix(o) == p for o, p in prefixes.items())
+        table, fresh = mirror.genes(), TeamPlan(expected, 1.0, 2, stamp).genes
+        assert table.dtype == np.int64 and np.array_equal(table[table[:, 0] >= 0], fresh)
+        team = np.sort(rng.choice(8, int(rng.integers(1, 6)), replace=False))
+        slot_lookup = np.full(8, -1, np.int64)
+        slot_lookup[team] = np.arange(len(team))
+        cell_lookup = np.where(rng.random(g * g) < 0.5, rng.permutation(g * g), -1).astype(np.int64)
+        args = (slot_lookup, cell_lookup, g, len(team))
+        assert _encoded_routes(table, *args) == _encoded_routes(fresh, *args)
+        held.append((table, table.copy()))
+    assert all(np.array_equal(table, copy) for table, copy in held)
 
 
 def test_messages_after_an_update_and_none_when_nothing_changed():

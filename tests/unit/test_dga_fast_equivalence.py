@@ -70,6 +70,60 @@ def test_repair_matches_reference(hetero):
         assert_feasible(fast, problem)
 
 
+def random_genes(rng, problem, grid_size=19):
+    """A received plan's gene table and the snapshot lookups: sparse team ids, owners outside
+    the team, cells that are not candidates, repeated cells and padding rows (owner -1)."""
+    n_slots, n_cand = problem.n_slots, problem.n_candidates
+    team = np.sort(rng.choice(12, n_slots, replace=False))
+    slot_lookup = np.full(14, -1, np.int64)
+    slot_lookup[team] = np.arange(n_slots)
+    cells = rng.choice(grid_size * grid_size, n_cand + 5, replace=False)
+    cell_lookup = np.full(grid_size * grid_size, -1, np.int64)
+    cell_lookup[cells[:n_cand]] = np.arange(n_cand)
+    rows = []
+    for owner in np.sort(rng.choice(14, int(rng.integers(1, 8)), replace=False)):
+        for _ in range(int(rng.integers(0, 5))):
+            cell = int(rng.choice(cells))
+            rows.append((int(owner), cell // grid_size, cell % grid_size))
+        if rng.random() < 0.3:
+            rows.append((-1, 0, 0))
+    genes = np.array(rows, np.int64).reshape(-1, 3)
+    return genes, (slot_lookup, cell_lookup, grid_size)
+
+
+@HETERO
+def test_received_plan_challenge_matches_reference(hetero):
+    """The fast challenge (one compiled call into reusable rows) repairs a received plan as
+    the reference does and ranks it against the local best the same way: without a best,
+    against a worse and a better random best, and against itself (a tie is not better).
+    A winner it returns is a copy, not the rows the next challenge overwrites."""
+    outcomes = set()
+    for seed in range(60):
+        rng = np.random.default_rng(seed)
+        problem = random_problem(rng, hetero=hetero)
+        genes, lookups = random_genes(rng, problem)
+        bests = [None, FAST.repair(problem, *random_raw(rng, problem, 1))]
+        first, better = FAST.challenge(problem, genes, lookups, None)
+        ref_first, ref_better = REF.challenge(problem, genes, lookups, None)
+        assert better and ref_better
+        assert_same(first, ref_first)
+        assert_feasible(first, problem)
+        kept = (first.routes.copy(), first.lens.copy(), first.keys.copy())
+        for best in bests[1:] + [first]:
+            fast, fast_better = FAST.challenge(problem, genes, lookups, best)
+            ref, ref_better = REF.challenge(problem, genes, lookups, best)
+            assert fast_better == ref_better
+            outcomes.add(fast_better)
+            if fast_better:
+                assert_same(fast, ref)
+            else:
+                assert fast is None and ref is None
+        assert FAST.challenge(problem, genes, lookups, first) == (None, False)  # a tie is not better
+        FAST.challenge(problem, random_genes(rng, problem)[0], lookups, None)  # another plan into the rows
+        assert all(np.array_equal(a, b) for a, b in zip(kept, (first.routes, first.lens, first.keys)))
+    assert outcomes == {True, False}
+
+
 def test_rank_order_matches_reference_on_ties_and_repeats():
     """Ranking sorts by key, then signature, stably; converged populations are full of equal
     keys and repeated plans, so draw small problems where most plans tie."""

@@ -30,6 +30,8 @@ complete plan, recomputes its fitness locally, pools it and adopts it when bette
 
 from __future__ import annotations
 
+import numpy as np
+
 from ...geometry import Cell
 from ..spec import register
 from ..base import Allocator, AllocatorMessage, RobotView
@@ -117,7 +119,7 @@ class DGA(Allocator):
         self.best: TeamPlan | None = None
         self.committed: list[Cell] = []
         self.rerun = True
-        self.pool: dict[tuple[int, int], TeamPlan] = {}
+        self.pool: dict[tuple[int, int], np.ndarray] = {}  # (source, solution id) -> gene table
         self.mirrors: dict[int, PeerPlanMirror] = {}
         self.observed: dict[int, int] = {}
         self.pool_version = 0
@@ -165,7 +167,7 @@ class DGA(Allocator):
         """The received-plan pool encoded for ``ctx`` (cached while neither changes)."""
         key = (ctx, self.pool_version)
         if self._pool_cache is None or self._pool_cache[0] != key:
-            self._pool_cache = (key, ctx.encode_plans(list(self.pool.values())))
+            self._pool_cache = (key, ctx.encode_tables(list(self.pool.values())))
         return self._pool_cache[1]
 
     # -- the protocol -------------------------------------------------------------------------
@@ -233,26 +235,29 @@ class DGA(Allocator):
         if not isinstance(message, DgaPrefixDelta) or message.sender == self.robot_id:
             return False
         sender = message.sender
-        mirror = self.mirrors.setdefault(sender, PeerPlanMirror())
+        mirror = self.mirrors.get(sender)
+        if mirror is None:  # not setdefault: that would build a mirror for every message
+            mirror = self.mirrors[sender] = PeerPlanMirror()
         if not mirror.apply(message):
             return False
         if message.owner == sender and self.observed.get(sender) != message.solution_id:
             self.observed[sender] = message.solution_id  # one prediction check per peer solution
             self.tracker.observe(sender, mirror.prefix(sender))
-        plan = mirror.plan(sender, message.solution_id, message.fitness)
-        self._pool_add(plan)
-        return self._consider(plan, view)
+        # the receiver needs only the rebuilt plan's gene table (not its routes) to pool and challenge it
+        genes = mirror.genes()
+        self._pool_add(sender, message.solution_id, genes)
+        return self._consider(genes, sender, message.solution_id, view)
 
-    def _pool_add(self, plan: TeamPlan) -> None:
-        key = (plan.source, plan.solution_id)
+    def _pool_add(self, source: int, solution_id: int, genes: np.ndarray) -> None:
+        key = (source, solution_id)
         self.pool_version += 1
         self.pool.pop(key, None)
-        self.pool[key] = plan
+        self.pool[key] = genes
         while len(self.pool) > self.config.pool_size:
             del self.pool[next(iter(self.pool))]
 
-    def _consider(self, plan: TeamPlan, view: RobotView) -> bool:
-        """Adopt ``plan`` (repaired to the snapshot) if it ranks before the local best.
+    def _consider(self, genes: np.ndarray, source: int, solution_id: int, view: RobotView) -> bool:
+        """Adopt the plan ``genes`` (repaired to the snapshot) if it ranks before the local best.
 
         Plans rank by ``(fitness, deterministic plan signature)``, the GA's own order, so
         two robots holding different plans of equal fitness settle on the same one
@@ -262,10 +267,10 @@ class DGA(Allocator):
         if not ctx.candidates:
             return False
         backend = BACKENDS[self.config.backend]
-        challenger, better = backend.challenge(ctx.problem, plan.genes, ctx.lookups, self._evaluated_best(ctx))
+        challenger, better = backend.challenge(ctx.problem, genes, ctx.lookups, self._evaluated_best(ctx))
         if not better:
             return False
-        self.best = ctx.team_plan(challenger, 0, plan.source, plan.solution_id)
+        self.best = ctx.team_plan(challenger, 0, source, solution_id)
         self._best_eval = (ctx, self.best, challenger)
         self.rerun = True
         return True
@@ -328,8 +333,8 @@ class DGA(Allocator):
         ctx = self.context(view)
         if not plan.covers_exactly(ctx.candidates) or any(owner not in ctx.slot for owner in plan.owners):
             return False
-        self._pool_add(plan)
-        return self._consider(plan, view)
+        self._pool_add(plan.source, plan.solution_id, plan.genes)
+        return self._consider(plan.genes, plan.source, plan.solution_id, view)
 
     @property
     def best_fitness(self) -> float:

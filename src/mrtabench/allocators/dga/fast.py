@@ -687,21 +687,26 @@ def prepare(raw, raw_lens, start, dist, speed, allowed, timed, objective, own_sl
 
 
 @njit(cache=True)
-def challenge(genes, slot_lookup, cell_lookup, grid_size, start, dist, speed, allowed, timed, objective,
-              best_routes, best_lens, best_keys):
-    """Encode and repair one received plan and test it against the repaired local best.
+def challenge_into(genes, slot_lookup, cell_lookup, grid_size, start, dist, speed, allowed, timed, objective,
+                   best_routes, best_lens, best_keys, routes, lens, keys):
+    """Encode and repair one received plan into ``routes[0]``/``lens[0]``/``keys[0]`` and
+    say whether it ranks before the repaired local best.
 
     ``genes`` is the plan's gene table (:func:`encode_genes`), ``best_*`` the local best
-    repaired to the same snapshot (zero rows: no local best). Returns
-    ``(routes, lens, keys, better)``: the repaired plan and whether it ranks first.
+    repaired to the same snapshot (zero rows: no local best). The output rows are the
+    caller's reusable buffers and only a bool is returned: a receiver challenges ~90,000
+    plans per 16-robot, 100-target mission and loses almost all of them, and boxing the
+    three result arrays of each call cost more here than encoding and repairing the plan.
     """
     counts = np.full(1, genes.shape[0], np.int64)
     raw, raw_lens = encode_genes(genes, counts, slot_lookup, cell_lookup, grid_size, start.shape[0])
-    routes, lens, keys = repair_batch(raw, raw_lens, start, dist, speed, allowed, timed, objective)
+    seen = np.zeros(dist.shape[0], np.bool_)
+    lengths = np.zeros(start.shape[0], np.int64)
+    keys[0] = _repair_into(raw[0], raw_lens[0], start, dist, speed, allowed, timed, objective, seen, lengths,
+                           routes[0], lens[0])
     if best_keys.shape[0] == 0:
-        return routes, lens, keys, True
-    better = _precedes(routes, lens, 0, keys[0], best_routes, best_lens, 0, best_keys[0])
-    return routes, lens, keys, better
+        return True
+    return _precedes(routes, lens, 0, keys[0], best_routes, best_lens, 0, best_keys[0])
 
 
 @njit(cache=True)

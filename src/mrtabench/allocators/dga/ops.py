@@ -103,6 +103,19 @@ class GaProblem:
         return int(self.start_dist.shape[1])
 
     @cached_property
+    def kernel_args(self) -> tuple:
+        """``(start, dist, speed, allowed, timed, objective)``: the problem as the :mod:`.fast` kernels take it."""
+        return self.start_dist, self.cell_dist, self.speed, self.allowed, self.timed, self.objective
+
+    @cached_property
+    def challenge_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Reusable ``(routes[1, R, C], lens[1, R], keys[1])`` output rows of the fast backend's
+        received-plan challenge. A problem is one robot's snapshot, used by one thread."""
+        n_slots, n_cand = self.start_dist.shape
+        return (np.empty((1, n_slots, max(1, n_cand)), np.int64), np.empty((1, n_slots), np.int64),
+                np.empty(1, np.float64))
+
+    @cached_property
     def lists(self) -> tuple[list, list]:
         """The two matrices as nested lists (fast element access in plain Python)."""
         return self.start_dist.tolist(), self.cell_dist.tolist()

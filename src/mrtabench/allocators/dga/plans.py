@@ -125,72 +125,95 @@ def prefix_deltas(old: dict[int, tuple[Cell, ...]], new: dict[int, tuple[Cell, .
 class PeerPlanMirror:
     """A receiver's copy of one sender's committed-prefix plan, rebuilt from deltas.
 
-    Each owner's prefix and its gene rows are cached and rebuilt only for the owner a
-    delta changed (a 16-robot sender's plan is rebuilt from one changed slot, not from
-    all of its owners' slots). The rows are kept as ``array('q')`` blocks, so the plan's
-    gene table is one join of their bytes: at 16 robots x 100 targets a receiver builds
-    ~90,000 plans per mission, and converting the Python ints with ``np.array`` took
-    ~21 us of the ~40 us each plan cost here (the join takes ~3 us).
+    The slots and prefix sizes are kept exactly as they arrived (:meth:`apply`); beside
+    them the mirror keeps the plan's gene table in a fixed layout: row ``owner * width +
+    order`` holds slot ``order`` of ``owner``'s prefix as ``(owner, x, y)``, or
+    ``(-1, 0, 0)`` when that slot is not part of the prefix (never received, removed, or
+    beyond the prefix size). Encoding drops rows whose owner is outside the team, so the
+    padded table encodes exactly as the compact :attr:`TeamPlan.genes` of the same
+    prefixes, and a delta rewrites only its owner's rows: at 16 robots x 100 targets a
+    receiver rebuilds ~90,000 plans per mission, and joining every owner's rows (the
+    previous mirror) was a fifth of the mission here. Owners with a negative id have no
+    rows (encoding drops them anyway); :meth:`plan` still lists them.
     """
 
-    __slots__ = ("slots", "sizes", "_owners", "_prefixes", "_rows", "_routes", "_genes")
+    __slots__ = ("slots", "sizes", "_owners", "_prefixes", "_routes", "_table", "_width")
 
     def __init__(self):
         self.slots: dict[tuple[int, int], tuple[int, Cell | None]] = {}
         self.sizes: dict[int, tuple[int, int]] = {}
         self._owners: list[int] = []  # the owners in ``sizes``, in id order
         self._prefixes: dict[int, tuple[Cell, ...]] = {}
-        self._rows: dict[int, array] = {}
         self._routes: tuple | None = None
-        self._genes: np.ndarray | None = None
+        self._width = 0
+        self._table = array("q")  # the gene table's rows, flat (element writes from Python are cheap)
 
     def apply(self, msg: DgaPrefixDelta) -> bool:
         """Apply one delta unless an newer update of the same slot arrived; True if anything changed."""
         changed = False
-        size = self.sizes.get(msg.owner)
+        owner = msg.owner
+        size = self.sizes.get(owner)
         if size is None or msg.timestamp >= size[0]:
             changed = size is None or size[1] != msg.prefix_size
             if size is None:
-                insort(self._owners, msg.owner)
-            self.sizes[msg.owner] = (msg.timestamp, msg.prefix_size)
-        key = (msg.owner, msg.order)
+                insort(self._owners, owner)
+            self.sizes[owner] = (msg.timestamp, msg.prefix_size)
+        key = (owner, msg.order)
         slot = self.slots.get(key)
         if slot is None or msg.timestamp >= slot[0]:
             value = None if msg.removed else msg.cell
             changed = changed or slot is None or slot[1] != value
             self.slots[key] = (msg.timestamp, value)
         if changed:
-            self._prefixes.pop(msg.owner, None)
+            self._prefixes.pop(owner, None)
             self._routes = None
+            if owner >= 0:
+                self._write_rows(owner, msg.order)
         return changed
+
+    def _write_rows(self, owner: int, order: int) -> None:
+        """Rewrite ``owner``'s rows of the gene table (growing it to hold ``owner`` and ``order``)."""
+        width = self._width
+        if order >= width or (owner + 1) * width * 3 > len(self._table):
+            self._grow(max(width, order + 1), max(owner + 1, len(self._table) // (3 * max(1, width))))
+            width = self._width
+        table, slots = self._table, self.slots
+        size = self.sizes[owner][1]
+        i = owner * width * 3
+        for k in range(width):
+            slot = slots.get((owner, k)) if k < size else None
+            cell = None if slot is None else slot[1]
+            if cell is None:
+                table[i], table[i + 1], table[i + 2] = -1, 0, 0
+            else:
+                table[i], table[i + 1], table[i + 2] = owner, cell[0], cell[1]
+            i += 3
+
+    def _grow(self, width: int, n_owners: int) -> None:
+        self._width = width
+        self._table = array("q", (-1, 0, 0) * (n_owners * width))
+        for owner in self._owners:
+            if owner >= 0:
+                self._write_rows(owner, 0)
+
+    def genes(self) -> np.ndarray:
+        """A copy of the plan's padded gene table (encodes as the plan's :attr:`TeamPlan.genes`)."""
+        return np.frombuffer(self._table, np.int64).reshape(-1, 3).copy()
 
     def prefix(self, owner: int) -> tuple[Cell, ...]:
         cached = self._prefixes.get(owner)
-        return self._rebuild(owner) if cached is None else cached
-
-    def _rebuild(self, owner: int) -> tuple[Cell, ...]:
-        size = self.sizes.get(owner, (0, 0))[1]
-        cells = (self.slots.get((owner, k), (0, None))[1] for k in range(size))
-        prefix = self._prefixes[owner] = tuple(c for c in cells if c is not None)
-        self._rows[owner] = array("q", _gene_row(owner, prefix))
-        return prefix
+        if cached is None:
+            size = self.sizes.get(owner, (0, 0))[1]
+            cells = (self.slots.get((owner, k), (0, None))[1] for k in range(size))
+            cached = self._prefixes[owner] = tuple(c for c in cells if c is not None)
+        return cached
 
     def plan(self, source: int, solution_id: int, fitness: float) -> TeamPlan:
+        """The mirrored prefixes as a team plan (owners with an empty prefix left out)."""
         if self._routes is None:
-            prefixes, rows = self._prefixes, self._rows
-            routes = []
-            for owner in self._owners:
-                prefix = prefixes.get(owner)
-                if prefix is None:
-                    prefix = self._rebuild(owner)
-                if prefix:
-                    routes.append((owner, prefix))
-            self._routes = tuple(routes)
-            # read-only (a view of immutable bytes), as a shared cached table must be
-            self._genes = np.frombuffer(b"".join([rows[owner] for owner, _ in routes]), np.int64).reshape(-1, 3)
-        plan = TeamPlan(self._routes, fitness, source, solution_id)
-        plan.__dict__["genes"] = self._genes  # the cached property, from the per-owner rows
-        return plan
+            routes = ((owner, self.prefix(owner)) for owner in self._owners)
+            self._routes = tuple((owner, prefix) for owner, prefix in routes if prefix)
+        return TeamPlan(self._routes, fitness, source, solution_id)
 
 
 class PlanningContext:
@@ -232,7 +255,10 @@ class PlanningContext:
         Cells that are not candidates become -1 and owners outside the team are dropped;
         repair (in the GA) then drops the invalid cells and appends the missing ones.
         """
-        tables = [plan.genes for plan in plans]
+        return self.encode_tables([plan.genes for plan in plans])
+
+    def encode_tables(self, tables) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`encode_plans` of the plans' gene tables (:attr:`TeamPlan.genes`)."""
         genes = tables[0] if len(tables) == 1 else (np.concatenate(tables) if tables else np.zeros((0, 3), np.int64))
         counts = np.array([len(t) for t in tables], np.int64)
         return encode_genes(genes, counts, self.slot_lookup, self.cell_lookup, self.grid_size, len(self.team))

@@ -140,23 +140,24 @@ class ReferenceBackend:
         plans = [ops.repair(_raw_lists(raw, raw_lens, i), problem) for i in range(raw.shape[0])]
         return Population.from_lists(plans, problem)
 
-    def challenge(self, problem, genes, lookups, best: Population | None) -> tuple[Population, bool]:
+    def challenge(self, problem, genes, lookups, best: Population | None) -> tuple[Population | None, bool]:
         """Encode and repair a received plan; it is better when it ranks before ``best``.
 
         ``genes`` is the plan's gene table and ``lookups`` the snapshot's ``(slot_lookup,
         cell_lookup, grid_size)`` (:class:`.plans.PlanningContext`). Plans rank by
-        ``(fitness key, signature)``.
+        ``(fitness key, signature)``. Returns ``(repaired plan, True)`` when it is better
+        (always, without ``best``) and ``(None, False)`` otherwise.
         """
         slot_lookup, cell_lookup, grid_size = lookups
         raw, raw_lens = fast.encode_genes(genes, np.full(1, len(genes), np.int64), slot_lookup, cell_lookup,
                                           grid_size, problem.n_slots)
         plan = ops.repair(_raw_lists(raw, raw_lens, 0), problem)
-        challenger = Population.from_lists([plan], problem)
-        if best is None:
-            return challenger, True
-        held = best.plan_lists(0)
-        return challenger, ((ops.plan_key(plan, problem), ops.signature(plan))
-                            < (ops.plan_key(held, problem), ops.signature(held)))
+        if best is not None:
+            held = best.plan_lists(0)
+            if not ((ops.plan_key(plan, problem), ops.signature(plan))
+                    < (ops.plan_key(held, problem), ops.signature(held))):
+                return None, False
+        return Population.from_lists([plan], problem), True
 
     def greedy(self, problem, forced) -> Population:
         return Population.from_lists([ops.greedy_seed(problem, [int(c) for c in forced])], problem)
@@ -198,8 +199,7 @@ class ReferenceBackend:
 
 def _kernel_args(problem: GaProblem) -> tuple:
     """The problem as the kernels of :mod:`.fast` take it: ``(start, dist, speed, allowed, timed, objective)``."""
-    return (problem.start_dist, problem.cell_dist, problem.speed, problem.allowed, problem.timed,
-            problem.objective)
+    return problem.kernel_args
 
 
 class FastBackend:
@@ -210,15 +210,15 @@ class FastBackend:
     def repair(self, problem, raw, raw_lens) -> Population:
         return Population(*fast.repair_batch(raw, raw_lens, *_kernel_args(problem)))
 
-    def challenge(self, problem, genes, lookups, best: Population | None) -> tuple[Population, bool]:
+    def challenge(self, problem, genes, lookups, best: Population | None) -> tuple[Population | None, bool]:
+        """One compiled call into the problem's reusable rows; copies them out only for a winner."""
         if best is None:
-            n_slots = problem.n_slots
-            best = Population(np.empty((0, n_slots, 1), np.int64), np.empty((0, n_slots), np.int64),
-                              np.empty(0, np.float64))
-        slot_lookup, cell_lookup, grid_size = lookups
-        routes, lens, keys, better = fast.challenge(genes, slot_lookup, cell_lookup, grid_size,
-                                                    *_kernel_args(problem), best.routes, best.lens, best.keys)
-        return Population(routes, lens, keys), bool(better)
+            best = Population(*empty_seeds(problem.n_slots), np.empty(0, np.float64))
+        routes, lens, keys = problem.challenge_rows
+        if not fast.challenge_into(genes, *lookups, *problem.kernel_args, best.routes, best.lens, best.keys,
+                                   routes, lens, keys):
+            return None, False
+        return Population(routes.copy(), lens.copy(), keys.copy()), True
 
     def greedy(self, problem, forced) -> Population:
         return Population(*fast.greedy_seed(*_kernel_args(problem), problem.own_slot, np.asarray(forced, np.int64)))
