@@ -133,8 +133,9 @@ class PeerPlanMirror:
     padded table encodes exactly as the compact :attr:`TeamPlan.genes` of the same
     prefixes, and a delta rewrites only its owner's rows: at 16 robots x 100 targets a
     receiver rebuilds ~90,000 plans per mission, and joining every owner's rows (the
-    previous mirror) was a fifth of the mission here. Owners with a negative id have no
-    rows (encoding drops them anyway); :meth:`plan` still lists them.
+    previous mirror) was a fifth of the mission here. Rows are indexed by robot id (the
+    shell's ids are 0..n-1, so the table is ``n * commit_depth`` rows). Owners with a
+    negative id have no rows (encoding drops them anyway); :meth:`plan` still lists them.
     """
 
     __slots__ = ("slots", "sizes", "_owners", "_prefixes", "_routes", "_table", "_width")
