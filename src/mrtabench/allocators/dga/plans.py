@@ -12,7 +12,6 @@
 
 from __future__ import annotations
 
-from array import array
 from bisect import insort
 from itertools import chain
 from dataclasses import dataclass
@@ -131,14 +130,14 @@ class PeerPlanMirror:
     ``(-1, 0, 0)`` when that slot is not part of the prefix (never received, removed, or
     beyond the prefix size). Encoding drops rows whose owner is outside the team, so the
     padded table encodes exactly as the compact :attr:`TeamPlan.genes` of the same
-    prefixes, and a delta rewrites only its owner's rows: at 16 robots x 100 targets a
+    prefixes, and a delta rewrites only the rows it changed: at 16 robots x 100 targets a
     receiver rebuilds ~90,000 plans per mission, and joining every owner's rows (the
     previous mirror) was a fifth of the mission here. Rows are indexed by robot id (the
     shell's ids are 0..n-1, so the table is ``n * commit_depth`` rows). Owners with a
     negative id have no rows (encoding drops them anyway); :meth:`plan` still lists them.
     """
 
-    __slots__ = ("slots", "sizes", "_owners", "_prefixes", "_routes", "_table", "_width")
+    __slots__ = ("slots", "sizes", "_owners", "_prefixes", "_routes", "_table", "_flat", "_width")
 
     def __init__(self):
         self.slots: dict[tuple[int, int], tuple[int, Cell | None]] = {}
@@ -147,19 +146,23 @@ class PeerPlanMirror:
         self._prefixes: dict[int, tuple[Cell, ...]] = {}
         self._routes: tuple | None = None
         self._width = 0
-        self._table = array("q")  # the gene table's rows, flat (element writes from Python are cheap)
+        self._table = np.empty((0, 3), np.int64)
+        # the table's elements, flat: writing through a memoryview costs what a list write
+        # does, and copying the table is then one NumPy call
+        self._flat = memoryview(self._table.reshape(-1))
 
     def apply(self, msg: DgaPrefixDelta) -> bool:
         """Apply one delta unless an newer update of the same slot arrived; True if anything changed."""
-        changed = False
-        owner = msg.owner
+        resized = False
+        owner, order = msg.owner, msg.order
         size = self.sizes.get(owner)
         if size is None or msg.timestamp >= size[0]:
-            changed = size is None or size[1] != msg.prefix_size
+            resized = size is None or size[1] != msg.prefix_size
             if size is None:
                 insort(self._owners, owner)
             self.sizes[owner] = (msg.timestamp, msg.prefix_size)
-        key = (owner, msg.order)
+        changed = resized
+        key = (owner, order)
         slot = self.slots.get(key)
         if slot is None or msg.timestamp >= slot[0]:
             value = None if msg.removed else msg.cell
@@ -168,38 +171,40 @@ class PeerPlanMirror:
         if changed:
             self._prefixes.pop(owner, None)
             self._routes = None
-            if owner >= 0:
-                self._write_rows(owner, msg.order)
+            if owner >= 0:  # a new prefix size may change every row of the owner, a slot only its own
+                self._write_rows(owner, order, 0 if resized else order, None if resized else order + 1)
         return changed
 
-    def _write_rows(self, owner: int, order: int) -> None:
-        """Rewrite ``owner``'s rows of the gene table (growing it to hold ``owner`` and ``order``)."""
+    def _write_rows(self, owner: int, order: int, first: int = 0, last: int | None = None) -> None:
+        """Rewrite rows ``first..last-1`` of ``owner`` (all when ``last`` is None), growing
+        the table first if it cannot hold ``owner`` and ``order`` (growing rewrites all)."""
         width = self._width
-        if order >= width or (owner + 1) * width * 3 > len(self._table):
-            self._grow(max(width, order + 1), max(owner + 1, len(self._table) // (3 * max(1, width))))
-            width = self._width
-        table, slots = self._table, self.slots
+        if order >= width or (owner + 1) * width > len(self._table):
+            self._grow(max(width, order + 1), max(owner + 1, len(self._table) // max(1, width)))
+            return
+        flat, slots = self._flat, self.slots
         size = self.sizes[owner][1]
-        i = owner * width * 3
-        for k in range(width):
+        base = owner * width
+        for k in range(first, width if last is None else last):
             slot = slots.get((owner, k)) if k < size else None
             cell = None if slot is None else slot[1]
+            i = 3 * (base + k)
             if cell is None:
-                table[i], table[i + 1], table[i + 2] = -1, 0, 0
+                flat[i], flat[i + 1], flat[i + 2] = -1, 0, 0
             else:
-                table[i], table[i + 1], table[i + 2] = owner, cell[0], cell[1]
-            i += 3
+                flat[i], flat[i + 1], flat[i + 2] = owner, cell[0], cell[1]
 
     def _grow(self, width: int, n_owners: int) -> None:
         self._width = width
-        self._table = array("q", (-1, 0, 0) * (n_owners * width))
+        self._table = np.tile(np.array([-1, 0, 0], np.int64), (n_owners * width, 1))
+        self._flat = memoryview(self._table.reshape(-1))
         for owner in self._owners:
             if owner >= 0:
                 self._write_rows(owner, 0)
 
     def genes(self) -> np.ndarray:
         """A copy of the plan's padded gene table (encodes as the plan's :attr:`TeamPlan.genes`)."""
-        return np.frombuffer(self._table, np.int64).reshape(-1, 3).copy()
+        return self._table.copy()
 
     def prefix(self, owner: int) -> tuple[Cell, ...]:
         cached = self._prefixes.get(owner)
