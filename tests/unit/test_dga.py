@@ -1,5 +1,7 @@
 """DGA (SPEC 5.6): settings, fitness, prefix-delta messages, adoption, prediction, triggers."""
 
+import pickle
+
 import numpy as np
 import pytest
 
@@ -157,6 +159,8 @@ def test_mirror_prefixes_and_gene_table_follow_the_newest_updates():
         args = (slot_lookup, cell_lookup, g, len(team))
         assert _encoded_routes(table, *args) == _encoded_routes(fresh, *args)
         held.append((table, table.copy()))
+        if len(held) % 50 == 0:  # a pickled mirror (process pools) goes on writing its own table
+            mirror = pickle.loads(pickle.dumps(mirror))
     assert all(np.array_equal(table, copy) for table, copy in held)
 
 

@@ -151,6 +151,15 @@ class PeerPlanMirror:
         # does, and copying the table is then one NumPy call
         self._flat = memoryview(self._table.reshape(-1))
 
+    def __getstate__(self):
+        """Everything but the memoryview (it does not pickle; :meth:`__setstate__` remakes it)."""
+        return {name: getattr(self, name) for name in self.__slots__ if name != "_flat"}
+
+    def __setstate__(self, state):
+        for name, value in state.items():
+            setattr(self, name, value)
+        self._flat = memoryview(self._table.reshape(-1))
+
     def apply(self, msg: DgaPrefixDelta) -> bool:
         """Apply one delta unless an newer update of the same slot arrived; True if anything changed."""
         resized = False
