@@ -197,18 +197,13 @@ class ReferenceBackend:
         return self.evolve(problem, pool, config, draws[n_random * n_cand:])
 
 
-def _kernel_args(problem: GaProblem) -> tuple:
-    """The problem as the kernels of :mod:`.fast` take it: ``(start, dist, speed, allowed, timed, objective)``."""
-    return problem.kernel_args
-
-
 class FastBackend:
     """The Numba kernels of :mod:`.fast`."""
 
     name = "fast"
 
     def repair(self, problem, raw, raw_lens) -> Population:
-        return Population(*fast.repair_batch(raw, raw_lens, *_kernel_args(problem)))
+        return Population(*fast.repair_batch(raw, raw_lens, *problem.kernel_args))
 
     def challenge(self, problem, genes, lookups, best: Population | None) -> tuple[Population | None, bool]:
         """One compiled call into the problem's reusable rows; copies them out only for a winner."""
@@ -221,26 +216,26 @@ class FastBackend:
         return Population(routes.copy(), lens.copy(), keys.copy()), True
 
     def greedy(self, problem, forced) -> Population:
-        return Population(*fast.greedy_seed(*_kernel_args(problem), problem.own_slot, np.asarray(forced, np.int64)))
+        return Population(*fast.greedy_seed(*problem.kernel_args, problem.own_slot, np.asarray(forced, np.int64)))
 
     def random_seeds(self, problem, n_seeds, draws) -> Population:
-        return Population(*fast.random_seeds(*_kernel_args(problem), n_seeds, draws))
+        return Population(*fast.random_seeds(*problem.kernel_args, n_seeds, draws))
 
     def rank(self, problem, population: Population) -> Population:
         return population.take(fast.rank_order(population.routes, population.lens, population.keys))
 
     def evolve(self, problem, population: Population, config: DgaConfig, draws) -> Population:
         return Population(*fast.evolve(
-            population.routes, population.lens, population.keys, *_kernel_args(problem), config.generations,
+            population.routes, population.lens, population.keys, *problem.kernel_args, config.generations,
             config.elites, config.tournament, float(config.crossover), float(config.mutation), draws))
 
     def prepare(self, problem, raw, raw_lens, forced, size: int) -> Population:
-        return Population(*fast.prepare(raw, raw_lens, *_kernel_args(problem), problem.own_slot,
+        return Population(*fast.prepare(raw, raw_lens, *problem.kernel_args, problem.own_slot,
                                         np.asarray(forced, np.int64), size))
 
     def finish(self, problem, pool: Population, n_random: int, config: DgaConfig, draws) -> Population:
         return Population(*fast.finish(
-            pool.routes, pool.lens, pool.keys, *_kernel_args(problem), n_random, config.generations,
+            pool.routes, pool.lens, pool.keys, *problem.kernel_args, n_random, config.generations,
             config.elites, config.tournament, float(config.crossover), float(config.mutation), draws))
 
 
