@@ -79,15 +79,11 @@ def _append_key(length, d, v, j_max, j_sum, t_max, t_sum, timed, objective):
     return float(_combine(j_max if j_max > new_len else new_len, j_sum + d, objective)), float(d)
 
 
-@njit(cache=True, inline="always")
-def _repair_into(raw, raw_len, start, dist, speed, allowed, timed, objective, seen, lengths, out_routes, out_lens,
-                 pad=True):
-    """:func:`.ops.repair` of one raw plan into ``out_routes``/``out_lens``; returns the key.
-
-    With ``pad`` the unused tail of each route row is set to -1 (the search loop skips it
-    and pads its final population once). The appends run in integers unless ``timed``
-    (two loops rather than one with a branch per pair: this is the GA's inner loop).
-    """
+@njit(cache=True)
+def _keep_first_valid(raw, raw_len, start, dist, allowed, seen, lengths, out_routes, out_lens, row):
+    """Repair's first half: keep the first valid copy of each cell of ``raw`` in plan ``row``
+    of ``out_routes``/``out_lens``, with each route's length in ``lengths`` and which cells
+    are kept in ``seen``; returns how many cells were kept."""
     n_slots, n_cand = raw.shape[0], dist.shape[0]
     for c in range(n_cand):
         seen[c] = False
@@ -98,29 +94,50 @@ def _repair_into(raw, raw_len, start, dist, speed, allowed, timed, objective, se
             c = raw[r, k]
             if 0 <= c < n_cand and not seen[c] and allowed[r, c]:
                 seen[c] = True
-                out_routes[r, n] = c
+                out_routes[row, r, n] = c
                 length += start[r, c] if n == 0 else dist[last, c]
                 last = c
                 n += 1
-        out_lens[r] = n
+        out_lens[row, r] = n
         lengths[r] = length
         n_kept += n
-    if n_kept == n_cand and not timed:  # nothing to append (most GA children): the key as it is
-        j_max, j_sum = _int_totals(lengths)
-        key = float(_combine(j_max, j_sum, objective))
-    elif timed:
-        key = _append_missing_timed(start, dist, speed, allowed, objective, seen, lengths, out_routes, out_lens)
-    else:
-        key = float(_append_missing_steps(start, dist, allowed, objective, seen, lengths, out_routes, out_lens))
-    if pad:
-        _pad(out_routes, out_lens)
-    return key
+    return n_kept
 
 
 @njit(cache=True, inline="always")
-def _append_missing_steps(start, dist, allowed, objective, seen, lengths, out_routes, out_lens):
+def _repair_into(raw, raw_len, start, dist, speed, allowed, timed, objective, seen, lengths, out_routes, out_lens,
+                 row, pad=True):
+    """:func:`.ops.repair` of one raw plan into plan ``row`` of ``out_routes``/``out_lens``; returns the key.
+
+    With ``pad`` the unused tail of each route row is set to -1 (the search loop skips it
+    and pads its final population once). The appends run in integers unless ``timed``
+    (two loops rather than one with a branch per pair: this is the GA's inner loop).
+
+    Reference counts: where inlined code passes arrays to calls inside branches (as this
+    glue does), Numba leaves atomic reference-count updates that its pruning pass cannot
+    remove, and so does a compiled function that passes its arrays on. Sampled with
+    ``perf``, they were a third of the GA kernel's time. So the loops are small compiled
+    functions that call nothing (:func:`_keep_first_valid`, the appends, :func:`_pad`),
+    and :func:`evolve` writes this glue out in its own loop. The other callers repair a
+    few plans per call and use it as it is.
+    """
+    n_kept = _keep_first_valid(raw, raw_len, start, dist, allowed, seen, lengths, out_routes, out_lens, row)
+    if n_kept == dist.shape[0] and not timed:  # nothing to append (most GA children): the key as it is
+        j_max, j_sum = _int_totals(lengths)
+        key = float(_combine(j_max, j_sum, objective))
+    elif timed:
+        key = _append_missing_timed(start, dist, speed, allowed, objective, seen, lengths, out_routes, out_lens, row)
+    else:
+        key = float(_append_missing_steps(start, dist, allowed, objective, seen, lengths, out_routes, out_lens, row))
+    if pad:
+        _pad(out_routes, out_lens, row)
+    return key
+
+
+@njit(cache=True)
+def _append_missing_steps(start, dist, allowed, objective, seen, lengths, out_routes, out_lens, row):
     """Repair's appends in integer steps (homogeneous); returns the integer key."""
-    n_slots, n_cand = out_lens.shape[0], dist.shape[0]
+    n_slots, n_cand = out_lens.shape[1], dist.shape[0]
     j_max, j_sum = _int_totals(lengths)
     for c in range(n_cand):
         if seen[c]:
@@ -129,14 +146,14 @@ def _append_missing_steps(start, dist, allowed, objective, seen, lengths, out_ro
         for r in range(n_slots):
             if not allowed[r, c]:
                 continue
-            n = out_lens[r]
-            d = start[r, c] if n == 0 else dist[out_routes[r, n - 1], c]
+            n = out_lens[row, r]
+            d = start[r, c] if n == 0 else dist[out_routes[row, r, n - 1], c]
             new_len = lengths[r] + d
             key = _combine(j_max if j_max > new_len else new_len, j_sum + d, objective)
             if best_r < 0 or key < best_key or (key == best_key and d < best_d):
                 best_r, best_key, best_d = r, key, d
-        out_routes[best_r, out_lens[best_r]] = c
-        out_lens[best_r] += 1
+        out_routes[row, best_r, out_lens[row, best_r]] = c
+        out_lens[row, best_r] += 1
         lengths[best_r] += best_d
         j_sum += best_d
         if lengths[best_r] > j_max:
@@ -144,10 +161,10 @@ def _append_missing_steps(start, dist, allowed, objective, seen, lengths, out_ro
     return _combine(j_max, j_sum, objective)
 
 
-@njit(cache=True, inline="always")
-def _append_missing_timed(start, dist, speed, allowed, objective, seen, lengths, out_routes, out_lens):
+@njit(cache=True)
+def _append_missing_timed(start, dist, speed, allowed, objective, seen, lengths, out_routes, out_lens, row):
     """Repair's appends priced in time (:func:`.ops.append_key`); returns the key."""
-    n_slots, n_cand = out_lens.shape[0], dist.shape[0]
+    n_slots, n_cand = out_lens.shape[1], dist.shape[0]
     t_max, t_sum = _time_totals(lengths, speed)
     for c in range(n_cand):
         if seen[c]:
@@ -156,23 +173,24 @@ def _append_missing_timed(start, dist, speed, allowed, objective, seen, lengths,
         for r in range(n_slots):
             if not allowed[r, c]:
                 continue
-            n = out_lens[r]
-            d = start[r, c] if n == 0 else dist[out_routes[r, n - 1], c]
+            n = out_lens[row, r]
+            d = start[r, c] if n == 0 else dist[out_routes[row, r, n - 1], c]
             key, cost = _append_key(lengths[r], d, speed[r], 0, 0, t_max, t_sum, True, objective)
             if best_r < 0 or key < best_key or (key == best_key and cost < best_cost):
                 best_r, best_key, best_cost, best_d = r, key, cost, d
-        out_routes[best_r, out_lens[best_r]] = c
-        out_lens[best_r] += 1
+        out_routes[row, best_r, out_lens[row, best_r]] = c
+        out_lens[row, best_r] += 1
         lengths[best_r] += best_d
         t_max, t_sum = _time_totals(lengths, speed)
     return _combine(t_max, t_sum, objective)
 
 
-@njit(cache=True, inline="always")
-def _pad(routes, lens):
-    for r in range(routes.shape[0]):
-        for k in range(lens[r], routes.shape[1]):
-            routes[r, k] = -1
+@njit(cache=True)
+def _pad(routes, lens, row):
+    """Set the unused tail of each route of plan ``row`` to -1."""
+    for r in range(routes.shape[1]):
+        for k in range(lens[row, r], routes.shape[2]):
+            routes[row, r, k] = -1
 
 
 @njit(cache=True)
@@ -186,7 +204,7 @@ def repair_batch(raw, raw_lens, start, dist, speed, allowed, timed, objective):
     lengths = np.zeros(n_slots, np.int64)
     for i in range(n_plans):
         keys[i] = _repair_into(raw[i], raw_lens[i], start, dist, speed, allowed, timed, objective, seen, lengths,
-                               routes[i], lens[i])
+                               routes, lens, i)
     return routes, lens, keys
 
 
@@ -300,15 +318,17 @@ def random_seeds(start, dist, speed, allowed, timed, objective, n_seeds, draws):
             raw_len[r] = size
             pos += size
         keys[s] = _repair_into(raw, raw_len, start, dist, speed, allowed, timed, objective, seen, lengths,
-                               routes[s], lens[s])
+                               routes, lens, s)
     return routes, lens, keys
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _signature_less(routes_a, lens_a, i, routes_b, lens_b, j):
     """Plan ``i`` of ``routes_a`` has a lower signature than plan ``j`` of ``routes_b``
     (:func:`.ops.signature`: route lengths first, then the cells in slot order). Plans
-    are addressed by index, so no array view is made per comparison."""
+    are addressed by index, so no array view is made per comparison. Not inlined: called in
+    :func:`rank_order`'s loop condition, an inlined copy kept reference-count updates
+    there (see :func:`_repair_into`)."""
     n_slots = lens_a.shape[1]
     for r in range(n_slots):
         if lens_a[i, r] != lens_b[j, r]:
@@ -349,31 +369,31 @@ def rank_order(routes, lens, keys):
     return order
 
 
-@njit(cache=True, inline="always")
-def _crossover(routes_a, lens_a, routes_b, lens_b, draws, base, p_cross, raw, raw_len, mark):
-    """:func:`.ops.crossover` into ``raw``/``raw_len``."""
-    for r in range(routes_a.shape[0]):
-        la = lens_a[r]
+@njit(cache=True)
+def _crossover(routes, lens, a, b, draws, base, p_cross, raw, raw_len, mark):
+    """:func:`.ops.crossover` of plans ``a`` and ``b`` of ``routes``/``lens`` into ``raw``/``raw_len``."""
+    for r in range(routes.shape[1]):
+        la = lens[a, r]
         if draws[base + 3 * r] < p_cross:
             i, j = _pick(draws[base + 3 * r + 1], la + 1), _pick(draws[base + 3 * r + 2], la + 1)
             lo, hi = (i, j) if i <= j else (j, i)
             n = 0
             for k in range(lo, hi):
-                c = routes_a[r, k]
+                c = routes[a, r, k]
                 raw[r, n] = c
                 mark[c] = True
                 n += 1
-            for k in range(lens_b[r]):
-                c = routes_b[r, k]
+            for k in range(lens[b, r]):
+                c = routes[b, r, k]
                 if not mark[c]:
                     raw[r, n] = c
                     n += 1
             for k in range(lo, hi):
-                mark[routes_a[r, k]] = False
+                mark[routes[a, r, k]] = False
             raw_len[r] = n
         else:
             for k in range(la):
-                raw[r, k] = routes_a[r, k]
+                raw[r, k] = routes[a, r, k]
             raw_len[r] = la
 
 
@@ -415,9 +435,13 @@ def _count_slots(raw_len, min_len):
     return n
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _mutate(raw, raw_len, draws, base, p_mut, n_cand):
-    """:func:`.ops.mutate` on ``raw``/``raw_len`` (draws ``base .. base+5``)."""
+    """:func:`.ops.mutate` on ``raw``/``raw_len`` (draws ``base .. base+5``).
+
+    Not inlined, and :func:`evolve` tests the mutation draw before calling it: its
+    branches pass arrays on, so each call pays reference-count updates (see
+    :func:`_repair_into`), and seven children in ten do not mutate."""
     if draws[base] >= p_mut:
         return
     n_slots = raw_len.shape[0]
@@ -520,10 +544,21 @@ def evolve(routes, lens, keys, start, dist, speed, allowed, timed, objective, ge
                 b = min(b, _pick(draws[pos + tournament + k], n_pop))
             a, b = order[a], order[b]
             base = pos + 2 * tournament
-            _crossover(cur_r[a], cur_l[a], cur_r[b], cur_l[b], draws, base, p_cross, raw, raw_len, mark)
-            _mutate(raw, raw_len, draws, base + 3 * n_slots, p_mut, n_cand)
-            nxt_k[child] = _repair_into(raw, raw_len, start, dist, speed, allowed, timed, objective, seen, lengths,
-                                        nxt_r[child], nxt_l[child], False)
+            _crossover(cur_r, cur_l, a, b, draws, base, p_cross, raw, raw_len, mark)
+            if draws[base + 3 * n_slots] < p_mut:
+                _mutate(raw, raw_len, draws, base + 3 * n_slots, p_mut, n_cand)
+            # _repair_into written out: called here, its branches would keep reference-count
+            # updates in this loop (see _repair_into)
+            n_kept = _keep_first_valid(raw, raw_len, start, dist, allowed, seen, lengths, nxt_r, nxt_l, child)
+            if n_kept == n_cand and not timed:
+                j_max, j_sum = _int_totals(lengths)
+                nxt_k[child] = float(_combine(j_max, j_sum, objective))
+            elif timed:
+                nxt_k[child] = _append_missing_timed(start, dist, speed, allowed, objective, seen, lengths, nxt_r,
+                                                     nxt_l, child)
+            else:
+                nxt_k[child] = float(_append_missing_steps(start, dist, allowed, objective, seen, lengths, nxt_r,
+                                                           nxt_l, child))
             pos += stride
         order = rank_order(nxt_r, nxt_l, nxt_k)
         cur_r, nxt_r = nxt_r, cur_r
@@ -531,7 +566,7 @@ def evolve(routes, lens, keys, start, dist, speed, allowed, timed, objective, ge
         cur_k, nxt_k = nxt_k, cur_k
     out_r, out_l, out_k = cur_r[order], cur_l[order], cur_k[order]
     for i in range(n_pop):
-        _pad(out_r[i], out_l[i])
+        _pad(out_r, out_l, i)
     return out_r, out_l, out_k
 
 
@@ -671,7 +706,7 @@ def prepare(raw, raw_lens, start, dist, speed, allowed, timed, objective, own_sl
     lengths = np.zeros(n_slots, np.int64)
     for i in range(n_raw):
         keys[first + i] = _repair_into(raw[i], raw_lens[i], start, dist, speed, allowed, timed, objective, seen,
-                                       lengths, routes[first + i], lens[first + i])
+                                       lengths, routes, lens, first + i)
     order = rank_order(routes, lens, keys)
     keep = np.empty(n_all, np.int64)
     n_keep = 0
@@ -703,7 +738,7 @@ def challenge_into(genes, slot_lookup, cell_lookup, grid_size, start, dist, spee
     seen = np.zeros(dist.shape[0], np.bool_)
     lengths = np.zeros(start.shape[0], np.int64)
     keys[0] = _repair_into(raw[0], raw_lens[0], start, dist, speed, allowed, timed, objective, seen, lengths,
-                           routes[0], lens[0])
+                           routes, lens, 0)
     if best_keys.shape[0] == 0:
         return True
     return _precedes(routes, lens, 0, keys[0], best_routes, best_lens, 0, best_keys[0])
