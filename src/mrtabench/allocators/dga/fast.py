@@ -550,7 +550,7 @@ def evolve(routes, lens, keys, start, dist, speed, allowed, timed, objective, ge
             # _repair_into written out: called here, its branches would keep reference-count
             # updates in this loop (see _repair_into)
             n_kept = _keep_first_valid(raw, raw_len, start, dist, allowed, seen, lengths, nxt_r, nxt_l, child)
-            if n_kept == n_cand and not timed:
+            if n_kept == dist.shape[0] and not timed:  # as in _repair_into (the route width may be larger)
                 j_max, j_sum = _int_totals(lengths)
                 nxt_k[child] = float(_combine(j_max, j_sum, objective))
             elif timed:
