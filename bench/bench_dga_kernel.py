@@ -7,7 +7,7 @@ git revision ``REV`` beside the working tree's and alternates between them:
 * **kernel**: the ``fast.finish`` calls (random fill plus 25 generations) of ``N`` nominal
   DGA missions are captured once, checked to give identical outputs with both kernels,
   then replayed through each kernel in turn, ``--rounds`` times;
-* **mission**: the same nominal missions (ideal channel) run whole, with DGA's search using the one
+* **mission**: the same missions (ideal channel; nominal, or 16 x 100 with ``--large``) run whole, with DGA's search using the one
   kernel or the other (``search.fast`` swapped), alternating batches.
 
 Both print the per-round times and their best and median. The ``before`` module is
@@ -19,6 +19,7 @@ run compiles the ``before`` kernel (~20 s; cached under a temporary directory).
 Usage::
 
     python bench/bench_dga_kernel.py --before a7d9d30 [--objective minmax] [--missions 20] [--rounds 5]
+    python bench/bench_dga_kernel.py --before a7d9d30 --large --missions 1 --rounds 3
 """
 
 from __future__ import annotations
@@ -38,10 +39,12 @@ import mrtabench.allocators.dga as dga_package
 from mrtabench.allocators import resolve_setting
 from mrtabench.allocators.dga import fast as fast_now
 from mrtabench.allocators.dga import search
-from mrtabench.scenarios import nominal_scenarios
+from mrtabench.scenarios import generate_scenarios, nominal_scenarios
 from mrtabench.sim.engine import TrialSpec, run_trial
 
 KERNEL_PATH = "src/mrtabench/allocators/dga/fast.py"
+#: ``--large``: bench_speed.py's large cell (19x19, 16 robots, 100 targets) and its layout seed.
+LARGE = (19, 16, 100, 20261216)
 
 
 def load_revision_kernel(rev: str, workdir: Path):
@@ -59,9 +62,10 @@ def load_revision_kernel(rev: str, workdir: Path):
     return module
 
 
-def missions(objective: str, n: int):
+def missions(objective: str, n: int, large: bool = False):
     setting = resolve_setting("dga", objective)
-    return setting, [TrialSpec(s, setting, "ideal") for s in nominal_scenarios(n).scenarios]
+    scenarios = generate_scenarios(*LARGE[:3], n, LARGE[3]) if large else nominal_scenarios(n)
+    return setting, [TrialSpec(s, setting, "ideal") for s in scenarios.scenarios]
 
 
 def capture_finish_calls(specs) -> list[tuple]:
@@ -118,6 +122,8 @@ def main(argv=None) -> int:
     parser.add_argument("--objective", default="minmax", choices=("minmax", "minsum"))
     parser.add_argument("--missions", type=int, default=20, help="nominal missions (default 20)")
     parser.add_argument("--rounds", type=int, default=5, help="alternations (default 5)")
+    parser.add_argument("--large", action="store_true",
+                        help="16 robots x 100 targets on 19x19 (bench_speed.py's large cell) instead of nominal")
     args = parser.parse_args(argv)
     if args.missions < 1 or args.rounds < 1:
         parser.error("--missions and --rounds must be >= 1")
@@ -129,10 +135,11 @@ def main(argv=None) -> int:
                   file=sys.stderr)
             return 2
         kernels = {"before": before, "after": fast_now}
-        _, specs = missions(args.objective, args.missions)
+        _, specs = missions(args.objective, args.missions, args.large)
+        workload = "16x100" if args.large else "nominal"
         calls = capture_finish_calls(specs)
         identical = same_outputs(list(kernels.values()), calls)
-        print(f"dga/{args.objective}: {len(calls)} finish calls from {len(specs)} nominal missions; "
+        print(f"dga/{args.objective}: {len(calls)} finish calls from {len(specs)} {workload} missions; "
               f"outputs {'identical' if identical else 'DIFFER'} before and after")
 
         def replay(label):
@@ -158,7 +165,7 @@ def main(argv=None) -> int:
                 search.fast = fast_now
             return (time.process_time() - t0) / len(specs) * 1e3
 
-        report("mission: CPU ms per nominal mission", alternate(list(kernels), mission, args.rounds), "ms")
+        report(f"mission: CPU ms per {workload} mission", alternate(list(kernels), mission, args.rounds), "ms")
     return 0 if identical else 1
 
 
