@@ -116,7 +116,7 @@ def _repair_into(raw, raw_len, start, dist, speed, allowed, timed, objective, se
     Reference counts: where inlined code passes arrays to calls inside branches (as this
     glue does), Numba leaves atomic reference-count updates that its pruning pass cannot
     remove, and so does a compiled function that passes its arrays on. Sampled with
-    ``perf``, they were a third of the GA kernel's time. So the loops are small compiled
+    ``perf``, they were about a quarter of the GA kernel's samples. So the loops are small compiled
     functions that call nothing (:func:`_keep_first_valid`, the appends, :func:`_pad`),
     and :func:`evolve` writes this glue out in its own loop. The other callers repair a
     few plans per call and use it as it is.
