@@ -62,10 +62,10 @@ def load_revision_kernel(rev: str, workdir: Path):
     return module
 
 
-def missions(objective: str, n: int, large: bool = False):
+def missions(objective: str, n: int, large: bool = False) -> list[TrialSpec]:
     setting = resolve_setting("dga", objective)
     scenarios = generate_scenarios(*LARGE[:3], n, LARGE[3]) if large else nominal_scenarios(n)
-    return setting, [TrialSpec(s, setting, "ideal") for s in scenarios.scenarios]
+    return [TrialSpec(s, setting, "ideal") for s in scenarios.scenarios]
 
 
 def capture_finish_calls(specs) -> list[tuple]:
@@ -135,7 +135,7 @@ def main(argv=None) -> int:
                   file=sys.stderr)
             return 2
         kernels = {"before": before, "after": fast_now}
-        _, specs = missions(args.objective, args.missions, args.large)
+        specs = missions(args.objective, args.missions, args.large)
         workload = "16x100" if args.large else "nominal"
         calls = capture_finish_calls(specs)
         identical = same_outputs(list(kernels.values()), calls)
