@@ -285,3 +285,34 @@ def test_a_nominal_trial_is_identical_with_the_reference_backend(hetero):
     for sim in sims:
         sim.run()
     assert [x.export_plan() for x in sims[0].allocators] == [x.export_plan() for x in sims[1].allocators]
+
+
+@pytest.mark.parametrize("hetero", [False, True], ids=["homogeneous", "speeds+tags"])
+def test_the_cached_best_seed_is_the_encoded_best_repaired(hetero):
+    """After every update of a trial, the seed the next update takes for the local best
+    (the population's first plan, already repaired to the snapshot) is what encoding and
+    repairing the best gives (the previous seed), and it ranks first in the population."""
+    scenario = nominal_scenarios(3).by_id(1)
+    if hetero:
+        scenario = apply_dynamics(nominal_scenarios(3), None, "spread:0.5", "split:0.6").by_id(1)
+    sim = build_simulation(TrialSpec(scenario, resolve_setting("dga", "minsum", generations=6), "bernoulli:0.2"))
+    checked = []
+    for allocator in sim.allocators:
+        improve = allocator.improve
+
+        def checking(view, allocator=allocator, improve=improve):
+            improve(view)
+            ctx = allocator.population_context
+            if allocator.best is None or ctx is None or not ctx.candidates:
+                return
+            fast = BACKENDS["fast"]
+            raw, lens = allocator._best_seed(ctx)
+            assert allocator._best_eval[0] is ctx  # the cached path, not the encoding
+            encoded = ctx.encode_plans([allocator.best])
+            assert_same(fast.repair(ctx.problem, raw, lens), fast.repair(ctx.problem, *encoded))
+            assert_same(fast.repair(ctx.problem, raw, lens), allocator.population.take(slice(0, 1)))
+            checked.append(1)
+
+        allocator.improve = checking
+    sim.run()
+    assert len(checked) > 20

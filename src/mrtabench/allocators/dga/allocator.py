@@ -186,7 +186,7 @@ class DGA(Allocator):
             return
         parts = [self._encoded_pool(ctx)]
         if self.best is not None:
-            parts.append(ctx.encode_plans([self.best]))
+            parts.append(self._best_seed(ctx))
         if self.population is not None:
             parts.append(ctx.encode_population(self.population, self.population_context))
         raw_seeds = stack_raw(parts)
@@ -196,6 +196,7 @@ class DGA(Allocator):
         self.generation += self.config.generations
         self.updates += 1
         self.best = ctx.team_plan(population, 0, self.robot_id, self.solution_id)
+        self._best_eval = (ctx, self.best, population.take(slice(0, 1)))  # the best, repaired to ctx
         self.committed = list(self.best.route_of(self.robot_id)[:self.config.commit_depth])
         self._predict(view, ctx)
         self._queue_deltas(ctx)
@@ -274,6 +275,16 @@ class DGA(Allocator):
         self._best_eval = (ctx, self.best, challenger)
         self.rerun = True
         return True
+
+    def _best_seed(self, ctx: PlanningContext) -> tuple[np.ndarray, np.ndarray]:
+        """The local best as a raw seed for ``ctx``: its evaluation when one is cached for
+        ``ctx`` (the population's first plan after an update, an adopted plan), else its
+        encoding. Both give the same plan in the search: repair of a plan already repaired
+        to ``ctx`` returns it unchanged, with the same key."""
+        cached = self._best_eval
+        if cached is not None and cached[0] is ctx and cached[1] is self.best:
+            return cached[2].routes, cached[2].lens
+        return ctx.encode_plans([self.best])
 
     def _evaluated_best(self, ctx: PlanningContext) -> Population | None:
         """The local best repaired to ``ctx`` (cached while neither changes)."""

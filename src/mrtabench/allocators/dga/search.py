@@ -16,6 +16,7 @@ import numpy as np
 
 from . import fast, ops
 from .ops import GaProblem, child_stride
+from .pcg64 import fill_random
 
 
 @dataclass(frozen=True)
@@ -249,21 +250,28 @@ def empty_seeds(n_slots: int) -> tuple[np.ndarray, np.ndarray]:
 class DrawBuffer:
     """A reusable block for a search's uniform draws.
 
-    ``rng.random(out=...)`` fills it with exactly the values ``rng.random(n)`` would
-    return, without allocating ~17,000 doubles (130 kB) per update: a nominal DGA
-    update draws 16,800 and the allocation was a third of the draw time here.
+    It is filled with exactly the values ``rng.random(n)`` would return, and leaves
+    ``rng`` where that call would, without allocating ~17,000 doubles (130 kB) per
+    update: a nominal DGA update draws 16,800 and the allocation was a third of the draw
+    time here. ``compiled`` (the default) fills it with :func:`.pcg64.fill_random`
+    (about 40 % cheaper than NumPy's fill for PCG64); ``False`` with
+    ``rng.random(out=...)``, the reference the tests compare it with.
     """
 
-    __slots__ = ("block",)
+    __slots__ = ("block", "compiled")
 
-    def __init__(self):
+    def __init__(self, compiled: bool = True):
         self.block = np.empty(0, np.float64)
+        self.compiled = compiled
 
     def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
         if self.block.shape[0] < n:
             self.block = np.empty(max(n, 2 * self.block.shape[0]), np.float64)
         out = self.block[:n]
-        rng.random(out=out)
+        if self.compiled:
+            fill_random(rng, out)
+        else:
+            rng.random(out=out)
         return out
 
 
