@@ -18,6 +18,7 @@ side by side, so one run gives before and after on the same machine load::
 
     python bench/bench_speed.py --before 2462dd1              # before vs. the working tree
     python bench/bench_speed.py --before 2462dd1 --concurrent # both at once (same load)
+    python bench/bench_speed.py --before 2462dd1 --alternate 5 # in turn, 5 rounds (fairest)
     python bench/bench_speed.py --nominal 100 --large 3 --json speed.json
 
 Targets on the 2-core machine (issue 17): DGA-MinMax <= 10 ms and DGA-MinSum <= 25 ms
@@ -74,18 +75,21 @@ def setting_key(setting) -> str:
     return f"{algorithm}/{setting.record_objective}"
 
 
-def time_missions(setting, jobs) -> dict:
+def time_missions(setting, jobs, warm: bool = True) -> dict:
+    """Time ``jobs`` under ``setting``; ``warm``: first run the untimed warm-ups (once per
+    process and setting is enough, which :func:`serve` relies on)."""
     from mrtabench.sim import engine
     from mrtabench.sim.engine import TrialSpec, run_trial
-    run_trial(TrialSpec(jobs[0][0], setting, jobs[0][1]))  # warm-up: imports, Numba caches
-    # A timed trial first warms its (setting, channel) with one whole untimed trial
-    # (engine.warm_up), once per process. Do that here, outside the clocks: otherwise the
-    # first timed mission under each channel also pays a second mission (every nominal
-    # mission here, as there is one per core condition), which doubled the numbers.
-    warm_up = getattr(engine, "warm_up", None)
-    if warm_up is not None:
-        for channel in dict.fromkeys(channel for _, channel in jobs):
-            warm_up(TrialSpec(jobs[0][0], setting, channel, timing=True))
+    if warm:
+        run_trial(TrialSpec(jobs[0][0], setting, jobs[0][1]))  # warm-up: imports, Numba caches
+        # A timed trial first warms its (setting, channel) with one whole untimed trial
+        # (engine.warm_up), once per process. Do that here, outside the clocks: otherwise the
+        # first timed mission under each channel also pays a second mission (every nominal
+        # mission here, as there is one per core condition), which doubled the numbers.
+        warm_up = getattr(engine, "warm_up", None)
+        if warm_up is not None:
+            for channel in dict.fromkeys(channel for _, channel in jobs):
+                warm_up(TrialSpec(jobs[0][0], setting, channel, timing=True))
     wall, cpu, alloc, calls, completed, digest = [], [], [], [], 0, hashlib.sha256()
     for scenario, channel in jobs:
         w0, c0 = time.perf_counter(), time.process_time()
@@ -122,6 +126,99 @@ def measure(n_nominal: int, n_large: int, only: list[str] | None) -> dict:
         print(f"  measured {key} ({out['source']})", file=sys.stderr, flush=True)
     out["load_after"] = os.getloadavg()[0]
     return out
+
+
+def workloads(n_nominal: int, n_large: int) -> dict:
+    from mrtabench.scenarios import generate_scenarios, nominal_scenarios
+    channels = core_conditions()
+    out = {"nominal": [(s, channels[i % len(channels)]) for i, s in enumerate(nominal_scenarios(n_nominal).scenarios)]}
+    if n_large:
+        out["large"] = [(s, "ideal") for s in generate_scenarios(*LARGE[:3], n_large, LARGE[3]).scenarios]
+    return out
+
+
+#: Prefix of a :func:`serve` reply line (anything else a worker prints is not a reply).
+REPLY = "@bench_speed@ "
+
+
+def serve(n_nominal: int, n_large: int) -> int:
+    """``--serve``: answer ``{"setting": key, "workload": name}`` lines on stdin with the
+    :func:`time_missions` result of that batch (warm-ups on a setting's first batch only)."""
+    jobs = workloads(n_nominal, n_large)
+    settings = {setting_key(make_setting(*pair)): make_setting(*pair) for pair in SETTINGS}
+    warmed = set()
+    for line in sys.stdin:
+        request = json.loads(line)
+        key, workload = request["setting"], request["workload"]
+        result = time_missions(settings[key], jobs[workload], warm=(key, workload) not in warmed)
+        warmed.add((key, workload))
+        print(REPLY + json.dumps(result), flush=True)
+    return 0
+
+
+class Worker:
+    """A :func:`serve` process importing mrtabench from ``src``."""
+
+    def __init__(self, src: Path, args):
+        command = [sys.executable, str(Path(__file__).resolve()), "--serve", "--nominal", str(args.nominal),
+                   "--large", str(args.large)]
+        self.process = subprocess.Popen(command, env=dict(os.environ, PYTHONPATH=str(src)), stdin=subprocess.PIPE,
+                                        stdout=subprocess.PIPE, text=True, cwd=tempfile.gettempdir())
+
+    def time(self, key: str, workload: str) -> dict:
+        self.process.stdin.write(json.dumps({"setting": key, "workload": workload}) + "\n")
+        self.process.stdin.flush()
+        for line in self.process.stdout:
+            if line.startswith(REPLY):
+                return json.loads(line[len(REPLY):])
+        raise RuntimeError(f"bench worker exited (status {self.process.wait()})")
+
+    def close(self) -> None:
+        self.process.stdin.close()
+        self.process.wait()
+
+
+def alternate(rev: str, args) -> list[tuple[str, dict]]:
+    """``--alternate K``: time ``rev`` and this tree in turn, one batch per setting and
+    workload each, ``K`` rounds (the order flips every round), in two long-lived worker
+    processes that run one at a time. Drift in the machine's load then hits both trees
+    alike without the two competing for the cores (as ``--concurrent`` does). Each
+    setting's entry is the batch whose CPU time is the median of its rounds; ``rounds``
+    keeps every round's mean CPU ms."""
+    repo = Path(__file__).resolve().parent.parent
+    tmp = Path(tempfile.mkdtemp(prefix="bench_speed_"))
+    tree = tmp / "tree"
+    subprocess.run(["git", "-C", str(repo), "worktree", "add", "--detach", str(tree), rev], check=True,
+                   capture_output=True)
+    workers = {"before": Worker(tree / "src", args), "after": Worker(repo / "src", args)}
+    names = [setting_key(make_setting(*pair)) for pair in SETTINGS]
+    keys = [k for k in names if not args.only or k in args.only or k.split("/")[0] in args.only]
+    kinds = ["nominal"] + (["large"] if args.large else [])
+    batches = {side: {k: {w: [] for w in kinds} for k in keys} for side in workers}
+    try:
+        for round_ in range(args.alternate):
+            order = ("before", "after") if round_ % 2 == 0 else ("after", "before")
+            for key in keys:
+                for workload in kinds:
+                    for side in order:
+                        batches[side][key][workload].append(workers[side].time(key, workload))
+            print(f"  round {round_ + 1}/{args.alternate} done", file=sys.stderr, flush=True)
+    finally:
+        for worker in workers.values():
+            worker.close()
+        subprocess.run(["git", "-C", str(repo), "worktree", "remove", "--force", str(tree)], capture_output=True)
+    results = []
+    for side, label in (("before", f"before {rev}"), ("after", "after (this tree)")):
+        settings = {}
+        for key in keys:
+            settings[key] = {}
+            for workload in kinds:
+                runs = sorted(batches[side][key][workload], key=lambda e: e["cpu_ms"])
+                settings[key][workload] = dict(runs[len(runs) // 2], rounds=[round(e["cpu_ms"], 2) for e in
+                                                                           batches[side][key][workload]])
+        results.append((label, dict(source=side, load_before=float("nan"), load_after=os.getloadavg()[0],
+                                    settings=settings)))
+    return results
 
 
 def start_revision(rev: str, args):
@@ -190,6 +287,18 @@ def print_table(results: list[tuple[str, dict]], workers: int) -> None:
               f"{result['load_after']:.2f}; source {result['source']}")
 
 
+def print_rounds(results: list[tuple[str, dict]]) -> None:
+    """``--alternate``: each round's CPU ms per mission, and after/before of the medians."""
+    (_, before), (_, after) = results
+    print("\nCPU ms per mission, round by round (--alternate); after/before of the medians")
+    for key, entry in after["settings"].items():
+        for workload, e in entry.items():
+            b = before["settings"][key][workload]
+            ratio = e["cpu_ms"] / b["cpu_ms"] if b["cpu_ms"] else float("nan")
+            print(f"{key:<14}{workload:<8} before {' '.join(f'{v:8.1f}' for v in b['rounds'])}")
+            print(f"{'':<22} after  {' '.join(f'{v:8.1f}' for v in e['rounds'])}   after/before {ratio:.3f}")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--nominal", type=int, default=100, help="nominal scenarios per setting")
@@ -198,12 +307,35 @@ def main(argv=None) -> int:
     parser.add_argument("--concurrent", action="store_true",
                         help="time --before at the same time as this tree (one process each), so a "
                              "shared machine's changing load hits both alike; needs 2 free cores to mean CPU time")
+    parser.add_argument("--alternate", type=int, default=0, metavar="K",
+                        help="with --before: K rounds, the two trees timed in turn in two worker processes")
+    parser.add_argument("--serve", action="store_true", help="worker mode of --alternate (reads requests on stdin)")
     parser.add_argument("--only", nargs="*", default=None, help="algorithms or setting keys to time")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--quiet", action="store_true", help="write JSON only (used for --before)")
     args = parser.parse_args(argv)
+    if args.nominal < 1 or args.large < 0 or args.alternate < 0 or args.workers < 1:
+        parser.error("--nominal and --workers must be at least 1, --large and --alternate at least 0")
+    if args.alternate and (not args.before or args.concurrent):
+        parser.error("--alternate needs --before and excludes --concurrent")
+    if args.serve:
+        return serve(args.nominal, args.large)
+    if args.before:
+        repo = Path(__file__).resolve().parent.parent
+        known = subprocess.run(["git", "-C", str(repo), "rev-parse", "--verify", "--quiet", f"{args.before}^{{commit}}"],
+                               capture_output=True)
+        if known.returncode != 0:
+            parser.error(f"--before: {args.before!r} is not a commit of {repo}")
     results = []
+    if args.alternate:
+        results = alternate(args.before, args)
+        print(f"cpu count {os.cpu_count()}")
+        print_table(results, args.workers)
+        print_rounds(results)
+        if args.json:
+            args.json.write_text(json.dumps(dict(results), indent=1))
+        return 0
     if args.before and args.concurrent:  # both under the same machine load (one process each)
         handle = start_revision(args.before, args)
         after = measure(args.nominal, args.large, args.only)
