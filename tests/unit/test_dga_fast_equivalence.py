@@ -139,6 +139,36 @@ def test_rank_order_matches_reference_on_ties_and_repeats():
         assert np.all(np.diff(ranked.keys) >= 0)
 
 
+@pytest.mark.parametrize("n_slots,n_cand", [(1, 2), (3, 4), (4, 10), (4, 12), (16, 30)],
+                         ids=["1x2", "3x4", "4x10-complete", "4x12-incomplete", "16x30-lengths-only"])
+def test_packed_ranking_gives_rank_orders_order(n_slots, n_cand):
+    """The generation loop ranks by key and packed signature (``rank_order_packed``): the
+    same order as ``rank_order`` on tie-heavy populations whether the packing holds the
+    whole signature (4 x 10), only a prefix of it (4 x 12: equal prefixes fall back to the
+    plans) or not even all route lengths (16 x 30); and with plans missing cells (routes
+    cut short), which the zero padding keeps in order."""
+    from mrtabench.allocators.dga import fast
+    b_len, b_cell, fields, complete = fast.signature_layout(n_slots, n_cand)
+    assert complete == ((n_slots, n_cand) in {(1, 2), (3, 4), (4, 10)})
+    for seed in range(25):
+        rng = np.random.default_rng(seed)
+        problem = random_problem(rng, n_slots=n_slots, n_cand=n_cand)
+        population = FAST.repair(problem, *random_raw(rng, problem, 12))
+        population = population.take(rng.integers(0, len(population), 40))  # repeats in random order
+        keys = population.keys
+        if seed % 2:  # few distinct keys: most comparisons reach the signatures
+            keys = np.floor(keys / keys.max()) if keys.max() > 0 else keys
+        lens = population.lens.copy()
+        if seed % 3 == 0:  # some plans lose the tail of a route
+            cut = rng.random(lens.shape) < 0.2
+            lens[cut] = rng.integers(0, lens[cut] + 1)
+        sigs = np.array([fast.pack_signature(population.routes, lens, i, b_len, b_cell, fields)
+                         for i in range(len(keys))], np.int64)
+        expected = fast.rank_order(population.routes, lens, keys)
+        got = fast.rank_order_packed(population.routes, lens, keys, sigs, complete)
+        assert got.tolist() == expected.tolist()
+
+
 @HETERO
 def test_greedy_and_current_path_seeds_match_reference(hetero):
     for seed in range(40):

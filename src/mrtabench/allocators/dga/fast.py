@@ -370,6 +370,88 @@ def rank_order(routes, lens, keys):
 
 
 @njit(cache=True)
+def _bit_length(v):
+    n = 0
+    while v > 0:
+        n += 1
+        v >>= 1
+    return n
+
+
+@njit(cache=True)
+def signature_layout(n_slots, n_cand):
+    """``(length bits, cell bits, packed fields, complete)`` of :func:`pack_signature`.
+
+    A complete plan's signature is ``n_slots`` route lengths (each ``0..n_cand``) then its
+    ``n_cand`` cells in slot order (each ``0..n_cand-1``); the leading fields that fit in
+    63 bits are packed, and ``complete`` says whether that is all of them (10 candidates
+    and 4 slots take 56 bits).
+    """
+    b_len, b_cell = max(1, _bit_length(n_cand)), max(1, _bit_length(n_cand - 1))
+    fields, bits = 0, 0
+    for f in range(n_slots + n_cand):
+        width = b_len if f < n_slots else b_cell
+        if bits + width > 63:
+            break
+        bits += width
+        fields += 1
+    return b_len, b_cell, fields, fields == n_slots + n_cand
+
+
+@njit(cache=True)
+def pack_signature(routes, lens, i, b_len, b_cell, fields):
+    """The first ``fields`` fields of plan ``i``'s signature (:func:`_signature_less`'s order:
+    route lengths, then the cells in slot order) as an int64 whose numeric order is their
+    lexicographic order. A plan with fewer cells is padded with zero fields so every
+    plan's lengths sit at the same bits (plans with equal lengths have equally many cells)."""
+    n_slots = lens.shape[1]
+    v, f = 0, 0
+    for r in range(n_slots):
+        if f == fields:
+            return v
+        v = (v << b_len) | lens[i, r]
+        f += 1
+    for r in range(n_slots):
+        for k in range(lens[i, r]):
+            if f == fields:
+                return v
+            v = (v << b_cell) | routes[i, r, k]
+            f += 1
+    while f < fields:
+        v <<= b_cell
+        f += 1
+    return v
+
+
+@njit(cache=True)
+def rank_order_packed(routes, lens, keys, sigs, complete):
+    """:func:`rank_order` with each plan's packed signature (:func:`pack_signature`) in
+    ``sigs``: equal keys compare the packed values, and only equal packed values of an
+    incomplete packing compare the plans themselves. The same stable order: in a
+    converged population a third of the plans share a key with another (9 distinct keys
+    among 30 plans, on average, in captured nominal updates), so most insertion steps
+    compared signatures, each a call walking both plans."""
+    n = keys.shape[0]
+    order = np.arange(n)
+    for a in range(1, n):
+        item = order[a]
+        key, sig = keys[item], sigs[item]
+        b = a - 1
+        while b >= 0:
+            other = order[b]
+            if key < keys[other]:
+                pass
+            elif key > keys[other] or sig > sigs[other]:
+                break
+            elif sig == sigs[other] and (complete or not _signature_less(routes, lens, item, routes, lens, other)):
+                break
+            order[b + 1] = other
+            b -= 1
+        order[b + 1] = item
+    return order
+
+
+@njit(cache=True)
 def _crossover(routes, lens, a, b, draws, base, p_cross, raw, raw_len, mark):
     """:func:`.ops.crossover` of plans ``a`` and ``b`` of ``routes``/``lens`` into ``raw``/``raw_len``."""
     for r in range(routes.shape[1]):
@@ -520,8 +602,13 @@ def evolve(routes, lens, keys, start, dist, speed, allowed, timed, objective, ge
     n_pop, n_slots, n_cand = routes.shape[0], routes.shape[1], routes.shape[2]
     n_elite = min(elites, n_pop)
     cur_r, cur_l, cur_k = routes.copy(), lens.copy(), keys.copy()
-    order = rank_order(cur_r, cur_l, cur_k)
+    b_len, b_cell, fields, complete = signature_layout(n_slots, dist.shape[0])
+    cur_s = np.empty(n_pop, np.int64)
+    for i in range(n_pop):
+        cur_s[i] = pack_signature(cur_r, cur_l, i, b_len, b_cell, fields)
+    order = rank_order_packed(cur_r, cur_l, cur_k, cur_s, complete)
     nxt_r, nxt_l, nxt_k = np.empty_like(cur_r), np.empty_like(cur_l), np.empty_like(cur_k)
+    nxt_s = np.empty_like(cur_s)
     raw = np.empty((n_slots, 2 * n_cand + 1), np.int64)
     raw_len = np.empty(n_slots, np.int64)
     mark = np.zeros(n_cand, np.bool_)
@@ -537,6 +624,7 @@ def evolve(routes, lens, keys, start, dist, speed, allowed, timed, objective, ge
                 for m in range(cur_l[k, r]):
                     nxt_r[e, r, m] = cur_r[k, r, m]
             nxt_k[e] = cur_k[k]
+            nxt_s[e] = cur_s[k]
         for child in range(n_elite, n_pop):
             a, b = n_pop, n_pop
             for k in range(tournament):
@@ -559,11 +647,13 @@ def evolve(routes, lens, keys, start, dist, speed, allowed, timed, objective, ge
             else:
                 nxt_k[child] = float(_append_missing_steps(start, dist, allowed, objective, seen, lengths, nxt_r,
                                                            nxt_l, child))
+            nxt_s[child] = pack_signature(nxt_r, nxt_l, child, b_len, b_cell, fields)
             pos += stride
-        order = rank_order(nxt_r, nxt_l, nxt_k)
+        order = rank_order_packed(nxt_r, nxt_l, nxt_k, nxt_s, complete)
         cur_r, nxt_r = nxt_r, cur_r
         cur_l, nxt_l = nxt_l, cur_l
         cur_k, nxt_k = nxt_k, cur_k
+        cur_s, nxt_s = nxt_s, cur_s
     out_r, out_l, out_k = cur_r[order], cur_l[order], cur_k[order]
     for i in range(n_pop):
         _pad(out_r, out_l, i)
