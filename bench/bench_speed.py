@@ -145,7 +145,7 @@ def serve(n_nominal: int, n_large: int) -> int:
     """``--serve``: answer ``{"setting": key, "workload": name}`` lines on stdin with the
     :func:`time_missions` result of that batch (warm-ups on a setting's first batch only)."""
     jobs = workloads(n_nominal, n_large)
-    settings = {setting_key(make_setting(*pair)): make_setting(*pair) for pair in SETTINGS}
+    settings = {setting_key(setting): setting for setting in (make_setting(*pair) for pair in SETTINGS)}
     warmed = set()
     for line in sys.stdin:
         request = json.loads(line)

@@ -350,10 +350,12 @@ def _precedes(routes_a, lens_a, i, key_a, routes_b, lens_b, j, key_b):
 def rank_order(routes, lens, keys):
     """Stable insertion sort of the plan indices by ``(key, signature)``.
 
-    Runs once per generation. The order is :func:`_precedes`'s, written out here: the
-    key first and the signature only on equal keys, by index into the population
-    arrays (no per-comparison array views); this halved the time of a generation's
-    ranking, and calling :func:`_precedes` itself measured twice as slow.
+    Ranks seeds (:func:`prepare`) and populations (the fast backend's ``rank``); the
+    generation loop uses :func:`rank_order_packed`, the same order (tested). The order
+    is :func:`_precedes`'s, written out here: the key first and the signature only on
+    equal keys, by index into the population arrays (no per-comparison array views);
+    this halved the time of a generation's ranking when the loop used it, and calling
+    :func:`_precedes` itself measured twice as slow.
     """
     n = keys.shape[0]
     order = np.arange(n)
