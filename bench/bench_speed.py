@@ -107,22 +107,19 @@ def time_missions(setting, jobs, warm: bool = True) -> dict:
                 calls=statistics.mean(calls), completed=completed, n=len(jobs), digest=digest.hexdigest()[:16])
 
 
+def selected_settings(only: list[str] | None) -> dict:
+    """The settings to time by key, in :data:`SETTINGS` order (``--only``: algorithms or keys)."""
+    settings = {setting_key(setting): setting for setting in (make_setting(*pair) for pair in SETTINGS)}
+    return {key: setting for key, setting in settings.items()
+            if not only or key in only or key.split("/")[0] in only}
+
+
 def measure(n_nominal: int, n_large: int, only: list[str] | None) -> dict:
     import mrtabench
-    from mrtabench.scenarios import generate_scenarios, nominal_scenarios
-    channels = core_conditions()
-    nominal = [(s, channels[i % len(channels)]) for i, s in enumerate(nominal_scenarios(n_nominal).scenarios)]
-    large = [(s, "ideal") for s in generate_scenarios(*LARGE[:3], n_large, LARGE[3]).scenarios] if n_large else []
+    jobs = workloads(n_nominal, n_large)
     out = dict(source=str(Path(mrtabench.__file__).parent), load_before=os.getloadavg()[0], settings={})
-    for name, objective in SETTINGS:
-        setting = make_setting(name, objective)
-        key = setting_key(setting)
-        if only and name not in only and key not in only:
-            continue
-        entry = {"nominal": time_missions(setting, nominal)}
-        if large:
-            entry["large"] = time_missions(setting, large)
-        out["settings"][key] = entry
+    for key, setting in selected_settings(only).items():
+        out["settings"][key] = {workload: time_missions(setting, batch) for workload, batch in jobs.items()}
         print(f"  measured {key} ({out['source']})", file=sys.stderr, flush=True)
     out["load_after"] = os.getloadavg()[0]
     return out
@@ -145,7 +142,7 @@ def serve(n_nominal: int, n_large: int) -> int:
     """``--serve``: answer ``{"setting": key, "workload": name}`` lines on stdin with the
     :func:`time_missions` result of that batch (warm-ups on a setting's first batch only)."""
     jobs = workloads(n_nominal, n_large)
-    settings = {setting_key(setting): setting for setting in (make_setting(*pair) for pair in SETTINGS)}
+    settings = selected_settings(None)
     warmed = set()
     for line in sys.stdin:
         request = json.loads(line)
@@ -185,14 +182,9 @@ def alternate(rev: str, args) -> list[tuple[str, dict]]:
     alike without the two competing for the cores (as ``--concurrent`` does). Each
     setting's entry is the batch whose CPU time is the median of its rounds; ``rounds``
     keeps every round's mean CPU ms."""
-    repo = Path(__file__).resolve().parent.parent
-    tmp = Path(tempfile.mkdtemp(prefix="bench_speed_"))
-    tree = tmp / "tree"
-    subprocess.run(["git", "-C", str(repo), "worktree", "add", "--detach", str(tree), rev], check=True,
-                   capture_output=True)
+    repo, tmp, tree = add_revision_tree(rev)
     workers = {"before": Worker(tree / "src", args), "after": Worker(repo / "src", args)}
-    names = [setting_key(make_setting(*pair)) for pair in SETTINGS]
-    keys = [k for k in names if not args.only or k in args.only or k.split("/")[0] in args.only]
+    keys = list(selected_settings(args.only))
     kinds = ["nominal"] + (["large"] if args.large else [])
     batches = {side: {k: {w: [] for w in kinds} for k in keys} for side in workers}
     try:
@@ -206,7 +198,7 @@ def alternate(rev: str, args) -> list[tuple[str, dict]]:
     finally:
         for worker in workers.values():
             worker.close()
-        subprocess.run(["git", "-C", str(repo), "worktree", "remove", "--force", str(tree)], capture_output=True)
+        remove_revision_tree(repo, tree)
     results = []
     for side, label in (("before", f"before {rev}"), ("after", "after (this tree)")):
         settings = {}
@@ -221,13 +213,23 @@ def alternate(rev: str, args) -> list[tuple[str, dict]]:
     return results
 
 
-def start_revision(rev: str, args):
-    """Start this script against the source of ``rev`` (a temporary worktree); see :func:`finish_revision`."""
+def add_revision_tree(rev: str) -> tuple[Path, Path, Path]:
+    """``(repo, temporary directory, worktree of rev in it)``; see :func:`remove_revision_tree`."""
     repo = Path(__file__).resolve().parent.parent
     tmp = Path(tempfile.mkdtemp(prefix="bench_speed_"))
     tree = tmp / "tree"
     subprocess.run(["git", "-C", str(repo), "worktree", "add", "--detach", str(tree), rev], check=True,
                    capture_output=True)
+    return repo, tmp, tree
+
+
+def remove_revision_tree(repo: Path, tree: Path) -> None:
+    subprocess.run(["git", "-C", str(repo), "worktree", "remove", "--force", str(tree)], capture_output=True)
+
+
+def start_revision(rev: str, args):
+    """Start this script against the source of ``rev`` (a temporary worktree); see :func:`finish_revision`."""
+    repo, tmp, tree = add_revision_tree(rev)
     out_json = tmp / "before.json"
     env = dict(os.environ, PYTHONPATH=str(tree / "src"))
     command = [sys.executable, str(Path(__file__).resolve()), "--nominal", str(args.nominal),
@@ -246,7 +248,7 @@ def finish_revision(handle) -> dict:
         result["revision"] = rev
         return result
     finally:
-        subprocess.run(["git", "-C", str(repo), "worktree", "remove", "--force", str(tree)], capture_output=True)
+        remove_revision_tree(repo, tree)
 
 
 def run_revision(rev: str, args) -> dict:

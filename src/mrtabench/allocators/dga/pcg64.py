@@ -2,12 +2,13 @@
 
 A DGA update draws one block of uniforms per update (16,869 at the nominal size,
 :mod:`.search`). ``rng.random(out=block)`` calls NumPy's PCG64 step through a function
-pointer per value; on the 2-core machine that took 130-190 us per nominal block, 10-15 %
+pointer per value; on the 2-core machine that took 140-190 us per nominal block, 10-15 %
 of a DGA update. :func:`fill_random` computes the same values with the PCG64 step
-inlined (87-111 us, measured interleaved in one process) and then moves the
-generator's own state on with ``bit_generator.advance(n)`` (NumPy's jump-ahead, about
-4 us), so the generator is left exactly where ``rng.random(n)`` would leave it. This
-hand-writes a step NumPy maintains, which we do only because of that measurement.
+inlined and then moves the generator's own state on with ``bit_generator.advance(n)``
+(NumPy's jump-ahead, about 4 us), which leaves the generator exactly where
+``rng.random(n)`` would: 65-111 us per block with the state handling, measured
+interleaved in one process. This hand-writes a step NumPy maintains, which we do only
+because of that measurement.
 
 The generator is NumPy's PCG64 (O'Neill 2014, "PCG: A family of simple fast
 space-efficient statistically good algorithms for random number generation";
