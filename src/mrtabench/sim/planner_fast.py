@@ -14,44 +14,6 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
-def _heap_push(pri, cnt, node, size, p, c, n):
-    i = size
-    pri[i], cnt[i], node[i] = p, c, n
-    while i > 0:
-        parent = (i - 1) >> 1
-        if pri[parent] < pri[i] or (pri[parent] == pri[i] and cnt[parent] < cnt[i]):
-            break
-        pri[parent], pri[i] = pri[i], pri[parent]
-        cnt[parent], cnt[i] = cnt[i], cnt[parent]
-        node[parent], node[i] = node[i], node[parent]
-        i = parent
-    return size + 1
-
-
-@njit(cache=True)
-def _heap_pop(pri, cnt, node, size):
-    top = node[0]
-    size -= 1
-    pri[0], cnt[0], node[0] = pri[size], cnt[size], node[size]
-    i = 0
-    while True:
-        left = 2 * i + 1
-        if left >= size:
-            break
-        best = left
-        right = left + 1
-        if right < size and (pri[right] < pri[left] or (pri[right] == pri[left] and cnt[right] < cnt[left])):
-            best = right
-        if pri[i] < pri[best] or (pri[i] == pri[best] and cnt[i] < cnt[best]):
-            break
-        pri[best], pri[i] = pri[i], pri[best]
-        cnt[best], cnt[i] = cnt[i], cnt[best]
-        node[best], node[i] = node[i], node[best]
-        i = best
-    return top, size
-
-
 #: Rows of :attr:`GridMasks.cells`: per-cell ``uint8`` flags the search reads (and its closed set).
 BLOCKED, VISITED, TARGETS, STATIC, CLOSED = 0, 1, 2, 3, 4
 
@@ -65,38 +27,65 @@ def astar_masks(g, start, heading, goal, cells, costs, fwork, iwork):
     :data:`BLOCKED` .. :data:`CLOSED`), ``costs`` = (move, turn, revisit, floor),
     ``fwork`` = best cost (``g*g``) + heap priorities, ``iwork`` = heading, parent (``g*g``
     each), heap counters, heap nodes (heap capacity each) and the path buffer (``g*g``).
+
+    The buffers are addressed by offset, and the binary heap (pop: move the last entry
+    to the root and sift down; push: append and sift up; order ``(priority, counter)``)
+    is written out in the loop. Taking them as slices and passing them to helper calls
+    cost Numba reference-count updates (atomic, ~20 ns each here) inside the loop: this
+    form has 4 increfs per call instead of 19, and the call went from ~13.5 to ~10.3 us
+    (dispatch included) on 5,000 captured environment calls, interleaved in one process.
     """
     n = g * g
-    cap = (fwork.shape[0] - n)
-    blocked, visited, targets, closed = cells[BLOCKED], cells[VISITED], cells[TARGETS], cells[CLOSED]
+    cap = fwork.shape[0] - n
     move, turn, revisit, floor = costs[0], costs[1], costs[2], costs[3]
-    best, pri = fwork[:n], fwork[n:]
-    head, parent = iwork[:n], iwork[n:2 * n]
-    cnt, node = iwork[2 * n:2 * n + cap], iwork[2 * n + cap:2 * n + 2 * cap]
-    out = iwork[2 * n + 2 * cap:]
-    if blocked[goal]:
+    # Offsets: fwork = best cost [0, n), heap priorities from P; iwork = heading [0, n),
+    # parent [n, 2n), heap counters from C, heap nodes from N, path buffer from O.
+    P, C, N, O = n, 2 * n, 2 * n + cap, 2 * n + 2 * cap
+    if cells[BLOCKED, goal]:
         return -1
     if start == goal:
         return 0
-    best[:] = np.inf
-    closed[:] = 0
+    for i in range(n):
+        fwork[i] = np.inf
+        cells[CLOSED, i] = 0
     gx, gy = goal // g, goal % g
-    best[start] = 0.0
-    head[start] = heading
+    fwork[start] = 0.0
+    iwork[start] = heading
     sx, sy = start // g, start % g
-    size = _heap_push(pri, cnt, node, 0, float(abs(sx - gx) + abs(sy - gy)), 0, start)
+    fwork[P] = float(abs(sx - gx) + abs(sy - gy))
+    iwork[C] = 0
+    iwork[N] = start
+    size = 1
     counter = 0
     found = False
     while size > 0:
-        idx, size = _heap_pop(pri, cnt, node, size)
-        if closed[idx]:
+        idx = iwork[N]  # pop the root; the last entry moves to the root and sifts down
+        size -= 1
+        fwork[P], iwork[C], iwork[N] = fwork[P + size], iwork[C + size], iwork[N + size]
+        i = 0
+        while True:
+            left = 2 * i + 1
+            if left >= size:
+                break
+            b = left
+            right = left + 1
+            if right < size and (fwork[P + right] < fwork[P + left] or (
+                    fwork[P + right] == fwork[P + left] and iwork[C + right] < iwork[C + left])):
+                b = right
+            if fwork[P + i] < fwork[P + b] or (fwork[P + i] == fwork[P + b] and iwork[C + i] < iwork[C + b]):
+                break
+            fwork[P + b], fwork[P + i] = fwork[P + i], fwork[P + b]
+            iwork[C + b], iwork[C + i] = iwork[C + i], iwork[C + b]
+            iwork[N + b], iwork[N + i] = iwork[N + i], iwork[N + b]
+            i = b
+        if cells[CLOSED, idx]:
             continue
         if idx == goal:
             found = True
             break
-        closed[idx] = 1
-        base = best[idx]
-        h_here = head[idx]
+        cells[CLOSED, idx] = 1
+        base = fwork[idx]
+        h_here = iwork[idx]
         x, y = idx // g, idx % g
         for h_new in range(4):
             if h_new == 0:
@@ -115,33 +104,49 @@ def astar_masks(g, start, heading, goal, cells, costs, fwork, iwork):
                 if x - 1 < 0:
                     continue
                 nxt = idx - g
-            if closed[nxt] or blocked[nxt]:
+            if cells[CLOSED, nxt] or cells[BLOCKED, nxt]:
                 continue
-            if targets[nxt]:
+            if cells[TARGETS, nxt]:
                 step = floor
             else:
                 d = (h_new - h_here) % 4
                 turns = 2 if d == 2 else (1 if d != 0 else 0)
                 step = move + turn * turns
-                if visited[nxt]:
+                if cells[VISITED, nxt]:
                     step += revisit
             cand = base + step
-            if cand < best[nxt]:
-                best[nxt] = cand
-                head[nxt] = h_new
-                parent[nxt] = idx
+            if cand < fwork[nxt]:
+                fwork[nxt] = cand
+                iwork[nxt] = h_new
+                iwork[n + nxt] = idx
                 counter += 1
                 nx, ny = nxt // g, nxt % g
-                size = _heap_push(pri, cnt, node, size, cand + (abs(nx - gx) + abs(ny - gy)), counter, nxt)
+                p = cand + (abs(nx - gx) + abs(ny - gy))
+                j = size  # push: append, then sift up
+                fwork[P + j], iwork[C + j], iwork[N + j] = p, counter, nxt
+                while j > 0:
+                    parent = (j - 1) >> 1
+                    if fwork[P + parent] < fwork[P + j] or (
+                            fwork[P + parent] == fwork[P + j] and iwork[C + parent] < iwork[C + j]):
+                        break
+                    fwork[P + parent], fwork[P + j] = fwork[P + j], fwork[P + parent]
+                    iwork[C + parent], iwork[C + j] = iwork[C + j], iwork[C + parent]
+                    iwork[N + parent], iwork[N + j] = iwork[N + j], iwork[N + parent]
+                    j = parent
+                size += 1
     if not found:
         return -1
     length = 0
     idx = goal
     while idx != start:
-        out[length] = idx
+        iwork[O + length] = idx
         length += 1
-        idx = parent[idx]
-    out[:length] = out[:length][::-1].copy()
+        idx = iwork[n + idx]
+    lo, hi = 0, length - 1
+    while lo < hi:  # reverse the path in place
+        iwork[O + lo], iwork[O + hi] = iwork[O + hi], iwork[O + lo]
+        lo += 1
+        hi -= 1
     return length
 
 
