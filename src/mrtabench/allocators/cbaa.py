@@ -67,14 +67,17 @@ class CBAA(Allocator):
         self.winner: dict[Cell, int] = {}
         self.bid: dict[Cell, float] = {}
         self.task: Cell | None = None
-        self.outbox: dict[Cell, CbaaDelta] = {}
-        self.last_sent: dict[Cell, CbaaDelta] = {}
+        #: Entries to send, as ``(winner, bid, release)``: the message is built at :meth:`flush`
+        #: only if the entry differs from the last one sent for the cell (most queued entries
+        #: repeat it, and building a frozen message costs more than comparing a tuple).
+        self.outbox: dict[Cell, tuple[int, float, bool]] = {}
+        self.last_sent: dict[Cell, tuple[int, float, bool]] = {}
         #: Releases of entries for cells a peer's report completed, sent after the next call.
-        self.learned: dict[Cell, CbaaDelta] = {}
+        self.learned: dict[Cell, tuple[int, float, bool]] = {}
 
     # -- table helpers ------------------------------------------------------------------
     def _queue(self, cell: Cell, winner: int, bid: float, release: bool = False) -> None:
-        self.outbox[cell] = CbaaDelta(self.robot_id, cell, winner, bid, release)
+        self.outbox[cell] = (winner, bid, release)
 
     def _set(self, cell: Cell, winner: int, bid: float) -> None:
         self.winner[cell] = winner
@@ -120,10 +123,11 @@ class CBAA(Allocator):
             if abs(bid - self.bid[task]) > EPS:
                 self._set(task, self.robot_id, bid)
         out = []
-        for cell, delta in self.outbox.items():
-            if self.last_sent.get(cell) != delta:
-                out.append(delta)
-                self.last_sent[cell] = delta
+        last_sent, me = self.last_sent, self.robot_id
+        for cell, entry in self.outbox.items():
+            if last_sent.get(cell) != entry:
+                out.append(CbaaDelta(me, cell, *entry))
+                last_sent[cell] = entry
         self.outbox.clear()
         return out
 
@@ -155,10 +159,10 @@ class CBAA(Allocator):
     def on_target_removed(self, cell, by_self, view):
         winner, bid = self.winner.pop(cell, None), self.bid.pop(cell, None)
         queued = self.outbox.pop(cell, None)
-        if self.completion_releases and queued is not None and queued.release:
+        if self.completion_releases and queued is not None and queued[2]:  # a queued release
             self.outbox[cell] = queued   # already a message: the completion does not unsend it
         if self.completion_releases and winner is not None:
-            release = CbaaDelta(self.robot_id, cell, winner, bid, True)
+            release = (winner, bid, True)
             if by_self:
                 self.outbox[cell] = release
             else:
