@@ -240,6 +240,16 @@ class GilbertElliott(LossModel):
         self._bad[sender][receiver] = bad if self.uniform() < stay else not bad
         return not bad
 
+    def deliver_many(self, sender, receivers, positions) -> list[int]:
+        """:meth:`deliver` per receiver in order, the draws taken from the buffer in one slice."""
+        links, p_bb, p_gg, kept = self._bad[sender], self.p_bb, self.p_gg, []
+        for receiver, u in zip(receivers, self.uniform.take(len(receivers))):
+            bad = links[receiver]
+            links[receiver] = bad if u < (p_bb if bad else p_gg) else not bad
+            if not bad:
+                kept.append(receiver)
+        return kept
+
     @classmethod
     def from_level(cls, text):
         if not text:
@@ -278,6 +288,7 @@ class Rayleigh(LossModel):
         if not math.isfinite(p_sens_dbm) or not -200.0 <= p_sens_dbm <= 100.0:
             raise ValueError(f"rayleigh P_sens must be a dBm value in [-200, 100], got {p_sens_dbm!r}")
         self.p_sens_dbm = float(p_sens_dbm)
+        self._thresholds: dict[tuple[int, int], float] = {}  # per cell offset (deliver_many)
         self.l0_db, self.eta, self.d0_m, self.cell_m, self.p_tx_dbm = l0_db, eta, d0_m, cell_m, p_tx_dbm
 
     @property
@@ -297,6 +308,26 @@ class Rayleigh(LossModel):
         distance = math.hypot(sender_cell[0] - receiver_cell[0], sender_cell[1] - receiver_cell[1])
         # h ~ Exp(1) by inversion of a uniform draw: h = -ln(1 - u).
         return -math.log1p(-self.uniform()) >= self.threshold(distance)
+
+    def deliver_many(self, sender, receivers, positions) -> list[int]:
+        """:meth:`deliver` per receiver, with one buffer slice and the thresholds cached.
+
+        The threshold depends only on the cell offset ``(dx, dy)`` between the two robots
+        (a few hundred values on a grid), so it is computed once per offset with the same
+        expression as :meth:`deliver`, and the same draws decide in the same order.
+        """
+        cache = self._thresholds
+        sx, sy = positions[sender]
+        kept, log1p = [], math.log1p
+        for receiver, u in zip(receivers, self.uniform.take(len(receivers))):
+            rx, ry = positions[receiver]
+            offset = (sx - rx, sy - ry)
+            threshold = cache.get(offset)
+            if threshold is None:
+                threshold = cache[offset] = self.threshold(math.hypot(*offset))
+            if -log1p(-u) >= threshold:
+                kept.append(receiver)
+        return kept
 
     @classmethod
     def from_level(cls, text):
