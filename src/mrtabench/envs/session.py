@@ -16,6 +16,7 @@ from ..allocators import resolve_setting
 from ..allocators.policy import ensure_registered
 from ..metrics.record import TrialResult
 from ..scenarios import Scenario
+from ..sim import core as compiled_core
 from ..sim.config import ShellConfig
 from ..sim.engine import TrialSpec, build_simulation, trial_result
 from ..sim.shell import DecisionPending
@@ -49,10 +50,14 @@ class AllocationSession:
             companion allocator).
         shell: shell constants (event caps included).
         objective: route objective passed to a companion protocol.
+        compiled: run the shell's event loop compiled (:mod:`mrtabench.sim.core`) when it
+            reproduces the trial exactly: no learned messages, no companion, and a trial
+            :func:`~mrtabench.sim.core.supports` (static, homogeneous, the empty grid).
+            ``False``: always the Python shell (the reference; same records).
     """
 
     def __init__(self, scenario: Scenario, channel: str = "ideal", message_size: int = 0, protocol: str = "",
-                 shell: ShellConfig = ShellConfig(), objective: str = "minmax"):
+                 shell: ShellConfig = ShellConfig(), objective: str = "minmax", compiled: bool = True):
         ensure_registered()
         setting = resolve_setting("policy", objective, policy="external", message_size=message_size,
                                   protocol=protocol)
@@ -64,7 +69,15 @@ class AllocationSession:
         self.decisions = 0
         self.sim.start()
         self.robot: int | None = None  # the robot that must decide now
-        self._advance()
+        # Between decisions a policy without messages or companion does nothing but note
+        # removals: the compiled loop can run the shell (PolicyAllocator is quiet then).
+        quiet = not message_size and not protocol
+        self.core = (compiled_core.CompiledShell(self.sim)
+                     if compiled and quiet and compiled_core.supports(self.sim, self.spec) else None)
+        if self.core is not None:
+            self._ask(self.core.advance())
+        else:
+            self._advance()
 
     @property
     def done(self) -> bool:
@@ -80,13 +93,32 @@ class AllocationSession:
         termination = self.sim.advance()
         self.robot = None if termination is not None else self.sim.paused
 
+    def _ask(self, termination) -> None:
+        """Compiled shell: ask each deciding robot's allocator (as the shell's
+        ``call_allocator`` does) until the driver suspends a decision or the trial ends."""
+        core = self.core
+        while termination is None:
+            rid = core.paused
+            try:
+                goal = self.sim.allocators[rid].plan(core.decision_view())
+            except DecisionPending:
+                self.robot = rid
+                return
+            termination = core.decide(goal)
+        self.robot = None
+
     def decide(self, action) -> None:
         """Apply the deciding robot's action and run to the next decision or the end."""
         if self.robot is None:
             raise RuntimeError("the episode has ended")
         self.driver.action = action
         self.decisions += 1
-        self._advance()
+        if self.core is None:
+            self._advance()
+            return
+        rid, self.driver.observation = self.robot, None
+        goal = self.sim.allocators[rid].plan(self.core.decision_view())  # the driver answers
+        self._ask(self.core.decide(goal))
 
     def record(self) -> TrialResult:
         """The episode's trial record (the same columns ``run_trial`` writes)."""

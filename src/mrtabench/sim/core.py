@@ -1,0 +1,959 @@
+"""The robot shell's event loop in compiled code, for trials whose allocators stay quiet.
+
+Between two decisions of a learned policy (:mod:`mrtabench.envs`) nothing but the shell
+runs: robots turn, announce, move, publish their state reports and intents through the
+bus and the loss model, sense, plan paths and keep their safety rules. In Python that is
+~60 us per event and ~8 events per decision (docs/design.md, "Where the time still
+goes"), which bounded the environments at ~2,000 decisions/s. This module runs the same
+loop over arrays with Numba and returns to Python only when a robot must decide.
+
+It is an exact re-implementation of :class:`~mrtabench.sim.shell.Simulation` for the
+trials it accepts (:func:`supports`): a static, homogeneous mission on the empty grid,
+no tracer, compute-aware timing off, the compiled planner, one of the four built-in loss
+models, and allocators that send no protocol messages and whose only hooks with an
+effect are ``plan`` and ``on_target_removed`` (``PolicyAllocator`` without learned
+messages or a companion, :attr:`Allocator.quiet`). The Python shell stays the reference:
+``tests/integration/test_compiled_core.py`` runs both on the same trials and checks the
+records, every decision's view and every hook call equal.
+
+How it stays exact:
+
+* State is imported from a started :class:`Simulation` (robots, wake queue, bus queue,
+  counters) and the records are written back into its recorder and bus at every return.
+* Random draws: every stream the loop uses (the shell's, the bus delays', the loss
+  model's, each robot's quarantine stream) is a buffer of the values the Python objects
+  would hand out next, in order (a generator's ``random(k)`` blocks are its single draws
+  in order). Before each event the loop checks that every buffer holds enough for one
+  event and otherwise returns so that Python tops it up; an event never stops half way.
+* Floating-point expressions are written in the Python shell's operation order.
+* Heaps pop by unique ``(time, sequence)`` keys, so any correct heap pops the same order.
+* ``on_target_removed`` calls are logged (robot, target, by whom, time, the robot's
+  perceived peer cells) and replayed in order, with the view Python would have built,
+  before the next decision is handed out.
+
+Once a simulation is driven here it must not be stepped by :meth:`Simulation.advance`
+again: the Python objects' generators are not moved on.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+from types import MappingProxyType
+
+import numpy as np
+from numba import njit
+
+from ..allocators.base import RobotView
+from ..comms.bus import INTENT, STATE, IntentMessage, StateMessage
+from ..comms.encoding import encoded_size
+from ..comms.models import Bernoulli, GilbertElliott, Ideal, Rayleigh
+from .planner_fast import BLOCKED, STATIC, TARGETS, VISITED, astar_masks
+from .robot import ANNOUNCE, MOVE, PLAN, TURNING
+
+_new_object, _set_attribute = object.__new__, object.__setattr__
+
+# -- array layouts --------------------------------------------------------------------------------
+#: Columns of the per-robot integer table ``rob``.
+(CELL, HEAD, GOAL, PHASE, TURNS, TSTEP, NEXT, GDIST, MOVED, SSEQ, ISEQ, ANNSET, ANNCELL, ANNINT,
+ STEPS_, COMPL, COLL, QUAR, STALL, PFAIL, HASQ, TEMP) = range(22)
+N_TEMP = 4  # temporarily blocked cells a robot can hold (one in practice: it re-plans after a block)
+ROB_COLS = TEMP + N_TEMP
+#: Fields of the per-(robot, peer) table ``peer``.
+PSEQ, PLIVE, ISEEN, ILOC, INEXT, SEEN, PLOC, PNEXT = range(8)
+#: Fields of the per-(robot, target) table ``rt``.
+ACTIVE, QLEVEL, GBLOCKS = range(3)
+#: Columns of the bus heap's integer table.
+B_SEQ, B_RECV, B_CAT, B_SEND, B_LOC, B_INT, B_MSEQ = range(7)
+#: Scalars of ``state`` (int64).
+(S_NOW_SET, S_REMAIN, S_DUPV, S_EVENTS, S_STAG, S_COUNTED, S_WSIZE, S_WSEQ, S_BSIZE, S_BSEQ, S_PUB_ST,
+ S_PUB_IN, S_DELIV, S_DROP, S_PENDING, S_LOGN, S_TERM) = range(17)
+#: Scalars of ``fstate`` (float64).
+F_NOW, F_LASTC = range(2)
+#: Configuration floats ``cfg``.
+(C_TURN, C_SETTLE, C_MMEAN, C_MJIT, C_MMIN, C_MMAX, C_BACKOFF, C_IDLE, C_DELAY, C_DJIT, C_QJIT, C_STALL,
+ C_PDROP, C_PGG, C_PBB) = range(15)
+#: Configuration integers ``icfg``.
+(I_BLOCKS, I_MAXEV, I_MAXSTAG, I_SENSE_REST, I_MODEL, I_G, I_SIZE_ST, I_SIZE_IN) = range(8)
+#: Loss model kinds.
+M_IDEAL, M_BERNOULLI, M_GE, M_RAYLEIGH = range(4)
+#: Stream rows of the random buffer: the shell's, the bus delays', the loss model's, then one per robot.
+R_SHELL, R_BUS, R_CHAN, R_ROBOT = range(4)
+#: Return codes of :func:`run`.
+DONE, DECIDE, REFILL, FLUSH_LOG = range(4)
+#: Termination codes.
+T_NONE, T_ALL, T_CAP, T_STAG = range(4)
+TERMINATIONS = {T_ALL: "all_visited", T_CAP: "event_cap", T_STAG: "stagnation"}
+CAT_STATE, CAT_INTENT = 0, 1
+
+RANDOM_BLOCK = 1024
+LOG_CAPACITY = 1024
+#: Columns of the removal log: robot, target, by itself, cell, heading, goal, quarantine flag, then the
+#: perceived peer cells.
+LOG_PEERS = 7
+
+
+def supports(sim, spec) -> bool:
+    """Whether :func:`run` reproduces ``sim`` exactly (see the module docstring), its
+    allocators being quiet: the caller vouches for that (the environments know their
+    ``PolicyAllocator`` options)."""
+    if sim.schedule is not None or sim.announcer is not None or sim.tracer is not None or sim.masks is None:
+        return False
+    if sim.world is not None and not sim.world.is_empty:
+        return False
+    if spec.compute.mode != "off" or sim.timed or any(v != 1.0 for v in sim.speeds):
+        return False
+    if type(sim.bus.loss_model) not in (Ideal, Bernoulli, GilbertElliott, Rayleigh):
+        return False
+    return sim.bus.observer is None
+
+
+# -- compiled helpers -----------------------------------------------------------------------------
+@njit(cache=True, _nrt=False)
+def _heap_less(times, ints, a, b):
+    return times[a] < times[b] or (times[a] == times[b] and ints[a, 0] < ints[b, 0])
+
+
+@njit(cache=True, _nrt=False)
+def _heap_swap(times, ints, a, b):
+    times[a], times[b] = times[b], times[a]
+    for c in range(ints.shape[1]):
+        ints[a, c], ints[b, c] = ints[b, c], ints[a, c]
+
+
+@njit(cache=True, _nrt=False)
+def _heap_up(times, ints, j):
+    while j > 0:
+        up = (j - 1) >> 1
+        if _heap_less(times, ints, up, j):
+            break
+        _heap_swap(times, ints, up, j)
+        j = up
+
+
+@njit(cache=True, _nrt=False)
+def _heap_pop_root(times, ints, size):
+    """Move the last entry to the root and sift it down; ``size`` is the new size."""
+    times[0] = times[size]
+    for c in range(ints.shape[1]):
+        ints[0, c] = ints[size, c]
+    i = 0
+    while True:
+        first = 2 * i + 1
+        if first >= size:
+            break
+        if first + 1 < size and _heap_less(times, ints, first + 1, first):
+            first += 1
+        if _heap_less(times, ints, i, first):
+            break
+        _heap_swap(times, ints, i, first)
+        i = first
+
+
+@njit(cache=True, _nrt=False)
+def _draw(rand, rpos, stream):
+    i = rpos[stream]
+    rpos[stream] = i + 1
+    return rand[stream, i]
+
+
+#: Positions of the arrays in the table tuple every compiled step takes (see :class:`CompiledShell`).
+(K_ROB, K_NONE, K_PEER, K_RT, K_QUNTIL, K_CELLS, K_COSTS, K_FWORK, K_IWORK, K_WAKE_T, K_WAKE_I, K_BUS_T,
+ K_BUS_I, K_RAND, K_RPOS, K_RLEN, K_STATE, K_FSTATE, K_CFG, K_ICFG, K_QS, K_LINKS, K_THRESH, K_TCELL,
+ K_TARGET_AT, K_FIRST_T, K_FIRST_R, K_DUPS, K_LAST_POS, K_LOG_I, K_LOG_F, K_SCRATCH) = range(32)
+
+
+@njit(cache=True, _nrt=False)
+def _publish(tb, now, sender, cat, loc, intent, mseq):
+    """:meth:`Bus.publish`: the loss model per receiver in id order, then the delays of the kept copies."""
+    state, cfg, icfg, rand, rpos = tb[K_STATE], tb[K_CFG], tb[K_ICFG], tb[K_RAND], tb[K_RPOS]
+    bus_t, bus_i, links, thresholds, rob = tb[K_BUS_T], tb[K_BUS_I], tb[K_LINKS], tb[K_THRESH], tb[K_ROB]
+    n, g = rob.shape[0], icfg[I_G]
+    if cat == CAT_STATE:
+        state[S_PUB_ST] += 1
+    else:
+        state[S_PUB_IN] += 1
+    model = icfg[I_MODEL]
+    kept = tb[K_SCRATCH]
+    n_kept = 0
+    for r in range(n):
+        if r == sender:
+            continue
+        keep = True
+        if cat != CAT_INTENT and model != M_IDEAL:
+            u = _draw(rand, rpos, R_CHAN)
+            if model == M_BERNOULLI:
+                keep = u >= cfg[C_PDROP]
+            elif model == M_GE:
+                bad = links[sender, r] != 0
+                stay = cfg[C_PBB] if bad else cfg[C_PGG]
+                links[sender, r] = (1 if bad else 0) if u < stay else (0 if bad else 1)
+                keep = not bad
+            else:
+                sc, rc = rob[sender, CELL], rob[r, CELL]
+                dx, dy = sc // g - rc // g, sc % g - rc % g
+                keep = -math.log1p(-u) >= thresholds[dx + g - 1, dy + g - 1]
+        if keep:
+            kept[n_kept] = r
+            n_kept += 1
+    if cat != CAT_INTENT:
+        state[S_DROP] += (n - 1) - n_kept
+    base = now + cfg[C_DELAY]
+    jitter = cfg[C_DJIT]
+    if state[S_BSIZE] + n_kept > bus_t.shape[0]:
+        raise RuntimeError("compiled shell: the bus queue is full")
+    for j in range(n_kept):
+        u = _draw(rand, rpos, R_BUS)
+        state[S_BSEQ] += 1
+        size = state[S_BSIZE]
+        bus_t[size] = base + jitter * (2.0 * u - 1.0)
+        bus_i[size, B_SEQ] = state[S_BSEQ]
+        bus_i[size, B_RECV] = kept[j]
+        bus_i[size, B_CAT] = cat
+        bus_i[size, B_SEND] = sender
+        bus_i[size, B_LOC] = loc
+        bus_i[size, B_INT] = intent
+        bus_i[size, B_MSEQ] = mseq
+        state[S_BSIZE] = size + 1
+        _heap_up(bus_t, bus_i, size)
+
+
+
+
+@njit(cache=True, _nrt=False)
+def _clear_goal(rob, r):
+    """``clear_goal(robot)``: forget the goal and drop the pending turn, settle and move."""
+    rob[r, GOAL] = -1
+    rob[r, GDIST] = -1
+    rob[r, PHASE] = PLAN
+    rob[r, TURNS] = 0
+    rob[r, NEXT] = -1
+
+
+@njit(cache=True, _nrt=False)
+def _remove_target(tb, r, k, by_self, now):
+    """A local completion: the target leaves the robot's set; the hook call is logged."""
+    rob, peer, rt, quntil, cells, tcell = tb[K_ROB], tb[K_PEER], tb[K_RT], tb[K_QUNTIL], tb[K_CELLS], tb[K_TCELL]
+    state, log_i, log_f = tb[K_STATE], tb[K_LOG_I], tb[K_LOG_F]
+    rt[r, k, ACTIVE] = 0
+    cells[r, TARGETS, tcell[k]] = 0
+    quntil[r, k] = np.nan
+    rt[r, k, QLEVEL] = 0
+    i = state[S_LOGN]
+    log_i[i, 0], log_i[i, 1], log_i[i, 2] = r, k, 1 if by_self else 0
+    log_i[i, 3], log_i[i, 4], log_i[i, 5], log_i[i, 6] = rob[r, CELL], rob[r, HEAD], rob[r, GOAL], rob[r, HASQ]
+    for p in range(rob.shape[0]):
+        log_i[i, LOG_PEERS + p] = peer[r, p, SEEN]
+    log_f[i, 0] = now
+    for j in range(quntil.shape[1]):
+        log_f[i, 1 + j] = quntil[r, j]
+    state[S_LOGN] = i + 1
+    _clear_goal(rob, r)
+
+
+@njit(cache=True, _nrt=False)
+def _sense(tb, r):
+    """:meth:`RobotState.sense`: snapshot the peer positions and the protected cells."""
+    peer = tb[K_PEER]
+    for p in range(peer.shape[1]):
+        peer[r, p, SEEN] = peer[r, p, PLIVE]
+        peer[r, p, PLOC] = peer[r, p, ILOC]
+        peer[r, p, PNEXT] = peer[r, p, INEXT]
+
+
+@njit(cache=True, _nrt=False)
+def _protected(peer, r, cell, loc_field, next_field):
+    for p in range(peer.shape[1]):
+        if peer[r, p, loc_field] == cell or peer[r, p, next_field] == cell:
+            return True
+    return False
+
+
+@njit(cache=True, _nrt=False)
+def _is_valid(tb, r, k, now):
+    until = tb[K_QUNTIL][r, k]
+    return tb[K_RT][r, k, ACTIVE] != 0 and (np.isnan(until) or until <= now)
+
+
+@njit(cache=True, _nrt=False)
+def _count_goal_block(tb, r, k, now):
+    """Count a block of goal ``k`` in this move cycle; quarantine it on the configured count."""
+    rob, rt, quntil, cfg, icfg, qs = tb[K_ROB], tb[K_RT], tb[K_QUNTIL], tb[K_CFG], tb[K_ICFG], tb[K_QS]
+    count = rt[r, k, GBLOCKS] + 1
+    rt[r, k, GBLOCKS] = count
+    if count < icfg[I_BLOCKS]:
+        return
+    level = rt[r, k, QLEVEL]
+    duration = qs[min(level, qs.shape[0] - 1)]
+    if cfg[C_QJIT] > 0.0:
+        duration *= 1.0 + cfg[C_QJIT] * _draw(tb[K_RAND], tb[K_RPOS], R_ROBOT + r)
+    quntil[r, k] = now + duration
+    rob[r, HASQ] = 1  # the robot has held a quarantine entry (views then check the table)
+    rt[r, k, QLEVEL] = level + 1
+    rt[r, k, GBLOCKS] = 0
+    rob[r, QUAR] += 1
+    _clear_goal(rob, r)
+
+
+@njit(cache=True, _nrt=False)
+def _block(tb, r, cell, now):
+    """A collision-prevention event: keep ``cell`` blocked, back off, maybe quarantine."""
+    rob, cfg = tb[K_ROB], tb[K_CFG]
+    rob[r, COLL] += 1
+    held = False
+    for j in range(N_TEMP):
+        if rob[r, TEMP + j] == cell:
+            held = True
+    if not held:
+        for j in range(N_TEMP):
+            if rob[r, TEMP + j] < 0:
+                rob[r, TEMP + j] = cell
+                break
+        else:
+            raise RuntimeError("compiled shell: too many temporarily blocked cells")
+    rob[r, PHASE] = PLAN
+    rob[r, TURNS] = 0
+    rob[r, NEXT] = -1
+    if rob[r, GOAL] >= 0:
+        _count_goal_block(tb, r, rob[r, GOAL], now)
+    return cfg[C_BACKOFF]  # on_collision_event of a quiet allocator returns False
+
+
+@njit(cache=True, _nrt=False)
+def _publish_intent(tb, r, intent, now):
+    rob = tb[K_ROB]
+    cell = rob[r, CELL]
+    if rob[r, ANNSET] != 0 and rob[r, ANNCELL] == cell and rob[r, ANNINT] == intent:
+        return
+    rob[r, ANNSET], rob[r, ANNCELL], rob[r, ANNINT] = 1, cell, intent
+    rob[r, ISEQ] += 1
+    _publish(tb, now, r, CAT_INTENT, cell, intent, rob[r, ISEQ])
+
+
+@njit(cache=True, _nrt=False)
+def _publish_state(tb, r, now):
+    rob = tb[K_ROB]
+    rob[r, SSEQ] += 1
+    _publish(tb, now, r, CAT_STATE, rob[r, CELL], -1, rob[r, SSEQ])
+
+
+@njit(cache=True, _nrt=False)
+def _announce(tb, r, now):
+    rob = tb[K_ROB]
+    _publish_intent(tb, r, rob[r, NEXT], now)
+    rob[r, PHASE] = MOVE
+    return tb[K_CFG][C_SETTLE]
+
+
+@njit(cache=True, _nrt=False)
+def _start_step(tb, r, nxt, now):
+    """Begin the turn/announce/move cycle towards the neighbouring cell ``nxt``."""
+    rob, g = tb[K_ROB], tb[K_ICFG][I_G]
+    cell, heading = rob[r, CELL], rob[r, HEAD]
+    dx, dy = nxt // g - cell // g, nxt % g - cell % g
+    if dx == 0 and dy == 1:
+        new_heading = 0
+    elif dx == 1 and dy == 0:
+        new_heading = 1
+    elif dx == 0 and dy == -1:
+        new_heading = 2
+    else:
+        new_heading = 3
+    diff = (new_heading - heading) % 4
+    turns = 2 if diff == 2 else (1 if diff != 0 else 0)
+    rob[r, NEXT] = nxt
+    if turns == 0:
+        return _announce(tb, r, now)
+    rob[r, TSTEP] = 1 if diff != 3 else -1
+    rob[r, HEAD] = (heading + rob[r, TSTEP]) % 4
+    rob[r, TURNS] = turns - 1
+    rob[r, PHASE] = TURNING if rob[r, TURNS] != 0 else ANNOUNCE
+    return tb[K_CFG][C_TURN]
+
+
+@njit(cache=True, _nrt=False)
+def _idle(tb, r, now):
+    rob, rt, none_since, cfg = tb[K_ROB], tb[K_RT], tb[K_NONE], tb[K_CFG]
+    _publish_intent(tb, r, -1, now)
+    has_active = False
+    for k in range(rt.shape[1]):
+        if rt[r, k, ACTIVE] != 0:
+            has_active = True
+            break
+    if has_active:
+        if np.isnan(none_since[r]):
+            none_since[r] = now
+        elif now - none_since[r] >= cfg[C_STALL]:
+            rob[r, STALL] += 1  # recover() of a quiet allocator does nothing
+            none_since[r] = now
+    return cfg[C_IDLE]
+
+
+@njit(cache=True, _nrt=False)
+def _plan_with_goal(tb, r, now):
+    """The planning event once the robot holds a goal: path, safety checks, first step."""
+    rob, peer, cells, tcell, cfg, none_since = tb[K_ROB], tb[K_PEER], tb[K_CELLS], tb[K_TCELL], tb[K_CFG], tb[K_NONE]
+    g = tb[K_ICFG][I_G]
+    none_since[r] = np.nan
+    goal = rob[r, GOAL]
+    goal_cell = tcell[goal]
+    if goal_cell == rob[r, CELL]:
+        raise RuntimeError("compiled shell: a goal on the robot's own cell (dynamic missions only)")
+    table = cells[r]
+    n = peer.shape[1]
+    for p in range(n):
+        c = peer[r, p, SEEN]
+        if c >= 0:
+            table[BLOCKED, c] = 1
+    for j in range(N_TEMP):
+        c = rob[r, TEMP + j]
+        if c >= 0:
+            table[BLOCKED, c] = 1
+    length = astar_masks(g, rob[r, CELL], rob[r, HEAD], goal_cell, table, tb[K_COSTS], tb[K_FWORK], tb[K_IWORK])
+    for p in range(n):
+        c = peer[r, p, SEEN]
+        if c >= 0:
+            table[BLOCKED, c] = table[STATIC, c]
+    for j in range(N_TEMP):
+        c = rob[r, TEMP + j]
+        if c >= 0:
+            table[BLOCKED, c] = table[STATIC, c]
+        rob[r, TEMP + j] = -1
+    if length <= 0:
+        rob[r, PFAIL] += 1
+        _count_goal_block(tb, r, goal, now)
+        _clear_goal(rob, r)
+        return cfg[C_BACKOFF]
+    fwork = tb[K_FWORK]
+    iwork = tb[K_IWORK]
+    cells_n = g * g
+    cap = fwork.shape[0] - cells_n
+    nxt = iwork[2 * cells_n + 2 * cap]
+    if _protected(peer, r, nxt, PLOC, PNEXT):
+        return _block(tb, r, nxt, now)
+    return _start_step(tb, r, nxt, now)
+
+
+@njit(cache=True, _nrt=False)
+def _plan(tb, r, now):
+    """The planning event up to the allocator call; -1.0 when the robot must decide."""
+    rob, icfg = tb[K_ROB], tb[K_ICFG]
+    if icfg[I_SENSE_REST] != 0 or rob[r, MOVED] != 0:
+        _sense(tb, r)
+        rob[r, MOVED] = 0
+    goal = rob[r, GOAL]
+    if goal >= 0 and not _is_valid(tb, r, goal, now):
+        rob[r, GOAL] = -1
+    if rob[r, GOAL] < 0:
+        return -1.0
+    return _plan_with_goal(tb, r, now)
+
+
+@njit(cache=True, _nrt=False)
+def _decided(tb, r, goal, now):
+    """The rest of the planning event after the robot's allocator answered ``goal`` (-1: none)."""
+    rob, tcell, g = tb[K_ROB], tb[K_TCELL], tb[K_ICFG][I_G]
+    if goal < 0:
+        return _idle(tb, r, now)
+    rob[r, GOAL] = goal
+    cell, target = rob[r, CELL], tcell[goal]
+    rob[r, GDIST] = abs(cell // g - target // g) + abs(cell % g - target % g)
+    return _plan_with_goal(tb, r, now)
+
+
+@njit(cache=True, _nrt=False)
+def _record_entry(tb, r, cell, now):
+    rob, state, fstate = tb[K_ROB], tb[K_STATE], tb[K_FSTATE]
+    first_time, first_robot, dups = tb[K_FIRST_T], tb[K_FIRST_R], tb[K_DUPS]
+    rob[r, STEPS_] += 1
+    k = tb[K_TARGET_AT][cell]
+    if k < 0:
+        return
+    if np.isnan(first_time[k]):
+        first_time[k] = now
+        first_robot[k] = r
+        rob[r, COMPL] += 1
+        state[S_REMAIN] -= 1
+        fstate[F_LASTC] = now
+        return
+    dups[k] += 1
+    state[S_DUPV] += 1
+
+
+@njit(cache=True, _nrt=False)
+def _move(tb, r, now):
+    rob, peer, cells, cfg, g = tb[K_ROB], tb[K_PEER], tb[K_CELLS], tb[K_CFG], tb[K_ICFG][I_G]
+    nxt = rob[r, NEXT]
+    if nxt < 0:  # the pending move was cancelled
+        rob[r, PHASE] = PLAN
+        return _plan(tb, r, now)
+    if _protected(peer, r, nxt, ILOC, INEXT):
+        return _block(tb, r, nxt, now)
+    rob[r, CELL] = nxt
+    cells[r, VISITED, nxt] = 1
+    rob[r, MOVED] = 1
+    rob[r, PHASE] = PLAN
+    rob[r, NEXT] = -1
+    rt = tb[K_RT]
+    for k in range(rt.shape[1]):
+        rt[r, k, GBLOCKS] = 0
+    _record_entry(tb, r, nxt, now)
+    # arrive(): state report, goal progress, local completion (flush: a quiet allocator sends nothing)
+    _publish_state(tb, r, now)
+    goal = rob[r, GOAL]
+    tcell = tb[K_TCELL]
+    if goal >= 0 and nxt != tcell[goal]:
+        target = tcell[goal]
+        distance = abs(nxt // g - target // g) + abs(nxt % g - target % g)
+        if rob[r, GDIST] >= 0 and distance < rob[r, GDIST]:
+            rt[r, goal, QLEVEL] = 0
+        rob[r, GDIST] = distance
+    k = tb[K_TARGET_AT][nxt]
+    if k >= 0 and rt[r, k, ACTIVE] != 0:
+        _remove_target(tb, r, k, True, now)
+    motion = cfg[C_MMEAN] + cfg[C_MJIT] * (2.0 * _draw(tb[K_RAND], tb[K_RPOS], R_SHELL) - 1.0)
+    return min(max(motion, cfg[C_MMIN]), cfg[C_MMAX]) / 1.0
+
+
+@njit(cache=True, _nrt=False)
+def _act(tb, r, now):
+    """:meth:`Simulation.act`: complete one shell-level action; the delay to the next wake (-1: decide)."""
+    rob = tb[K_ROB]
+    phase = rob[r, PHASE]
+    if phase == TURNING:
+        rob[r, HEAD] = (rob[r, HEAD] + rob[r, TSTEP]) % 4
+        rob[r, TURNS] -= 1
+        if rob[r, TURNS] == 0:
+            rob[r, PHASE] = ANNOUNCE
+        return tb[K_CFG][C_TURN]
+    if phase == ANNOUNCE:
+        return _announce(tb, r, now)
+    if phase == MOVE:
+        return _move(tb, r, now)
+    return _plan(tb, r, now)
+
+
+@njit(cache=True, _nrt=False)
+def _deliver_due(tb, now):
+    """:meth:`Bus.deliver_due` into :meth:`Simulation.deliver` (state reports and intents)."""
+    state, bus_t, bus_i, peer, rt, target_at = tb[K_STATE], tb[K_BUS_T], tb[K_BUS_I], tb[K_PEER], tb[K_RT], tb[K_TARGET_AT]
+    while state[S_BSIZE] > 0 and bus_t[0] <= now:
+        recv, cat, sender = bus_i[0, B_RECV], bus_i[0, B_CAT], bus_i[0, B_SEND]
+        loc, intent, mseq = bus_i[0, B_LOC], bus_i[0, B_INT], bus_i[0, B_MSEQ]
+        state[S_BSIZE] -= 1
+        _heap_pop_root(bus_t, bus_i, state[S_BSIZE])
+        if cat == CAT_STATE:
+            state[S_DELIV] += 1
+            if mseq > peer[recv, sender, PSEQ]:
+                peer[recv, sender, PSEQ] = mseq
+                peer[recv, sender, PLIVE] = loc
+            k = target_at[loc]
+            if k >= 0 and rt[recv, k, ACTIVE] != 0:
+                _remove_target(tb, recv, k, False, now)
+        else:
+            if mseq > peer[recv, sender, ISEEN]:
+                peer[recv, sender, ISEEN] = mseq
+                peer[recv, sender, ILOC] = loc
+                peer[recv, sender, INEXT] = intent
+
+
+@njit(cache=True, _nrt=False)
+def _wake_push(tb, time_s, r):
+    state, wake_t, wake_i = tb[K_STATE], tb[K_WAKE_T], tb[K_WAKE_I]
+    state[S_WSEQ] += 1
+    size = state[S_WSIZE]
+    wake_t[size] = time_s
+    wake_i[size, 0] = state[S_WSEQ]
+    wake_i[size, 1] = r
+    state[S_WSIZE] = size + 1
+    _heap_up(wake_t, wake_i, size)
+
+
+@njit(cache=True, _nrt=False)
+def _after_act(tb, r, now, delay):
+    """Termination, stagnation and event caps after an event; schedule the robot's next wake.
+    Returns True when the trial ended."""
+    state, icfg, rob, last_pos = tb[K_STATE], tb[K_ICFG], tb[K_ROB], tb[K_LAST_POS]
+    if state[S_REMAIN] == 0:
+        state[S_TERM] = T_ALL
+        return True
+    state[S_COUNTED] += 1
+    same = last_pos[0] == state[S_REMAIN]
+    n = rob.shape[0]
+    for i in range(n):
+        if last_pos[1 + i] != rob[i, CELL]:
+            same = False
+    if same:
+        state[S_STAG] += 1
+        if state[S_STAG] >= icfg[I_MAXSTAG]:
+            state[S_TERM] = T_STAG
+            return True
+    else:
+        state[S_STAG] = 0
+        last_pos[0] = state[S_REMAIN]
+        for i in range(n):
+            last_pos[1 + i] = rob[i, CELL]
+    if state[S_COUNTED] >= icfg[I_MAXEV]:
+        state[S_TERM] = T_CAP
+        return True
+    _wake_push(tb, now + delay, r)
+    return False
+
+
+@njit(cache=True)
+def run(tb, goal):
+    """Process events until a robot must decide (:data:`DECIDE`), a buffer needs Python
+    (:data:`REFILL`, :data:`FLUSH_LOG`) or the trial ends (:data:`DONE`).
+
+    ``goal``: the answer (target index, -1 for none) of the robot whose decision is
+    pending (``state[S_PENDING]``), applied first.
+    """
+    state, fstate, rand_len, rpos = tb[K_STATE], tb[K_FSTATE], tb[K_RLEN], tb[K_RPOS]
+    wake_t, wake_i, rob = tb[K_WAKE_T], tb[K_WAKE_I], tb[K_ROB]
+    n = rob.shape[0]
+    need = 4 * n + 8
+    log_room = tb[K_LOG_I].shape[0] - n - 2
+    while True:
+        r = state[S_PENDING]
+        if r >= 0:
+            state[S_PENDING] = -1
+            now = fstate[F_NOW]
+            delay = _decided(tb, r, goal, now)
+        else:
+            for s in range(rpos.shape[0]):
+                if rand_len[s] - rpos[s] < need:
+                    return REFILL
+            if state[S_LOGN] + state[S_BSIZE] > log_room:
+                return FLUSH_LOG
+            now = wake_t[0]
+            r = wake_i[0, 1]
+            state[S_WSIZE] -= 1
+            _heap_pop_root(wake_t, wake_i, state[S_WSIZE])
+            fstate[F_NOW] = now
+            state[S_EVENTS] += 1
+            _deliver_due(tb, now)
+            delay = _act(tb, r, now)
+            if delay < 0.0:
+                state[S_PENDING] = r
+                return DECIDE
+        if _after_act(tb, r, now, delay):
+            return DONE
+
+
+# -- the Python side --------------------------------------------------------------------------------
+def _flat(cell, g: int) -> int:
+    return -1 if cell is None else cell[0] * g + cell[1]
+
+
+@lru_cache(maxsize=8)
+def _grid_cells(g: int) -> tuple:
+    """Flat index -> cell, for a ``g x g`` grid."""
+    return tuple(divmod(i, g) for i in range(g * g))
+
+
+@lru_cache(maxsize=1)
+def _message_sizes() -> tuple[int, int]:
+    """Wire bytes of a state report and of an intent (both fixed-size)."""
+    return encoded_size(StateMessage(0, (0, 0), 1)), encoded_size(IntentMessage(0, (0, 0), None, 1))
+
+
+def _rayleigh_thresholds(model: Rayleigh, g: int) -> np.ndarray:
+    """``model.threshold`` of every cell offset of a ``g x g`` grid, by the model's own
+    expression (kept per model parameters and grid: an environment runs many episodes on one)."""
+    return _thresholds((model.p_sens_dbm, model.l0_db, model.eta, model.d0_m, model.cell_m, model.p_tx_dbm), g)
+
+
+@lru_cache(maxsize=16)
+def _thresholds(parameters: tuple, g: int) -> np.ndarray:
+    model = Rayleigh(*parameters)
+    table = np.empty((2 * g - 1, 2 * g - 1))
+    for dx in range(-g + 1, g):
+        for dy in range(-g + 1, g):
+            table[dx + g - 1, dy + g - 1] = model.threshold(math.hypot(dx, dy))
+    return table
+
+
+class CompiledShell:
+    """Drive a started :class:`Simulation` with :func:`run` (same protocol as ``Simulation.advance``).
+
+    :meth:`advance` runs to the next decision (``None``, the robot in :attr:`paused`) or the
+    end (the termination text). The deciding robot's allocator is asked through
+    :meth:`decision_view` and :meth:`decide`, as the Python shell's ``call_allocator`` would.
+    After every return the simulation's recorder, bus counters and clock hold the
+    compiled trial's values, so ``trial_result(spec, sim)`` writes its record.
+    """
+
+    def __init__(self, sim):
+        self.sim = sim
+        g, n, targets = sim.g, sim.n, sim.targets
+        self.g, self.n, self.cells_of = g, n, tuple(targets)
+        t_index = {c: k for k, c in enumerate(targets)}
+        m = len(targets)
+        cfg, bus, loss, rec = sim.cfg, sim.bus, sim.bus.loss_model, sim.recorder
+        rob = np.full((n, ROB_COLS), -1, np.int64)
+        none_since = np.full(n, np.nan)
+        peer = np.full((n, n, 8), -1, np.int64)
+        rt = np.zeros((n, m, 3), np.int64)
+        quntil = np.full((n, m), np.nan)
+        cells = np.stack([mask.cells.copy() for mask in sim.masks])
+        for i, robot in enumerate(sim.robots):
+            if robot.phase not in (PLAN, TURNING, ANNOUNCE, MOVE):
+                raise ValueError("the compiled shell cannot take over a robot that is thinking")
+            row = rob[i]
+            row[CELL], row[HEAD], row[GOAL] = _flat(robot.cell, g), robot.heading, t_index.get(robot.goal, -1)
+            row[PHASE], row[TURNS], row[TSTEP] = robot.phase, robot.turns_left, robot.turn_step
+            row[NEXT] = _flat(robot.next_cell, g)
+            row[GDIST] = -1 if robot.goal_distance is None else robot.goal_distance
+            row[MOVED], row[SSEQ], row[ISEQ] = int(robot.moved_since_sense), robot.state_seq, robot.intent_seq
+            row[ANNSET] = robot.announced is not None
+            if robot.announced is not None:
+                row[ANNCELL], row[ANNINT] = _flat(robot.announced[0], g), _flat(robot.announced[1], g)
+            row[STEPS_], row[COMPL], row[COLL] = rec.steps[i], rec.completions[i], rec.collision_preventions[i]
+            row[QUAR], row[STALL], row[PFAIL] = rec.quarantines[i], rec.stall_recoveries[i], rec.path_failures[i]
+            row[HASQ] = 0
+            if len(robot.temp_blocked) > N_TEMP:
+                raise ValueError("too many temporarily blocked cells")
+            for j, c in enumerate(robot.temp_blocked):
+                row[TEMP + j] = _flat(c, g)
+            if robot.none_since is not None:
+                none_since[i] = robot.none_since
+            for pid in range(n):
+                table = peer[i, pid]
+                table[PSEQ] = robot.peer_seq.get(pid, 0)
+                table[ISEEN] = robot.intent_seq_seen.get(pid, 0)
+                table[PLIVE] = _flat(robot.peer_live.get(pid), g)
+                table[SEEN] = _flat(robot.peer_seen.get(pid), g)
+                if pid in robot.intent_live:
+                    loc, nxt = robot.intent_live[pid]
+                    table[ILOC], table[INEXT] = _flat(loc, g), _flat(nxt, g)
+            for j, c in enumerate(sorted(robot.protected_seen)):  # membership is all that is read
+                peer[i, j // 2, PLOC if j % 2 == 0 else PNEXT] = _flat(c, g)
+            for c in robot.active:
+                rt[i, t_index[c], ACTIVE] = 1
+            for c, level in robot.quarantine_level.items():
+                rt[i, t_index[c], QLEVEL] = level
+            for c, count in robot.goal_blocks.items():
+                rt[i, t_index[c], GBLOCKS] = count
+            for c, until in robot.quarantine_until.items():
+                quntil[i, t_index[c]] = until
+                row[HASQ] = 1
+        wake = sim.queue._heap
+        wake_t = np.zeros(n + 1)
+        wake_i = np.zeros((n + 1, 2), np.int64)
+        for j, (time_s, seq, rid) in enumerate(wake):
+            wake_t[j], wake_i[j] = time_s, (seq, rid)
+        capacity = 16 * n * n + 256
+        bus_t = np.zeros(capacity)
+        bus_i = np.zeros((capacity, 7), np.int64)
+        for j, (arrival, seq, receiver, category, message) in enumerate(bus._queue):
+            intent = _flat(message.intent, g) if category == INTENT else -1
+            bus_t[j] = arrival
+            bus_i[j] = (seq, receiver, CAT_STATE if category == STATE else CAT_INTENT, message.sender,
+                        _flat(message.loc, g), intent, message.seq)
+        state = np.zeros(17, np.int64)
+        state[S_REMAIN], state[S_DUPV], state[S_EVENTS] = rec.remaining, rec.duplicate_visits, rec.events
+        stagnant, last_key, counted = sim._stagnation
+        state[S_STAG], state[S_COUNTED] = stagnant, counted
+        state[S_WSIZE], state[S_WSEQ] = len(wake), sim.queue._seq
+        state[S_BSIZE], state[S_BSEQ] = len(bus._queue), bus._seq
+        state[S_PUB_ST], state[S_PUB_IN] = bus.published[STATE], bus.published[INTENT]
+        state[S_DELIV], state[S_DROP], state[S_PENDING] = bus.delivered, bus.dropped, -1
+        last_pos = np.array([last_key[0]] + [_flat(c, g) for c in last_key[1]], np.int64)
+        fstate = np.array([sim.now, rec.last_completion_s])
+        model = {Ideal: M_IDEAL, Bernoulli: M_BERNOULLI, GilbertElliott: M_GE, Rayleigh: M_RAYLEIGH}[type(loss)]
+        cfg_f = np.zeros(15)
+        cfg_f[[C_TURN, C_SETTLE, C_MMEAN, C_MJIT, C_MMIN, C_MMAX, C_BACKOFF, C_IDLE, C_DELAY, C_DJIT, C_QJIT,
+               C_STALL]] = (sim.turn_s[0], cfg.settle_s, cfg.motion_mean_s, cfg.motion_jitter_s, cfg.motion_min_s,
+                            cfg.motion_max_s, cfg.backoff_s, cfg.idle_s, bus.delay_s, bus.jitter_s,
+                            cfg.quarantine_jitter, cfg.stall_s)
+        links = np.zeros((n, n), np.int64)
+        thresholds = np.zeros((2 * g - 1, 2 * g - 1))
+        if model == M_BERNOULLI:
+            cfg_f[C_PDROP] = loss.p_drop
+        elif model == M_GE:
+            cfg_f[C_PGG], cfg_f[C_PBB] = loss.p_gg, loss.p_bb
+            links[:] = np.array(loss._bad, np.int64)
+        elif model == M_RAYLEIGH:
+            thresholds = _rayleigh_thresholds(loss, g)
+        icfg = np.zeros(8, np.int64)
+        icfg[[I_BLOCKS, I_MAXEV, I_MAXSTAG, I_SENSE_REST, I_MODEL, I_G]] = (
+            cfg.blocks_to_quarantine, cfg.max_events, cfg.max_stagnant_events, int(cfg.sense_at_rest), model, g)
+        self._sizes = _message_sizes()
+        first_time = np.array([np.nan if t is None else t for t in rec.first_time])
+        first_robot = np.array([-1 if r is None else r for r in rec.first_robot], np.int64)
+        tcell = np.array([_flat(c, g) for c in targets], np.int64)
+        target_at = np.full(g * g, -1, np.int64)
+        target_at[tcell] = np.arange(m)
+        costs = sim.cfg.planner
+        work = sim.masks[0]
+        self._sources = [self._buffer_source(sim.uniform), self._buffer_source(bus.uniform),
+                         self._buffer_source(getattr(loss, "uniform", None))]
+        self._sources += [(lambda k, rng=rng: rng.random(k)) for rng in sim.robot_rngs]
+        n_streams = len(self._sources)
+        self.tables = (
+            rob, none_since, peer, rt, quntil, cells,
+            np.array([costs.move, costs.turn, costs.revisit, costs.target_floor], np.float64),
+            np.empty_like(work.fwork), np.empty_like(work.iwork), wake_t, wake_i, bus_t, bus_i,
+            np.zeros((n_streams, self._block(n))), np.zeros(n_streams, np.int64), np.zeros(n_streams, np.int64),
+            state, fstate, cfg_f, icfg, np.array(cfg.quarantine_s, np.float64), links, thresholds, tcell,
+            target_at, first_time, first_robot, np.array(rec.duplicates_per_target, np.int64), last_pos,
+            np.zeros((LOG_CAPACITY, LOG_PEERS + n), np.int64), np.zeros((LOG_CAPACITY, 1 + m)),
+            np.zeros(n, np.int64),
+        )
+        self._active = [set(r.active) for r in sim.robots]  # replayed removals keep these in step
+        self._index = t_index
+        self._cells = _grid_cells(g)  # flat index -> cell
+        self._starts = tuple(r.start_cell for r in sim.robots)
+        self.paused: int | None = None
+        self._view = None
+
+    @staticmethod
+    def _block(n: int) -> int:
+        """Width of a random buffer: a block, and at least four events' worth of draws."""
+        return max(RANDOM_BLOCK, 4 * (4 * n + 8))
+
+    @staticmethod
+    def _buffer_source(buffer):
+        """The values a :class:`UniformBuffer` hands out next, then its generator's next ones."""
+        if buffer is None:
+            return lambda k: np.zeros(k)
+        state = {"left": buffer._values[buffer._next:]}
+        buffer._next = len(buffer._values)
+
+        def take(k):
+            left = state["left"]
+            head, state["left"] = left[:k], left[k:]
+            if len(head) == k:
+                return np.array(head, np.float64)
+            return np.concatenate((np.array(head, np.float64), buffer._rng.random(k - len(head))))
+        return take
+
+    def _refill(self) -> None:
+        rand, rpos, rlen = self.tables[K_RAND], self.tables[K_RPOS], self.tables[K_RLEN]
+        need = 4 * self.n + 8  # what run() asks to hold before each event
+        for s, source in enumerate(self._sources):
+            left = rlen[s] - rpos[s]
+            if left >= need:
+                continue
+            size = rand.shape[1] if s < R_ROBOT else 2 * need  # a robot's stream serves only quarantines
+            rand[s, :left] = rand[s, rpos[s]:rlen[s]]
+            rand[s, left:size] = source(size - left)
+            rpos[s], rlen[s] = 0, size
+
+    # -- views ------------------------------------------------------------------------------------
+    def _make_view(self, rid, now, cell, heading, goal, active, until, seen):
+        """The view :meth:`Simulation.view` builds from the same local state (``until``: the
+        robot's quarantine ends per target, NaN for none, or ``None`` when it never held
+        one; ``seen``: perceived peer cells, -1 for unknown)."""
+        sim, g, index = self.sim, self.g, self._index
+        active_sorted = tuple(sorted(active))
+        if until is not None and any(v == v for v in until):  # some quarantine entry (NaN is none)
+            quarantined = tuple(c for c in active_sorted if until[index[c]] > now)
+            valid = tuple(c for c in active_sorted if not until[index[c]] > now)
+        else:
+            quarantined, valid = (), active_sorted
+        cells = self._cells
+        view = _new_object(RobotView)
+        _set_attribute(view, "__dict__", {
+            "robot_id": rid, "n_robots": sim.n, "grid_size": g, "time_s": now,
+            "cell": cells[cell], "heading": int(heading), "start_cell": self._starts[rid],
+            "active_targets": active_sorted, "quarantined": quarantined, "valid_targets": valid,
+            "peer_positions": MappingProxyType({p: cells[c] for p, c in enumerate(seen) if c >= 0}),
+            "current_goal": None if goal < 0 else self.cells_of[goal], "oracle": sim.oracle,
+            "speed": sim.speeds[rid], "team_speeds": sim.speeds, "team_tags": sim.team_tags,
+            "target_tags": sim.target_tag,
+        })
+        return view
+
+    def _replay_removals(self) -> None:
+        state, log_i, log_f = self.tables[K_STATE], self.tables[K_LOG_I], self.tables[K_LOG_F]
+        count = int(state[S_LOGN])
+        if not count:
+            return
+        rows = log_i[:count].tolist()
+        for i, row in enumerate(rows):
+            rid, k, by_self, cell, heading, goal, quarantined = row[:LOG_PEERS]
+            target = self.cells_of[k]
+            self._active[rid].discard(target)
+            until = log_f[i, 1:].tolist() if quarantined else None
+            view = self._make_view(rid, float(log_f[i, 0]), cell, heading, goal, self._active[rid], until,
+                                   row[LOG_PEERS:])
+            self.sim.allocators[rid].on_target_removed(target, bool(by_self), view)
+        state[S_LOGN] = 0
+
+    def decision_view(self):
+        """The deciding robot's view (one object per decision, as the Python shell's cache gives)."""
+        if self._view is None:
+            rid = self.paused
+            rob, peer, quntil = self.tables[K_ROB], self.tables[K_PEER], self.tables[K_QUNTIL]
+            self._view = self._make_view(rid, float(self.tables[K_FSTATE][F_NOW]), int(rob[rid, CELL]),
+                                         int(rob[rid, HEAD]), -1, self._active[rid],
+                                         quntil[rid].tolist() if rob[rid, HASQ] else None,
+                                         peer[rid, :, SEEN].tolist())
+        return self._view
+
+    # -- the loop ---------------------------------------------------------------------------------
+    def advance(self, goal: int = -1) -> str | None:
+        """Run to the next decision (``None``) or the end (the termination)."""
+        tables = self.tables
+        while True:
+            code = run(tables, goal)
+            goal = -1
+            self._replay_removals()
+            if code == REFILL:
+                self._refill()
+                continue
+            if code == FLUSH_LOG:
+                continue
+            break
+        self._sync(full=code == DONE)
+        if code == DECIDE:
+            self.paused = int(tables[K_STATE][S_PENDING])
+            self._view = None
+            return None
+        self.paused = None
+        return self.sim.termination
+
+    def decide(self, goal) -> str | None:
+        """Answer the paused robot's decision with ``goal`` (a valid target cell or ``None``) and go on."""
+        rid = self.paused
+        if goal is not None:
+            goal = (int(goal[0]), int(goal[1]))
+            if goal not in self.decision_view().valid_targets:
+                from .shell import InvalidGoalError
+                raise InvalidGoalError(f"{type(self.sim.allocators[rid]).__name__} (robot {rid}) returned {goal}, "
+                                       f"which is not a valid target (valid: {list(self.decision_view().valid_targets)})")
+        k = -1 if goal is None else self.cells_of.index(goal)
+        self.sim.recorder.record_call(rid, 0.0)
+        return self.advance(k)
+
+    def _sync(self, full: bool = True) -> None:
+        """Write the compiled trial's counters into the simulation's recorder and bus: at a
+        decision the clock, the steps and the remaining count (what the environments read),
+        at the end everything the record is made of."""
+        sim, t = self.sim, self.tables
+        rob, state, fstate = t[K_ROB], t[K_STATE], t[K_FSTATE]
+        rec, bus = sim.recorder, sim.bus
+        rec.steps[:] = rob[:, STEPS_].tolist()
+        rec.remaining = int(state[S_REMAIN])
+        sim.now = float(fstate[F_NOW])
+        sim.termination = TERMINATIONS.get(int(state[S_TERM]))
+        if not full:
+            return
+        rec.completions[:] = rob[:, COMPL].tolist()
+        rec.collision_preventions[:] = rob[:, COLL].tolist()
+        rec.quarantines[:] = rob[:, QUAR].tolist()
+        rec.stall_recoveries[:] = rob[:, STALL].tolist()
+        rec.path_failures[:] = rob[:, PFAIL].tolist()
+        rec.remaining, rec.duplicate_visits, rec.events = int(state[S_REMAIN]), int(state[S_DUPV]), int(state[S_EVENTS])
+        rec.last_completion_s = float(fstate[F_LASTC])
+        first_time, first_robot = t[K_FIRST_T].tolist(), t[K_FIRST_R].tolist()
+        rec.first_time[:] = [None if math.isnan(v) else v for v in first_time]
+        rec.first_robot[:] = [None if v < 0 else v for v in first_robot]
+        rec.duplicates_per_target[:] = t[K_DUPS].tolist()
+        bus.published[STATE], bus.published[INTENT] = int(state[S_PUB_ST]), int(state[S_PUB_IN])
+        bus.bytes_published[STATE] = bus.published[STATE] * self._sizes[0]
+        bus.bytes_published[INTENT] = bus.published[INTENT] * self._sizes[1]
+        bus.delivered, bus.dropped = int(state[S_DELIV]), int(state[S_DROP])
+        cells = self._cells
+        sim.positions[:] = [cells[c] for c in rob[:, CELL].tolist()]
