@@ -1,0 +1,124 @@
+"""The compiled shell loop (:mod:`mrtabench.sim.core`) reproduces the Python shell exactly.
+
+The Python :class:`~mrtabench.sim.shell.Simulation` is the reference. A trial of a quiet
+allocator (``PolicyAllocator`` without learned messages or companion) run through
+:class:`~mrtabench.sim.core.CompiledShell` must give the same record, robot and target
+tables, and the learning environments the same observation at every decision.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from mrtabench.allocators import resolve_setting
+from mrtabench.allocators.policy import ensure_registered
+from mrtabench.envs import AllocationSession
+from mrtabench.scenarios import generate_scenarios, nominal_scenarios
+from mrtabench.sim import core
+from mrtabench.sim.config import ShellConfig
+from mrtabench.sim.engine import TrialSpec, build_simulation, run_trial, trial_result
+
+CHANNELS = ("ideal", "bernoulli:0.5", "gilbert_elliott:0.5", "rayleigh:-45")
+TIMING = {"alloc_time_s", "alloc_entry_time_s"}
+
+
+def _same(a, b) -> bool:
+    return a == b or (a != a and b != b)  # NaN equals NaN here
+
+
+def _differences(reference, result) -> dict:
+    out = {k: (v, result.record[k]) for k, v in reference.record.items()
+           if k not in TIMING and not _same(v, result.record[k])}
+    for table in ("robots", "targets"):
+        rows_a, rows_b = getattr(reference, table), getattr(result, table)
+        if len(rows_a) != len(rows_b):
+            out[table] = (len(rows_a), len(rows_b))
+        for a, b in zip(rows_a, rows_b):
+            out.update({f"{table}.{k}": (v, b[k]) for k, v in a.items() if k not in TIMING and not _same(v, b[k])})
+    return out
+
+
+def _compiled_trial(spec: TrialSpec):
+    sim = build_simulation(spec)
+    sim.start()
+    assert core.supports(sim, spec)
+    shell = core.CompiledShell(sim)
+    termination = shell.advance()
+    while termination is None:
+        goal = sim.allocators[shell.paused].plan(shell.decision_view())
+        termination = shell.decide(goal)
+    return trial_result(spec, sim)
+
+
+@pytest.mark.parametrize("channel", CHANNELS)
+def test_a_random_policy_gives_the_python_shells_records(channel):
+    ensure_registered()
+    setting = resolve_setting("policy", "minmax", policy="random")
+    totals = dict.fromkeys(("collision_preventions", "quarantines", "duplicate_visits", "copies_dropped"), 0)
+    for scenario in nominal_scenarios(30).scenarios:
+        spec = TrialSpec(scenario, setting, channel)
+        reference, result = run_trial(spec), _compiled_trial(spec)
+        assert reference.record["error"] == ""
+        assert _differences(reference, result) == {}, scenario.scenario_id
+        for name in totals:
+            totals[name] += reference.record[name]
+    # the comparison covered the safety rules and (under loss) dropped copies
+    assert totals["collision_preventions"] > 0 and totals["duplicate_visits"] > 0
+    assert (totals["copies_dropped"] > 0) == (channel != "ideal")
+    if channel.startswith(("bernoulli", "gilbert")):  # heavy loss: blocked goals get quarantined
+        assert totals["quarantines"] > 0
+
+
+def test_larger_teams_and_event_caps_give_the_python_shells_records():
+    ensure_registered()
+    setting = resolve_setting("policy", "minsum", policy="random")
+    shells = (ShellConfig(), replace(ShellConfig(), max_events=300), replace(ShellConfig(), max_stagnant_events=5))
+    terminations = set()
+    for scenario in generate_scenarios(12, 8, 20, 6, 31).scenarios:
+        for shell in shells:
+            spec = TrialSpec(scenario, setting, "bernoulli:0.3", shell=shell)
+            reference, result = run_trial(spec), _compiled_trial(spec)
+            assert _differences(reference, result) == {}, (scenario.scenario_id, shell)
+            terminations.add(reference.record["termination"])
+    assert {"all_visited", "event_cap", "stagnation"} <= terminations
+
+
+def _episode(scenario, channel, compiled, seed):
+    """Every decision's (robot, observation, mask) and the record, actions from a seeded stream."""
+    session = AllocationSession(scenario, channel, compiled=compiled)
+    assert (session.core is not None) == compiled
+    rng = np.random.default_rng(seed)
+    steps = []
+    while not session.done:
+        obs = session.observation
+        steps.append((session.robot, obs["observation"].tobytes(), obs["action_mask"].tobytes(),
+                      session.sim.now, tuple(session.sim.recorder.steps), session.sim.recorder.remaining))
+        valid = np.flatnonzero(obs["action_mask"])
+        session.decide(int(valid[rng.integers(len(valid))]))
+    return steps, session.record()
+
+
+@pytest.mark.parametrize("channel", ["ideal", "gilbert_elliott:0.4", "rayleigh:-47"])
+def test_the_session_sees_the_same_decisions_compiled_or_not(channel):
+    for k, scenario in enumerate(nominal_scenarios(8).scenarios):
+        fast_steps, fast = _episode(scenario, channel, True, k)
+        slow_steps, slow = _episode(scenario, channel, False, k)
+        assert len(fast_steps) > 10
+        assert fast_steps == slow_steps
+        assert _differences(slow, fast) == {}
+
+
+def test_trials_the_compiled_loop_cannot_reproduce_keep_the_python_shell():
+    ensure_registered()
+    scenario = nominal_scenarios(1).scenarios[0]
+    assert AllocationSession(scenario, "ideal", message_size=2).core is None  # learned messages
+    assert AllocationSession(scenario, "ideal", protocol="cbaa").core is None  # a companion
+    dynamic = replace(scenario, release_s=(0.0,) * 9 + (5.0,))
+    setting = resolve_setting("policy", "minmax", policy="random")
+    spec = TrialSpec(dynamic, setting, "ideal")
+    assert not core.supports(build_simulation(spec), spec)
+    timed = TrialSpec(scenario, setting, "ideal", timing=True)
+    assert not core.supports(build_simulation(timed), timed)
