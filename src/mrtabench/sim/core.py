@@ -86,7 +86,7 @@ T_NONE, T_ALL, T_CAP, T_STAG = range(4)
 TERMINATIONS = {T_ALL: "all_visited", T_CAP: "event_cap", T_STAG: "stagnation"}
 CAT_STATE, CAT_INTENT = 0, 1
 
-RANDOM_BLOCK = 1024
+RANDOM_BLOCK = 256
 LOG_CAPACITY = 1024
 #: Columns of the removal log: robot, target, by itself, cell, heading, goal, quarantine flag, then the
 #: perceived peer cells.
@@ -109,12 +109,12 @@ def supports(sim, spec) -> bool:
 
 
 # -- compiled helpers -----------------------------------------------------------------------------
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _heap_less(times, ints, a, b):
     return times[a] < times[b] or (times[a] == times[b] and ints[a, 0] < ints[b, 0])
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _heap_swap(times, ints, a, b):
     times[a], times[b] = times[b], times[a]
     for c in range(ints.shape[1]):
@@ -150,7 +150,7 @@ def _heap_pop_root(times, ints, size):
         i = first
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _draw(rand, rpos, stream):
     i = rpos[stream]
     rpos[stream] = i + 1
@@ -220,7 +220,7 @@ def _publish(tb, now, sender, cat, loc, intent, mseq):
 
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _clear_goal(rob, r):
     """``clear_goal(robot)``: forget the goal and drop the pending turn, settle and move."""
     rob[r, GOAL] = -1
@@ -261,7 +261,7 @@ def _sense(tb, r):
         peer[r, p, PNEXT] = peer[r, p, INEXT]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _protected(peer, r, cell, loc_field, next_field):
     for p in range(peer.shape[1]):
         if peer[r, p, loc_field] == cell or peer[r, p, next_field] == cell:
@@ -269,7 +269,7 @@ def _protected(peer, r, cell, loc_field, next_field):
     return False
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _is_valid(tb, r, k, now):
     until = tb[K_QUNTIL][r, k]
     return tb[K_RT][r, k, ACTIVE] != 0 and (np.isnan(until) or until <= now)
