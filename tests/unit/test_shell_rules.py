@@ -139,13 +139,13 @@ def test_collision_intents_never_clock_a_gilbert_elliott_link():
     scenario = generate_scenarios(8, 3, 6, 3, 11).by_id(2)
     sim = build_simulation(TrialSpec(scenario, resolve_setting("cbaa"), "gilbert_elliott:0.4"))
     loss, calls = sim.bus.loss_model, []
-    inner = loss.deliver
+    inner = loss.deliver_many  # the bus asks the model once per publication, for every receiver
 
-    def counted(sender, receiver, sender_cell, receiver_cell):
-        calls.append(sender)
-        return inner(sender, receiver, sender_cell, receiver_cell)
+    def counted(sender, receivers, positions):
+        calls.extend([sender] * len(receivers))
+        return inner(sender, receivers, positions)
 
-    loss.deliver = counted
+    loss.deliver_many = counted
     sim.run()
     published = sim.bus.published
     assert published[INTENT] > 0 and published[STATE] > 0
