@@ -7,7 +7,7 @@ import pytest
 from mrtabench.allocators import make_view, resolve_setting
 from mrtabench.allocators.policy import LearnedMessage, PolicyAllocator
 from mrtabench.allocators.policy.observation import ObservationEncoder, ObservationLayout
-from mrtabench.allocators.policy.policies import SlotPolicy, load_policy
+from mrtabench.allocators.policy.policies import RandomPolicy, SlotPolicy, load_policy, random_choice_reference
 from mrtabench.comms.encoding import encoded_size
 from mrtabench.scenarios import nominal_scenarios
 from mrtabench.sim.engine import TrialSpec, run_trial
@@ -61,6 +61,21 @@ def test_encoder_layout_and_mask():
     assert np.array_equal(later, again)  # encoding does not change the encoder
     encoder.commit(32.0)
     assert layout.payload(encoder.encode(view(time_s=33.0))[0]).tolist() == [0, 0]
+
+
+def test_random_policy_draws_what_the_reference_draws():
+    """Same actions and the same generator state after every draw, on masks of every kind
+    (wait only, one target, all targets, dict observations with either mask key)."""
+    masks = np.random.Generator(np.random.PCG64(7)).integers(0, 2, size=(3000, 12)).astype(np.int8)
+    masks[:, 0] = 1
+    masks[:200, 1:] = 0
+    masks[200:400, 1:] = 1
+    policy = RandomPolicy().seeded(np.random.Generator(np.random.PCG64(3)))
+    reference_rng = np.random.Generator(np.random.PCG64(3))
+    for i, mask in enumerate(masks):
+        obs = {"observation": np.zeros(3, np.float32), "target_mask" if i % 3 else "action_mask": mask[:4 + i % 9]}
+        assert policy(obs) == random_choice_reference(obs, reference_rng)
+        assert policy.rng.bit_generator.state == reference_rng.bit_generator.state
 
 
 def test_learned_messages_travel_through_the_bus_and_the_loss_model():
