@@ -6,7 +6,7 @@ import pytest
 
 from mrtabench.allocators import make_view, resolve_setting
 from mrtabench.allocators.policy import LearnedMessage, PolicyAllocator
-from mrtabench.allocators.policy.observation import ObservationEncoder, ObservationLayout
+from mrtabench.allocators.policy.observation import ObservationEncoder, ObservationLayout, encode_reference
 from mrtabench.allocators.policy.policies import RandomPolicy, SlotPolicy, load_policy, random_choice_reference
 from mrtabench.comms.encoding import encoded_size
 from mrtabench.scenarios import nominal_scenarios
@@ -61,6 +61,55 @@ def test_encoder_layout_and_mask():
     assert np.array_equal(later, again)  # encoding does not change the encoder
     encoder.commit(32.0)
     assert layout.payload(encoder.encode(view(time_s=33.0))[0]).tolist() == [0, 0]
+
+
+def _trials_checking_the_encoder(monkeypatch, settings, scenarios, channels):
+    """Run every trial with each encoding also done by ``encode_reference``; count the
+    decisions whose arrays differ from it in bytes, dtype or shape."""
+    fast = ObservationEncoder.encode_noted
+    seen, differing = [], []
+
+    def checked(encoder, view, suggestion=None):
+        got = fast(encoder, view, suggestion)
+        expected = encode_reference(encoder, view, suggestion)
+        seen.append(view.time_s)
+        if any(a.dtype != b.dtype or a.shape != b.shape or a.tobytes() != b.tobytes()
+               for a, b in zip(got, expected)):
+            differing.append((view.robot_id, view.time_s))
+        return got
+
+    monkeypatch.setattr(ObservationEncoder, "encode_noted", checked)
+    for setting in settings:
+        for channel in channels:
+            for scenario in scenarios:
+                assert run_trial(TrialSpec(scenario, setting, channel)).record["error"] == ""
+    return seen, differing
+
+
+def test_encoder_fast_path_equals_the_reference_on_real_decisions(monkeypatch):
+    """Static missions under three channels, learned messages (payload) and a companion
+    (suggestion one-hot): every decision's observation and mask are the reference's."""
+    settings = [resolve_setting("policy", policy="random"),
+                resolve_setting("policy", policy="random", message_size=2),
+                resolve_setting("policy", policy="follow", protocol="cbaa")]
+    seen, differing = _trials_checking_the_encoder(
+        monkeypatch, settings, nominal_scenarios(3).scenarios, ("ideal", "bernoulli:0.25", "gilbert_elliott:0.4"))
+    assert len(seen) > 1000 and differing == []
+
+
+def test_encoder_fast_path_equals_the_reference_on_dynamic_maps_and_mixed_teams(monkeypatch):
+    """Released targets (a growing layout for ``random``, which declares no slot count),
+    speed factors, capability tags and a map's path distances."""
+    from mrtabench.maps.generators import random_obstacles
+    from mrtabench.scenarios import generate_map_scenarios
+    from mrtabench.scenarios.dynamic import apply_dynamics
+    dynamic = apply_dynamics(nominal_scenarios(3), "initial:3,poisson:0.2", "1,1.5,1,0.5", "split:0.5").scenarios
+    mapped = generate_map_scenarios(random_obstacles(15, 15, 0.2, 3), 3, 6, 3, 11).scenarios
+    settings = [resolve_setting("policy", policy="random"),
+                resolve_setting("policy", policy="follow", protocol="cbaa")]
+    seen, differing = _trials_checking_the_encoder(monkeypatch, settings, dynamic + mapped,
+                                                   ("ideal", "bernoulli:0.25"))
+    assert len(seen) > 500 and differing == []
 
 
 def test_random_policy_draws_what_the_reference_draws():

@@ -134,7 +134,7 @@ class PolicyAllocator(Allocator):
         if self.companion is not None:
             self.choice = self.companion.plan(view)
             suggestion = encoder.action_of(self.choice)
-        obs, mask = encoder.encode(view, suggestion)
+        obs, mask = encoder.encode_noted(view, suggestion)  # noted above
         observation = observation_dict(obs, mask, self.message_size)
         self._pending = (view, observation)
         return observation

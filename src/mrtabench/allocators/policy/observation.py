@@ -140,6 +140,7 @@ class ObservationEncoder:
         self.own_removals = 0
         self.messages = 0
         self.payload_sum = np.zeros(message_size)
+        self._plan: _EncodingPlan | None = None
 
     def expect_targets(self, n_targets: int) -> None:
         """Fix the slot count before the first view (the environments: the scenario's count)."""
@@ -206,57 +207,75 @@ class ObservationEncoder:
     def encode(self, view, suggestion: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The observation vector (float32) and action mask (int8) of ``view``."""
         self.note_view(view)
-        layout = self.layout
-        n, m = layout.n_robots, layout.n_targets
-        s = float(max(view.grid_size - 1, 1))
-        two_s = 2.0 * s
-        x, y = view.cell
-        out = [0.0] * layout.size
+        return self.encode_noted(view, suggestion)
+
+    def encode_noted(self, view, suggestion: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`encode` of a view :meth:`note_view` has already seen.
+
+        :class:`~mrtabench.allocators.policy.PolicyAllocator` notes the view before asking
+        its companion (whose choice needs the slots), and noting the same view twice
+        changes nothing, so it encodes without noting again.
+
+        The same values as :func:`encode_reference` (the readable version, tested equal
+        on every decision of real episodes), computed with less per-decision work: the
+        layout's offsets and each target's slot offset and scaled coordinates are kept in
+        an :class:`_EncodingPlan` (they change only when a slot is added), and the list
+        becomes float32 through ``np.fromiter`` (half the time of ``np.array``, the same
+        double-to-float rounding).
+        """
+        plan = self._plan
+        if plan is None or plan.layout is not self.layout or plan.grid_size != view.grid_size:
+            plan = self._plan = _EncodingPlan(self.layout, view.grid_size)
+        n, m, s, two_s = plan.n_robots, plan.n_targets, plan.scale, plan.two_scale
+        x, y = here = view.cell
+        out = [0.0] * plan.size
         out[0], out[1] = x / s, y / s
         out[2 + view.heading] = 1.0
         mask = [1] + [0] * m
+        targets = plan.targets
         slot = self.slot
         valid = set(view.valid_targets)
-        base = OWN_FEATURES
-        here = view.cell
         distance = view.distance
-        for cell in view.active_targets:
-            k = slot[cell]
-            at = base + TARGET_FEATURES * k
-            tx, ty = cell
+        active = view.active_targets
+        for cell in active:
+            entry = targets.get(cell)
+            if entry is None:
+                entry = plan.add_target(cell, slot[cell])
+            action, at, tx, ty = entry
             if cell in valid:
                 out[at] = 1.0
-                mask[k + 1] = 1
+                mask[action] = 1
             out[at + 1] = 1.0
-            out[at + 2] = tx / s
-            out[at + 3] = ty / s
+            out[at + 2] = tx
+            out[at + 3] = ty
             out[at + 4] = distance(here, cell) / two_s
         now = view.time_s
-        at = layout.peers_at
+        at = plan.peers_at
         seen = self._peer_seen
+        robot_id = view.robot_id
         for offset in range(1, n):
-            peer = (view.robot_id + offset) % n
-            known = seen.get(peer)
+            known = seen.get((robot_id + offset) % n)
             if known is not None:
-                (px, py), since = known
+                peer_cell, since = known
+                px, py = peer_cell
                 out[at] = 1.0
                 out[at + 1] = px / s
                 out[at + 2] = py / s
-                out[at + 3] = distance(here, (px, py)) / two_s
+                out[at + 3] = distance(here, peer_cell) / two_s
                 out[at + 4] = min(now - since, AGE_CLIP_S) / AGE_CLIP_S
             at += PEER_FEATURES
-        peers = max(n - 1, 1)
         out[at] = self.peer_removals / m
         out[at + 1] = self.own_removals / m
-        out[at + 2] = min(self.messages / peers, MESSAGES_CLIP) / MESSAGES_CLIP
+        out[at + 2] = min(self.messages / plan.peers, MESSAGES_CLIP) / MESSAGES_CLIP
         out[at + 3] = min(now - self.last_decision_s, AGE_CLIP_S) / AGE_CLIP_S
-        out[at + 4] = len(view.active_targets) / m
-        obs = np.array(out, dtype=np.float32)
+        out[at + 4] = len(active) / m
+        obs = np.fromiter(out, np.float32, plan.size)
+        layout = plan.layout
         if layout.message_size and self.messages:
             obs[layout.payload_at:layout.suggestion_at] = self.payload_sum / self.messages
         if layout.suggestion and suggestion is not None:
             obs[layout.suggestion_at + suggestion] = 1.0
-        return obs, np.array(mask, dtype=np.int8)
+        return obs, np.fromiter(mask, np.int8, m + 1)
 
     def action_of(self, goal: Cell | None) -> int:
         """The action index that means ``goal`` (``None``: wait)."""
@@ -264,3 +283,88 @@ class ObservationEncoder:
 
     def goal_of(self, action: int) -> Cell | None:
         return None if action == 0 else self.mission[action - 1]
+
+
+class _EncodingPlan:
+    """What :meth:`ObservationEncoder.encode_noted` reuses from one decision to the next:
+    the layout's sizes and offsets, the grid scale, and per mission target its action
+    index, its slot's offset and its scaled coordinates (a target never changes slot).
+    Rebuilt when the layout changes (a growing mission) or the grid does."""
+
+    __slots__ = ("layout", "grid_size", "n_robots", "n_targets", "size", "peers_at", "peers", "scale",
+                 "two_scale", "targets")
+
+    def __init__(self, layout: ObservationLayout, grid_size: int):
+        self.layout = layout
+        self.grid_size = grid_size
+        self.n_robots, self.n_targets = layout.n_robots, layout.n_targets
+        self.size, self.peers_at = layout.size, layout.peers_at
+        self.peers = max(layout.n_robots - 1, 1)
+        self.scale = float(max(grid_size - 1, 1))
+        self.two_scale = 2.0 * self.scale
+        self.targets: dict[Cell, tuple[int, int, float, float]] = {}
+
+    def add_target(self, cell: Cell, slot: int) -> tuple[int, int, float, float]:
+        tx, ty = cell
+        entry = (slot + 1, OWN_FEATURES + TARGET_FEATURES * slot, tx / self.scale, ty / self.scale)
+        self.targets[cell] = entry
+        return entry
+
+
+def encode_reference(encoder: ObservationEncoder, view,
+                     suggestion: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`ObservationEncoder.encode` as first written: one readable pass over the
+    layout. The encoder's fast path must give exactly these arrays (tests compare them
+    on every decision of real episodes)."""
+    encoder.note_view(view)
+    layout = encoder.layout
+    n, m = layout.n_robots, layout.n_targets
+    s = float(max(view.grid_size - 1, 1))
+    two_s = 2.0 * s
+    x, y = view.cell
+    out = [0.0] * layout.size
+    out[0], out[1] = x / s, y / s
+    out[2 + view.heading] = 1.0
+    mask = [1] + [0] * m
+    slot = encoder.slot
+    valid = set(view.valid_targets)
+    base = OWN_FEATURES
+    here = view.cell
+    distance = view.distance
+    for cell in view.active_targets:
+        k = slot[cell]
+        at = base + TARGET_FEATURES * k
+        tx, ty = cell
+        if cell in valid:
+            out[at] = 1.0
+            mask[k + 1] = 1
+        out[at + 1] = 1.0
+        out[at + 2] = tx / s
+        out[at + 3] = ty / s
+        out[at + 4] = distance(here, cell) / two_s
+    now = view.time_s
+    at = layout.peers_at
+    seen = encoder._peer_seen
+    for offset in range(1, n):
+        peer = (view.robot_id + offset) % n
+        known = seen.get(peer)
+        if known is not None:
+            (px, py), since = known
+            out[at] = 1.0
+            out[at + 1] = px / s
+            out[at + 2] = py / s
+            out[at + 3] = distance(here, (px, py)) / two_s
+            out[at + 4] = min(now - since, AGE_CLIP_S) / AGE_CLIP_S
+        at += PEER_FEATURES
+    peers = max(n - 1, 1)
+    out[at] = encoder.peer_removals / m
+    out[at + 1] = encoder.own_removals / m
+    out[at + 2] = min(encoder.messages / peers, MESSAGES_CLIP) / MESSAGES_CLIP
+    out[at + 3] = min(now - encoder.last_decision_s, AGE_CLIP_S) / AGE_CLIP_S
+    out[at + 4] = len(view.active_targets) / m
+    obs = np.array(out, dtype=np.float32)
+    if layout.message_size and encoder.messages:
+        obs[layout.payload_at:layout.suggestion_at] = encoder.payload_sum / encoder.messages
+    if layout.suggestion and suggestion is not None:
+        obs[layout.suggestion_at + suggestion] = 1.0
+    return obs, np.array(mask, dtype=np.int8)
