@@ -120,9 +120,16 @@ class Episode:
         return reward
 
     def checked(self, action):
+        """The action to queue: the policy's if its target is allowed, else wait (or raise).
+
+        A target that is a Python ``int`` inside the mask's range is used as it is (what
+        ``int(np.asarray(target).reshape(()))`` would give, without building an array);
+        anything else goes through that conversion, errors included.
+        """
         mask = action_mask(self.session.observation)
         target = action["target"] if isinstance(action, dict) else action
-        target = int(np.asarray(target).reshape(()))
+        if type(target) is not int or not 0 <= target < len(mask):
+            target = int(np.asarray(target).reshape(()))
         if self.options.message_size and not isinstance(action, dict):
             action = {"target": target, "message": np.zeros(self.options.message_size)}
         if 0 <= target < len(mask) and mask[target]:

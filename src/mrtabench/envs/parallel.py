@@ -41,6 +41,7 @@ class AllocationParallelEnv(ParallelEnv):
         self.episode: Episode | None = None
         self._wait_only = np.zeros(self.layout.n_actions, np.int8)
         self._wait_only[0] = 1
+        self._mask_key = mask_key(self.layout)
 
     @functools.lru_cache(maxsize=None)
     def observation_space(self, agent):
@@ -82,38 +83,43 @@ class AllocationParallelEnv(ParallelEnv):
         return None if robot is None else self.possible_agents[robot]
 
     def _observations(self) -> dict:
+        """Each live agent's last observation with the wait-only mask; the acting agent's
+        own observation dict (the one its policy is given)."""
         session = self.episode.session
         robot = session.robot
         if robot is not None:
             self._last[robot] = session.observation["observation"]
-        wait, key = self._wait_only, mask_key(self.layout)
-        out = {agent: {"observation": self._last[i], key: wait} for i, agent in enumerate(self.agents)}
+        wait, key = self._wait_only, self._mask_key
+        out = {agent: {"observation": last, key: wait} for agent, last in zip(self.agents, self._last)}
         if robot is not None and self.agents:
             out[self.possible_agents[robot]] = session.observation
         return out
 
     def _infos(self) -> dict:
+        """Per agent: whether it acts, its mask, and the episode's time, remaining targets and
+        invalid-action count (read once: the same values for every agent of a step)."""
         session = self.episode.session
         robot, sim = session.robot, session.sim
         wait = info_mask(self.layout, self._wait_only)
         acting = info_mask(self.layout, action_mask(session.observation)) if robot is not None else wait
-        return {agent: {"acting": i == robot, "action_mask": acting if i == robot else wait, "time_s": sim.now,
-                        "remaining": sim.recorder.remaining, "invalid_actions": self.episode.invalid_actions}
+        now, remaining, invalid = sim.now, sim.recorder.remaining, self.episode.invalid_actions
+        return {agent: {"acting": i == robot, "action_mask": acting if i == robot else wait, "time_s": now,
+                        "remaining": remaining, "invalid_actions": invalid}
                 for i, agent in enumerate(self.agents)}
 
     def step(self, actions):
         """Apply the acting agent's action (a missing one means wait); others are ignored."""
-        if self.episode is None or not self.agents:
+        episode = self.episode
+        if episode is None or not self.agents:
             raise RuntimeError("call reset() before step()")
-        acting = self.acting
-        reward = self.episode.apply(actions.get(acting, 0))
+        reward = episode.apply(actions.get(self.acting, 0))
         agents = self.agents
         rewards = dict.fromkeys(agents, reward)
-        terminations = dict.fromkeys(agents, self.episode.terminated)
-        truncations = dict.fromkeys(agents, self.episode.truncated)
+        terminations = dict.fromkeys(agents, episode.terminated)
+        truncations = dict.fromkeys(agents, episode.truncated)
         observations, infos = self._observations(), self._infos()
-        if self.episode.session.done:
-            infos = {agent: dict(info, termination=self.episode.session.sim.termination)
+        if episode.session.done:
+            infos = {agent: dict(info, termination=episode.session.sim.termination)
                      for agent, info in infos.items()}
             self.agents = []
         return observations, rewards, terminations, truncations, infos

@@ -202,7 +202,8 @@ class ObservationEncoder:
         """A decision was taken: the next observation summarises what arrives from now on."""
         self.last_decision_s = time_s
         self.peer_removals = self.own_removals = self.messages = 0
-        self.payload_sum[:] = 0.0
+        if self.payload_sum.size:  # an empty array's slice assignment still costs ~0.5 us
+            self.payload_sum.fill(0.0)
 
     def encode(self, view, suggestion: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The observation vector (float32) and action mask (int8) of ``view``."""
