@@ -2,15 +2,19 @@
 
 Part 1: decisions per second of the environments under a random policy on the nominal
 scenario set (19 x 19, 4 robots, 10 targets), one process, for the PettingZoo
-``ParallelEnv``, the Gymnasium wrapper and the bare session underneath them. Two random
-policies: uniform over the valid targets (``targets``) and PettingZoo's
-``action_space.sample(mask)`` (``masked``, which also draws *wait*).
+``ParallelEnv``, the Gymnasium wrapper and the bare session underneath them (which run
+the shell's compiled event loop, :mod:`mrtabench.sim.core`), and the session on the
+Python shell (``python``, the reference loop, for comparison). Two random policies:
+uniform over the valid targets (``targets``) and PettingZoo's
+``action_space.sample(mask)`` (``masked``, which also draws *wait*). With ``--rounds R``
+every case is measured R times, the cases interleaved, and the median and best are
+printed (this machine's speed drifts by up to 2x from minute to minute).
 Target (issue 16): >= 5,000 decisions/s on one core.
 
 Part 2: milliseconds per nominal trial of CBAA and of ``PolicyAllocator`` settings in
 ``run_trial`` (what a campaign worker runs), and a real campaign through the runner.
 
-    python bench/bench_envs.py [SECONDS_PER_CASE=5] [--campaign]
+    python bench/bench_envs.py [SECONDS_PER_CASE=5] [--rounds R] [--campaign]
 
 CPU time is reported beside wall time because a shared machine inflates wall time.
 """
@@ -43,7 +47,7 @@ def _policy(kind: str, space):
 
 def decisions_per_s(face: str, channel: str, kind: str, seconds: float) -> tuple[float, float, float]:
     """(decisions per CPU second, per wall second, decisions per episode)."""
-    if face == "session":
+    if face in ("session", "python"):
         scenarios = nominal_scenarios().scenarios
         policy = _policy(kind, parallel_env().action_space("robot_0"))
     else:
@@ -67,7 +71,7 @@ def decisions_per_s(face: str, channel: str, kind: str, seconds: float) -> tuple
                 done = terminated or truncated
                 decisions += 1
         else:
-            session = AllocationSession(scenarios[episodes % len(scenarios)], channel)
+            session = AllocationSession(scenarios[episodes % len(scenarios)], channel, compiled=face == "session")
             while not session.done:
                 session.decide(policy(session.observation))
                 decisions += 1
@@ -118,15 +122,41 @@ severity = [25]
         return time.perf_counter() - started
 
 
+def _rounds(argv) -> int:
+    if "--rounds" not in argv:
+        return 1
+    at = argv.index("--rounds")
+    try:
+        rounds = int(argv[at + 1])
+    except (IndexError, ValueError):
+        rounds = 0
+    if rounds < 1:
+        print("bench_envs: --rounds needs a positive integer", file=sys.stderr)
+        sys.exit(2)
+    return rounds
+
+
 if __name__ == "__main__":
     seconds = float(sys.argv[1]) if len(sys.argv) > 1 and not sys.argv[1].startswith("-") else 5.0
+    rounds = _rounds(sys.argv)
+    cases = [(face, channel, kind) for face in ("parallel", "gym", "session", "python") for channel in CHANNELS
+             for kind in ("targets", "masked")]
+    for face in ("parallel", "gym", "session", "python"):
+        decisions_per_s(face, "ideal", "targets", 0.5)  # load the compiled code outside the clocks
     print("decisions per second, random policy, nominal scenarios (one process)")
-    for face in ("parallel", "gym", "session"):
-        for channel in CHANNELS:
-            for kind in ("targets", "masked"):
-                cpu_rate, wall_rate, per_episode = decisions_per_s(face, channel, kind, seconds)
+    results = {case: [] for case in cases}
+    for r in range(rounds):
+        for case in cases:
+            cpu_rate, wall_rate, per_episode = decisions_per_s(*case, seconds)
+            results[case].append(cpu_rate)
+            if rounds == 1:
+                face, channel, kind = case
                 print(f"  {face:<8} {channel:<15} {kind:<8} {cpu_rate:8,.0f}/s CPU  {wall_rate:8,.0f}/s wall  "
                       f"({per_episode:.0f} decisions/episode)", flush=True)
+    if rounds > 1:
+        for (face, channel, kind), rates in results.items():
+            print(f"  {face:<8} {channel:<15} {kind:<8} median {statistics.median(rates):8,.0f}/s CPU  "
+                  f"best {max(rates):8,.0f}/s  (rounds: {', '.join(f'{v:,.0f}' for v in rates)})", flush=True)
     print("per nominal trial under bernoulli:0.25 (run_trial, median of 50)")
     for name, cost in trial_costs(50).items():
         print(f"  {name:<24} wall {cost['wall_ms']:6.2f} ms  cpu {cost['cpu_ms']:6.2f} ms  "

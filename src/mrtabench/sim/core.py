@@ -800,7 +800,8 @@ class CompiledShell:
             np.zeros((LOG_CAPACITY, LOG_PEERS + n), np.int64), np.zeros((LOG_CAPACITY, 1 + m)),
             np.zeros(n, np.int64),
         )
-        self._active = [set(r.active) for r in sim.robots]  # replayed removals keep these in step
+        self._active = [r.active_sorted for r in sim.robots]  # replayed removals keep these in step
+        self._peer_views = [None] * n
         self._index = t_index
         self._cells = _grid_cells(g)  # flat index -> cell
         self._starts = tuple(r.start_cell for r in sim.robots)
@@ -842,11 +843,12 @@ class CompiledShell:
 
     # -- views ------------------------------------------------------------------------------------
     def _make_view(self, rid, now, cell, heading, goal, active, until, seen):
-        """The view :meth:`Simulation.view` builds from the same local state (``until``: the
+        """The view :meth:`Simulation.view` builds from the same local state (``active``: the
+        sorted active targets; ``until``: the
         robot's quarantine ends per target, NaN for none, or ``None`` when it never held
         one; ``seen``: perceived peer cells, -1 for unknown)."""
         sim, g, index = self.sim, self.g, self._index
-        active_sorted = tuple(sorted(active))
+        active_sorted = active
         if until is not None and any(v == v for v in until):  # some quarantine entry (NaN is none)
             quarantined = tuple(c for c in active_sorted if until[index[c]] > now)
             valid = tuple(c for c in active_sorted if not until[index[c]] > now)
@@ -858,12 +860,23 @@ class CompiledShell:
             "robot_id": rid, "n_robots": sim.n, "grid_size": g, "time_s": now,
             "cell": cells[cell], "heading": int(heading), "start_cell": self._starts[rid],
             "active_targets": active_sorted, "quarantined": quarantined, "valid_targets": valid,
-            "peer_positions": MappingProxyType({p: cells[c] for p, c in enumerate(seen) if c >= 0}),
+            "peer_positions": self._peers(rid, seen),
             "current_goal": None if goal < 0 else self.cells_of[goal], "oracle": sim.oracle,
             "speed": sim.speeds[rid], "team_speeds": sim.speeds, "team_tags": sim.team_tags,
             "target_tags": sim.target_tag,
         })
         return view
+
+    def _peers(self, rid, seen):
+        """The perceived peer positions as a read-only mapping in id order, shared by the
+        robot's views until the perception changes (as the Python shell's snapshot is)."""
+        key = tuple(seen)
+        cached = self._peer_views[rid]
+        if cached is None or cached[0] != key:
+            cells = self._cells
+            cached = self._peer_views[rid] = (key, MappingProxyType({p: cells[c] for p, c in enumerate(seen)
+                                                                     if c >= 0}))
+        return cached[1]
 
     def _replay_removals(self) -> None:
         state, log_i, log_f = self.tables[K_STATE], self.tables[K_LOG_I], self.tables[K_LOG_F]
@@ -874,7 +887,7 @@ class CompiledShell:
         for i, row in enumerate(rows):
             rid, k, by_self, cell, heading, goal, quarantined = row[:LOG_PEERS]
             target = self.cells_of[k]
-            self._active[rid].discard(target)
+            self._active[rid] = tuple(c for c in self._active[rid] if c != target)
             until = log_f[i, 1:].tolist() if quarantined else None
             view = self._make_view(rid, float(log_f[i, 0]), cell, heading, goal, self._active[rid], until,
                                    row[LOG_PEERS:])
