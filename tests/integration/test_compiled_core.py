@@ -41,11 +41,13 @@ def _differences(reference, result) -> dict:
     return out
 
 
-def _compiled_trial(spec: TrialSpec):
+def _compiled_trial(spec: TrialSpec, start_compiled: bool = False):
+    """The trial through the compiled loop, taking over a started simulation or starting it."""
     sim = build_simulation(spec)
-    sim.start()
     assert core.supports(sim, spec)
-    shell = core.CompiledShell(sim)
+    if not start_compiled:
+        sim.start()
+    shell = core.CompiledShell(sim, start=start_compiled)
     termination = shell.advance()
     while termination is None:
         goal = sim.allocators[shell.paused].plan(shell.decision_view())
@@ -60,9 +62,10 @@ def test_a_random_policy_gives_the_python_shells_records(channel):
     totals = dict.fromkeys(("collision_preventions", "quarantines", "duplicate_visits", "copies_dropped"), 0)
     for scenario in nominal_scenarios(30).scenarios:
         spec = TrialSpec(scenario, setting, channel)
-        reference, result = run_trial(spec), _compiled_trial(spec)
+        reference = run_trial(spec)
         assert reference.record["error"] == ""
-        assert _differences(reference, result) == {}, scenario.scenario_id
+        for start_compiled in (False, True):
+            assert _differences(reference, _compiled_trial(spec, start_compiled)) == {}, scenario.scenario_id
         for name in totals:
             totals[name] += reference.record[name]
     # the comparison covered the safety rules and (under loss) dropped copies
@@ -77,10 +80,10 @@ def test_larger_teams_and_event_caps_give_the_python_shells_records():
     setting = resolve_setting("policy", "minsum", policy="random")
     shells = (ShellConfig(), replace(ShellConfig(), max_events=300), replace(ShellConfig(), max_stagnant_events=5))
     terminations = set()
-    for scenario in generate_scenarios(12, 8, 20, 6, 31).scenarios:
+    for scenario in generate_scenarios(12, 8, 20, 6, 31).scenarios + generate_scenarios(19, 16, 40, 1, 5).scenarios:
         for shell in shells:
             spec = TrialSpec(scenario, setting, "bernoulli:0.3", shell=shell)
-            reference, result = run_trial(spec), _compiled_trial(spec)
+            reference, result = run_trial(spec), _compiled_trial(spec, start_compiled=True)
             assert _differences(reference, result) == {}, (scenario.scenario_id, shell)
             terminations.add(reference.record["termination"])
     assert {"all_visited", "event_cap", "stagnation"} <= terminations

@@ -67,16 +67,16 @@ class AllocationSession:
         for allocator in self.sim.allocators:
             allocator.use_policy(self.driver, scenario.n_targets)
         self.decisions = 0
-        self.sim.start()
         self.robot: int | None = None  # the robot that must decide now
         # Between decisions a policy without messages or companion does nothing but note
         # removals: the compiled loop can run the shell (PolicyAllocator is quiet then).
         quiet = not message_size and not protocol
-        self.core = (compiled_core.CompiledShell(self.sim)
-                     if compiled and quiet and compiled_core.supports(self.sim, self.spec) else None)
-        if self.core is not None:
+        if compiled and quiet and compiled_core.supports(self.sim, self.spec):
+            self.core = compiled_core.CompiledShell(self.sim, start=True)
             self._ask(self.core.advance())
         else:
+            self.core = None
+            self.sim.start()
             self._advance()
 
     @property

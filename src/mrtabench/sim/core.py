@@ -87,7 +87,6 @@ TERMINATIONS = {T_ALL: "all_visited", T_CAP: "event_cap", T_STAG: "stagnation"}
 CAT_STATE, CAT_INTENT = 0, 1
 
 RANDOM_BLOCK = 256
-LOG_CAPACITY = 1024
 #: Columns of the removal log: robot, target, by itself, cell, heading, goal, quarantine flag, then the
 #: perceived peer cells.
 LOG_PEERS = 7
@@ -601,6 +600,20 @@ def _after_act(tb, r, now, delay):
 
 
 @njit(cache=True)
+def start_robot(tb, r):
+    """:meth:`Simulation.start` for robot ``r``: its first state report and idle intent."""
+    _publish_state(tb, r, 0.0)
+    _publish_intent(tb, r, -1, 0.0)
+
+
+@njit(cache=True)
+def start_wakes(tb, first_wake_max_s):
+    """The first wakes, spread uniformly in ``[0, first_wake_max_s]``, in id order."""
+    for r in range(tb[K_ROB].shape[0]):
+        _wake_push(tb, _draw(tb[K_RAND], tb[K_RPOS], R_SHELL) * first_wake_max_s, r)
+
+
+@njit(cache=True)
 def run(tb, goal):
     """Process events until a robot must decide (:data:`DECIDE`), a buffer needs Python
     (:data:`REFILL`, :data:`FLUSH_LOG`) or the trial ends (:data:`DONE`).
@@ -683,7 +696,9 @@ class CompiledShell:
     compiled trial's values, so ``trial_result(spec, sim)`` writes its record.
     """
 
-    def __init__(self, sim):
+    def __init__(self, sim, start: bool = False):
+        """``start``: ``sim`` is not started yet and the compiled loop starts it (the same
+        publications and draws as :meth:`Simulation.start`); else it was started."""
         self.sim = sim
         g, n, targets = sim.g, sim.n, sim.targets
         self.g, self.n, self.cells_of = g, n, tuple(targets)
@@ -695,7 +710,9 @@ class CompiledShell:
         peer = np.full((n, n, 8), -1, np.int64)
         rt = np.zeros((n, m, 3), np.int64)
         quntil = np.full((n, m), np.nan)
-        cells = np.stack([mask.cells.copy() for mask in sim.masks])
+        cells = np.empty((n,) + sim.masks[0].cells.shape, np.uint8)
+        for i, mask in enumerate(sim.masks):
+            cells[i] = mask.cells
         for i, robot in enumerate(sim.robots):
             if robot.phase not in (PLAN, TURNING, ANNOUNCE, MOVE):
                 raise ValueError("the compiled shell cannot take over a robot that is thinking")
@@ -743,16 +760,19 @@ class CompiledShell:
         for j, (time_s, seq, rid) in enumerate(wake):
             wake_t[j], wake_i[j] = time_s, (seq, rid)
         capacity = 16 * n * n + 256
-        bus_t = np.zeros(capacity)
-        bus_i = np.zeros((capacity, 7), np.int64)
-        for j, (arrival, seq, receiver, category, message) in enumerate(bus._queue):
-            intent = _flat(message.intent, g) if category == INTENT else -1
-            bus_t[j] = arrival
-            bus_i[j] = (seq, receiver, CAT_STATE if category == STATE else CAT_INTENT, message.sender,
-                        _flat(message.loc, g), intent, message.seq)
+        bus_t = np.empty(capacity)
+        bus_i = np.empty((capacity, 7), np.int64)
+        queued = bus._queue
+        if queued:
+            bus_t[:len(queued)] = [copy[0] for copy in queued]
+            bus_i[:len(queued)] = [
+                (seq, receiver, CAT_STATE if category == STATE else CAT_INTENT, message.sender,
+                 _flat(message.loc, g), _flat(message.intent, g) if category == INTENT else -1, message.seq)
+                for _, seq, receiver, category, message in queued]
+        log_capacity = capacity + n + 8  # run() flushes the log while it could not hold every queued copy
         state = np.zeros(17, np.int64)
         state[S_REMAIN], state[S_DUPV], state[S_EVENTS] = rec.remaining, rec.duplicate_visits, rec.events
-        stagnant, last_key, counted = sim._stagnation
+        stagnant, last_key, counted = (0, (rec.remaining, tuple(sim.positions)), 0) if start else sim._stagnation
         state[S_STAG], state[S_COUNTED] = stagnant, counted
         state[S_WSIZE], state[S_WSEQ] = len(wake), sim.queue._seq
         state[S_BSIZE], state[S_BSEQ] = len(bus._queue), bus._seq
@@ -797,7 +817,7 @@ class CompiledShell:
             np.zeros((n_streams, self._block(n))), np.zeros(n_streams, np.int64), np.zeros(n_streams, np.int64),
             state, fstate, cfg_f, icfg, np.array(cfg.quarantine_s, np.float64), links, thresholds, tcell,
             target_at, first_time, first_robot, np.array(rec.duplicates_per_target, np.int64), last_pos,
-            np.zeros((LOG_CAPACITY, LOG_PEERS + n), np.int64), np.zeros((LOG_CAPACITY, 1 + m)),
+            np.empty((log_capacity, LOG_PEERS + n), np.int64), np.empty((log_capacity, 1 + m)),
             np.zeros(n, np.int64),
         )
         self._active = [r.active_sorted for r in sim.robots]  # replayed removals keep these in step
@@ -807,6 +827,15 @@ class CompiledShell:
         self._starts = tuple(r.start_cell for r in sim.robots)
         self.paused: int | None = None
         self._view = None
+        if start:  # Simulation.start, robot by robot (a random buffer holds one robot's draws)
+            tables = self.tables
+            for rid in range(n):
+                self._refill()
+                start_robot(tables, rid)
+            self._refill()
+            start_wakes(tables, cfg.first_wake_max_s)
+            sim.paused = None
+            self._sync()
 
     @staticmethod
     def _block(n: int) -> int:
