@@ -71,7 +71,7 @@ def test_quarantine_jitter_stretches_each_duration_by_at_most_its_fraction():
     durations = []
     for seed_shift in range(2):
         sim = make_sim([(0, 0)], [(5, 5)])
-        sim.robot_rngs = sim.rng.spawn(1) if seed_shift else sim.robot_rngs
+        sim.robot_rngs = sim.rng.spawn(2)[1:] if seed_shift else sim.robot_rngs  # another child stream
         durations.append([quarantine_twice(sim, sim.robots[0], (5, 5)) for _ in range(5)])
     jitter = ShellConfig().quarantine_jitter
     for row in durations:

@@ -66,7 +66,7 @@ ACTIVE, QLEVEL, GBLOCKS = range(3)
 #: Columns of the bus heap's integer table.
 B_SEQ, B_RECV, B_CAT, B_SEND, B_LOC, B_INT, B_MSEQ = range(7)
 #: Scalars of ``state`` (int64).
-(S_NOW_SET, S_REMAIN, S_DUPV, S_EVENTS, S_STAG, S_COUNTED, S_WSIZE, S_WSEQ, S_BSIZE, S_BSEQ, S_PUB_ST,
+(S_WANT, S_REMAIN, S_DUPV, S_EVENTS, S_STAG, S_COUNTED, S_WSIZE, S_WSEQ, S_BSIZE, S_BSEQ, S_PUB_ST,
  S_PUB_IN, S_DELIV, S_DROP, S_PENDING, S_LOGN, S_TERM) = range(17)
 #: Scalars of ``fstate`` (float64).
 F_NOW, F_LASTC = range(2)
@@ -599,6 +599,21 @@ def _after_act(tb, r, now, delay):
     return False
 
 
+@njit(cache=True, _nrt=False)
+def _robot_stream_short(tb, r):
+    """Whether robot ``r``'s next event may quarantine a goal (a goal one block short of
+    it) while its stream holds no draw for the jitter: a robot's stream is asked for only
+    then (``Simulation.robot_rngs`` spawns the streams when first used)."""
+    cfg, icfg, rt = tb[K_CFG], tb[K_ICFG], tb[K_RT]
+    s = R_ROBOT + r
+    if tb[K_RLEN][s] - tb[K_RPOS][s] >= 2 or not cfg[C_QJIT] > 0.0:
+        return False
+    for k in range(rt.shape[1]):
+        if rt[r, k, GBLOCKS] >= icfg[I_BLOCKS] - 1:
+            return True
+    return False
+
+
 @njit(cache=True)
 def start_robot(tb, r):
     """:meth:`Simulation.start` for robot ``r``: its first state report and idle intent."""
@@ -629,13 +644,19 @@ def run(tb, goal):
     while True:
         r = state[S_PENDING]
         if r >= 0:
+            if _robot_stream_short(tb, r):
+                state[S_WANT] = r
+                return REFILL
             state[S_PENDING] = -1
             now = fstate[F_NOW]
             delay = _decided(tb, r, goal, now)
         else:
-            for s in range(rpos.shape[0]):
+            for s in range(R_ROBOT):
                 if rand_len[s] - rpos[s] < need:
                     return REFILL
+            if _robot_stream_short(tb, wake_i[0, 1]):
+                state[S_WANT] = wake_i[0, 1]
+                return REFILL
             if state[S_LOGN] + state[S_BSIZE] > log_room:
                 return FLUSH_LOG
             now = wake_t[0]
@@ -771,6 +792,7 @@ class CompiledShell:
                 for _, seq, receiver, category, message in queued]
         log_capacity = capacity + n + 8  # run() flushes the log while it could not hold every queued copy
         state = np.zeros(17, np.int64)
+        state[S_WANT] = -1
         state[S_REMAIN], state[S_DUPV], state[S_EVENTS] = rec.remaining, rec.duplicate_visits, rec.events
         stagnant, last_key, counted = (0, (rec.remaining, tuple(sim.positions)), 0) if start else sim._stagnation
         state[S_STAG], state[S_COUNTED] = stagnant, counted
@@ -808,7 +830,7 @@ class CompiledShell:
         work = sim.masks[0]
         self._sources = [self._buffer_source(sim.uniform), self._buffer_source(bus.uniform),
                          self._buffer_source(getattr(loss, "uniform", None))]
-        self._sources += [(lambda k, rng=rng: rng.random(k)) for rng in sim.robot_rngs]
+        self._sources += [(lambda k, rid=rid: sim.robot_rngs[rid].random(k)) for rid in range(n)]
         n_streams = len(self._sources)
         self.tables = (
             rob, none_since, peer, rt, quntil, cells,
@@ -860,10 +882,12 @@ class CompiledShell:
 
     def _refill(self) -> None:
         rand, rpos, rlen = self.tables[K_RAND], self.tables[K_RPOS], self.tables[K_RLEN]
-        need = 4 * self.n + 8  # what run() asks to hold before each event
+        need = 4 * self.n + 8  # what run() asks the shared streams to hold before each event
+        state = self.tables[K_STATE]
+        want, state[S_WANT] = int(state[S_WANT]), -1  # a robot whose stream run() asked for
         for s, source in enumerate(self._sources):
             left = rlen[s] - rpos[s]
-            if left >= need:
+            if s < R_ROBOT and left >= need or s >= R_ROBOT and (s != R_ROBOT + want or left >= 2):
                 continue
             size = rand.shape[1] if s < R_ROBOT else 2 * need  # a robot's stream serves only quarantines
             rand[s, :left] = rand[s, rpos[s]:rlen[s]]
@@ -939,8 +963,7 @@ class CompiledShell:
         """Run to the next decision (``None``) or the end (the termination)."""
         tables = self.tables
         while True:
-            code = run(tables, goal)
-            goal = -1
+            code = run(tables, goal)  # the goal is used once, by the pending robot (kept over refills)
             self._replay_removals()
             if code == REFILL:
                 self._refill()

@@ -110,7 +110,7 @@ class Simulation:
         self.allocators = allocators
         self.bus = bus
         self.rng = rng
-        self.robot_rngs = rng.spawn(len(self.robots))
+        self._robot_rngs: list[np.random.Generator] | None = None  # see robot_rngs
         #: The shell's draws (first wakes, motion times), taken from ``rng`` in blocks: the
         #: same values in the same order as ``rng.random()`` one at a time (all draws go here).
         self.uniform = UniformBuffer(rng)
@@ -129,6 +129,20 @@ class Simulation:
         self._think = [(0.0, False)] * self.n  # (cost, result was None) of the pending thought
         self.paused: int | None = None  # robot whose planning event awaits a decision
         self._stagnation = (0, None, 0)  # (stagnant events, last progress key, capped events), kept across pauses
+
+    @property
+    def robot_rngs(self) -> list[np.random.Generator]:
+        """One child stream per robot (``rng.spawn``), made when first asked for (a
+        quarantine's jitter): spawning costs ~0.2 ms, most trials never quarantine, and
+        ``spawn`` reads only the seed sequence (nothing else spawns from ``rng``), so the
+        children are the same whenever they are made."""
+        if self._robot_rngs is None:
+            self._robot_rngs = self.rng.spawn(len(self.robots))
+        return self._robot_rngs
+
+    @robot_rngs.setter
+    def robot_rngs(self, streams: list[np.random.Generator]) -> None:
+        self._robot_rngs = list(streams)
 
     # -- views ------------------------------------------------------------------------
     def view(self, robot: RobotState) -> RobotView:
