@@ -18,6 +18,7 @@ from mrtabench.allocators.policy import ensure_registered
 from mrtabench.envs import AllocationSession
 from mrtabench.scenarios import generate_scenarios, nominal_scenarios
 from mrtabench.sim import core
+from mrtabench.sim.compute import parse_compute
 from mrtabench.sim.config import ShellConfig
 from mrtabench.sim.engine import TrialSpec, build_simulation, run_trial, trial_result
 
@@ -62,7 +63,7 @@ def test_a_random_policy_gives_the_python_shells_records(channel):
     totals = dict.fromkeys(("collision_preventions", "quarantines", "duplicate_visits", "copies_dropped"), 0)
     for scenario in nominal_scenarios(30).scenarios:
         spec = TrialSpec(scenario, setting, channel)
-        reference = run_trial(spec)
+        reference = run_trial(spec, compiled=False)  # the Python shell
         assert reference.record["error"] == ""
         for start_compiled in (False, True):
             assert _differences(reference, _compiled_trial(spec, start_compiled)) == {}, scenario.scenario_id
@@ -83,7 +84,7 @@ def test_larger_teams_and_event_caps_give_the_python_shells_records():
     for scenario in generate_scenarios(12, 8, 20, 6, 31).scenarios + generate_scenarios(19, 16, 40, 1, 5).scenarios:
         for shell in shells:
             spec = TrialSpec(scenario, setting, "bernoulli:0.3", shell=shell)
-            reference, result = run_trial(spec), _compiled_trial(spec, start_compiled=True)
+            reference, result = run_trial(spec, compiled=False), _compiled_trial(spec, start_compiled=True)
             assert _differences(reference, result) == {}, (scenario.scenario_id, shell)
             terminations.add(reference.record["termination"])
     assert {"all_visited", "event_cap", "stagnation"} <= terminations
@@ -123,5 +124,22 @@ def test_trials_the_compiled_loop_cannot_reproduce_keep_the_python_shell():
     setting = resolve_setting("policy", "minmax", policy="random")
     spec = TrialSpec(dynamic, setting, "ideal")
     assert not core.supports(build_simulation(spec), spec)
-    timed = TrialSpec(scenario, setting, "ideal", timing=True)
-    assert not core.supports(build_simulation(timed), timed)
+    modeled = TrialSpec(scenario, setting, "ideal", compute=parse_compute("modeled:0.01"))
+    assert not core.supports(build_simulation(modeled), modeled)  # compute-aware timing
+    published = TrialSpec(scenario, resolve_setting("cbaa", "minmax"), "ideal")
+    assert not core.supports(build_simulation(published), published)  # not quiet
+    plain = TrialSpec(scenario, setting, "ideal")
+    assert core.supports(build_simulation(plain), plain)
+
+
+def test_run_trial_runs_quiet_policies_compiled_with_the_same_records_and_timed_calls():
+    """Campaigns run ``run_trial``: a quiet policy's timed trial goes through the compiled
+    loop, with the Python shell's records and every allocator call timed."""
+    ensure_registered()
+    setting = resolve_setting("policy", "minmax", policy="random")
+    for scenario in nominal_scenarios(6).scenarios:
+        spec = TrialSpec(scenario, setting, "gilbert_elliott:0.3", timing=True)
+        fast, reference = run_trial(spec), run_trial(spec, compiled=False)
+        assert _differences(reference, fast) == {}
+        assert fast.record["alloc_calls"] == reference.record["alloc_calls"] > 0
+        assert 0.0 < fast.record["alloc_entry_time_s"] <= fast.record["alloc_time_s"] < 1.0

@@ -200,11 +200,20 @@ class Allocator:
             range (:class:`~mrtabench.params.Param`), stated once.
         default_params: per-objective default values, keyed ``"minmax"``, ``"minsum"``
             (or ``"shared"``); every key names an entry of ``parameters``.
+
+    Instance attribute:
+        quiet: the allocator sends no messages and ignores the ones it receives, and in a
+            static mission only its ``plan`` and ``on_target_removed`` have an effect
+            (``flush`` returns nothing, ``on_collision_event`` returns False, ``recover``
+            does nothing). The shell may then run a static trial in its compiled event
+            loop (:mod:`mrtabench.sim.core`), which calls only those two. ``False`` by
+            default.
     """
 
     name: ClassVar[str] = ""
     version: ClassVar[int] = 1
     objective_specific: ClassVar[bool] = False
+    quiet: bool = False
     parameters: ClassVar[tuple[Param, ...]] = ()
     default_params: ClassVar[Mapping[str, Mapping[str, object]]] = {"shared": {}}
 

@@ -69,9 +69,8 @@ class AllocationSession:
         self.decisions = 0
         self.robot: int | None = None  # the robot that must decide now
         # Between decisions a policy without messages or companion does nothing but note
-        # removals: the compiled loop can run the shell (PolicyAllocator is quiet then).
-        quiet = not message_size and not protocol
-        if compiled and quiet and compiled_core.supports(self.sim, self.spec):
+        # removals (PolicyAllocator.quiet): the compiled loop can run the shell.
+        if compiled and compiled_core.supports(self.sim, self.spec):
             self.core = compiled_core.CompiledShell(self.sim, start=True)
             self._ask(self.core.advance())
         else:

@@ -11,8 +11,9 @@ It is an exact re-implementation of :class:`~mrtabench.sim.shell.Simulation` for
 trials it accepts (:func:`supports`): a static, homogeneous mission on the empty grid,
 no tracer, compute-aware timing off, the compiled planner, one of the four built-in loss
 models, and allocators that send no protocol messages and whose only hooks with an
-effect are ``plan`` and ``on_target_removed`` (``PolicyAllocator`` without learned
-messages or a companion, :attr:`Allocator.quiet`). The Python shell stays the reference:
+effect are ``plan`` and ``on_target_removed`` (:attr:`Allocator.quiet`:
+``PolicyAllocator`` without learned messages or a companion). The learning
+environments and ``run_trial`` (so campaigns of such policies) use it. The Python shell stays the reference:
 ``tests/integration/test_compiled_core.py`` runs both on the same trials and checks the
 records, every decision's view and every hook call equal.
 
@@ -93,18 +94,33 @@ LOG_PEERS = 7
 
 
 def supports(sim, spec) -> bool:
-    """Whether :func:`run` reproduces ``sim`` exactly (see the module docstring), its
-    allocators being quiet: the caller vouches for that (the environments know their
-    ``PolicyAllocator`` options)."""
+    """Whether :func:`run` reproduces ``sim`` exactly (see the module docstring): its
+    allocators quiet (:attr:`~mrtabench.allocators.base.Allocator.quiet`) and the trial
+    one the loop implements."""
     if sim.schedule is not None or sim.announcer is not None or sim.tracer is not None or sim.masks is None:
         return False
     if sim.world is not None and not sim.world.is_empty:
         return False
-    if spec.compute.mode != "off" or sim.timed or any(v != 1.0 for v in sim.speeds):
+    if spec.compute.mode != "off" or any(v != 1.0 for v in sim.speeds):
         return False
     if type(sim.bus.loss_model) not in (Ideal, Bernoulli, GilbertElliott, Rayleigh):
         return False
-    return sim.bus.observer is None
+    return sim.bus.observer is None and all(getattr(a, "quiet", False) for a in sim.allocators)
+
+
+def run_quiet(sim) -> str:
+    """Run a built, not yet started simulation to its end in the compiled loop; return the
+    termination (``Simulation.run``'s protocol). Allocator calls are timed with the
+    simulation's clock, as the Python shell times them."""
+    shell = CompiledShell(sim, start=True)
+    clock, allocators = sim.clock, sim.allocators
+    termination = shell.advance()
+    while termination is None:
+        view = shell.decision_view()
+        started = clock()
+        goal = allocators[shell.paused].plan(view)
+        termination = shell.decide(goal, clock() - started)
+    return termination
 
 
 # -- compiled helpers -----------------------------------------------------------------------------
@@ -944,7 +960,7 @@ class CompiledShell:
             until = log_f[i, 1:].tolist() if quarantined else None
             view = self._make_view(rid, float(log_f[i, 0]), cell, heading, goal, self._active[rid], until,
                                    row[LOG_PEERS:])
-            self.sim.allocators[rid].on_target_removed(target, bool(by_self), view)
+            self.sim.work(rid, self.sim.allocators[rid].on_target_removed, target, bool(by_self), view)
         state[S_LOGN] = 0
 
     def decision_view(self):
@@ -979,8 +995,9 @@ class CompiledShell:
         self.paused = None
         return self.sim.termination
 
-    def decide(self, goal) -> str | None:
-        """Answer the paused robot's decision with ``goal`` (a valid target cell or ``None``) and go on."""
+    def decide(self, goal, elapsed_s: float = 0.0) -> str | None:
+        """Answer the paused robot's decision with ``goal`` (a valid target cell or ``None``),
+        which took ``elapsed_s`` of allocator time, and go on."""
         rid = self.paused
         if goal is not None:
             goal = (int(goal[0]), int(goal[1]))
@@ -989,7 +1006,7 @@ class CompiledShell:
                 raise InvalidGoalError(f"{type(self.sim.allocators[rid]).__name__} (robot {rid}) returned {goal}, "
                                        f"which is not a valid target (valid: {list(self.decision_view().valid_targets)})")
         k = -1 if goal is None else self.cells_of.index(goal)
-        self.sim.recorder.record_call(rid, 0.0)
+        self.sim.recorder.record_call(rid, elapsed_s)
         return self.advance(k)
 
     def _sync(self, full: bool = True) -> None:

@@ -15,6 +15,7 @@ import numpy as np
 from .. import __version__
 from ..comms.bus import ALLOC, INTENT, STATE, Bus
 from ..metrics.record import EXTRA_COLUMNS, RECORD_COLUMNS, TrialResult, dynamic_summary, gini
+from . import core as compiled_core
 from .shell import Simulation
 from .spec import TrialSpec
 from .tasks import Announcer, TaskSchedule
@@ -108,21 +109,32 @@ def warm_up(spec: TrialSpec) -> bool:
     layout = generate_scenarios(scenario.grid_size, scenario.n_robots, scenario.n_targets, 1,
                                 WARM_UP_SEED).scenarios[0]
     trial = TrialSpec(layout, setting, spec.channel, shell=spec.shell, campaign="warm-up")
-    build_simulation(trial).run()
+    _run(trial, build_simulation(trial))
     return True
 
 
-def run_trial(spec: TrialSpec, tracer=None) -> TrialResult:
+def _run(spec: TrialSpec, sim: Simulation, compiled: bool = True) -> str:
+    """Run a built simulation to its end: in the compiled event loop when it reproduces
+    the trial exactly (:func:`mrtabench.sim.core.supports`: quiet allocators, a static
+    homogeneous mission on the empty grid), else in the Python shell."""
+    if compiled and compiled_core.supports(sim, spec):
+        return compiled_core.run_quiet(sim)
+    return sim.run()
+
+
+def run_trial(spec: TrialSpec, tracer=None, compiled: bool = True) -> TrialResult:
     """Run one trial; return its record and detail tables (never raises for trial errors).
 
     A timed trial first warms its setting's compiled paths (:func:`warm_up`, untimed).
+    ``compiled=False`` keeps quiet allocators' trials in the Python shell (the reference
+    of the compiled loop; the records are the same).
     """
     record = _base_record(spec)
     try:
         if spec.timed:
             warm_up(spec)
         sim = build_simulation(spec, tracer)
-        termination = sim.run()
+        termination = _run(spec, sim, compiled)
     except Exception as exc:  # recorded, never a crash of the campaign
         message = f"{type(exc).__name__}: {exc} | {traceback.format_exc(limit=-3).strip()}"
         return TrialResult(error_record(spec, message), (), (), tracer)

@@ -86,6 +86,12 @@ class PolicyAllocator(Allocator):
             raise ParamError(f"allocator {cls.name!r} parameter policy: {exc}") from None
         return params
 
+    @property
+    def quiet(self) -> bool:
+        """Without learned messages or a companion the policy only chooses and counts
+        removals (:attr:`Allocator.quiet`): the compiled shell loop can run it."""
+        return not self.message_size and not self.protocol
+
     def use_policy(self, policy, n_targets: int | None = None) -> None:
         """Inject a callable in place of the reference (after ``setup``; the environments do).
 
