@@ -124,6 +124,9 @@ def run_quiet(sim) -> str:
 
 
 # -- compiled helpers -----------------------------------------------------------------------------
+# The helpers take the whole table tuple and are compiled with Numba's ``_nrt=False``: they
+# allocate nothing, and with reference counting on every call paid increfs and decrefs for
+# the ~30 arrays in the tuple (10.8 -> 7.3 ms per nominal episode without them).
 @njit(cache=True, _nrt=False, inline="always")
 def _heap_less(times, ints, a, b):
     return times[a] < times[b] or (times[a] == times[b] and ints[a, 0] < ints[b, 0])
