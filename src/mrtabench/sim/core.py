@@ -13,9 +13,10 @@ no tracer, compute-aware timing off, the compiled planner, one of the four built
 models, and allocators that send no protocol messages and whose only hooks with an
 effect are ``plan`` and ``on_target_removed`` (:attr:`Allocator.quiet`:
 ``PolicyAllocator`` without learned messages or a companion). The learning
-environments and ``run_trial`` (so campaigns of such policies) use it. The Python shell stays the reference:
-``tests/integration/test_compiled_core.py`` runs both on the same trials and checks the
-records, every decision's view and every hook call equal.
+environments and ``run_trial`` (so campaigns of such policies) use it. The Python shell
+stays the reference: ``tests/integration/test_compiled_core.py`` runs both on the same
+trials and checks the records, the robot and target tables and every decision's
+observation equal.
 
 How it stays exact:
 
@@ -49,8 +50,9 @@ from ..allocators.base import RobotView
 from ..comms.bus import INTENT, STATE, IntentMessage, StateMessage
 from ..comms.encoding import encoded_size
 from ..comms.models import Bernoulli, GilbertElliott, Ideal, Rayleigh
-from .planner_fast import BLOCKED, STATIC, TARGETS, VISITED, astar_masks
+from .planner_fast import BLOCKED, STATIC, TARGETS, VISITED, astar_masks, path_offset
 from .robot import ANNOUNCE, MOVE, PLAN, TURNING
+from .shell import checked_goal
 
 _new_object, _set_attribute = object.__new__, object.__setattr__
 
@@ -75,7 +77,7 @@ F_NOW, F_LASTC = range(2)
 (C_TURN, C_SETTLE, C_MMEAN, C_MJIT, C_MMIN, C_MMAX, C_BACKOFF, C_IDLE, C_DELAY, C_DJIT, C_QJIT, C_STALL,
  C_PDROP, C_PGG, C_PBB) = range(15)
 #: Configuration integers ``icfg``.
-(I_BLOCKS, I_MAXEV, I_MAXSTAG, I_SENSE_REST, I_MODEL, I_G, I_SIZE_ST, I_SIZE_IN) = range(8)
+I_BLOCKS, I_MAXEV, I_MAXSTAG, I_SENSE_REST, I_MODEL, I_G = range(6)
 #: Loss model kinds.
 M_IDEAL, M_BERNOULLI, M_GE, M_RAYLEIGH = range(4)
 #: Stream rows of the random buffer: the shell's, the bus delays', the loss model's, then one per robot.
@@ -168,6 +170,14 @@ def _heap_pop_root(times, ints, size):
         i = first
 
 
+@njit(cache=True)
+def draws_per_event(n):
+    """What each shared random buffer must hold before an event of an ``n``-robot trial:
+    an event makes at most two publications, each drawing per receiver from the loss
+    model's and the bus's streams."""
+    return 4 * n + 8
+
+
 @njit(cache=True, _nrt=False, inline="always")
 def _draw(rand, rpos, stream):
     i = rpos[stream]
@@ -236,6 +246,12 @@ def _publish(tb, now, sender, cat, loc, intent, mseq):
         _heap_up(bus_t, bus_i, size)
 
 
+@njit(cache=True, _nrt=False, inline="always")
+def _cancel_pending(rob, r):
+    """:meth:`RobotState.cancel_pending`: drop the pending turn, settle and move."""
+    rob[r, PHASE] = PLAN
+    rob[r, TURNS] = 0
+    rob[r, NEXT] = -1
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -243,9 +259,13 @@ def _clear_goal(rob, r):
     """``clear_goal(robot)``: forget the goal and drop the pending turn, settle and move."""
     rob[r, GOAL] = -1
     rob[r, GDIST] = -1
-    rob[r, PHASE] = PLAN
-    rob[r, TURNS] = 0
-    rob[r, NEXT] = -1
+    _cancel_pending(rob, r)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _manhattan(a, b, g):
+    """The empty grid's path distance between flat cells ``a`` and ``b``."""
+    return abs(a // g - b // g) + abs(a % g - b % g)
 
 
 @njit(cache=True, _nrt=False)
@@ -329,9 +349,7 @@ def _block(tb, r, cell, now):
                 break
         else:
             raise RuntimeError("compiled shell: too many temporarily blocked cells")
-    rob[r, PHASE] = PLAN
-    rob[r, TURNS] = 0
-    rob[r, NEXT] = -1
+    _cancel_pending(rob, r)
     if rob[r, GOAL] >= 0:
         _count_goal_block(tb, r, rob[r, GOAL], now)
     return cfg[C_BACKOFF]  # on_collision_event of a quiet allocator returns False
@@ -442,11 +460,7 @@ def _plan_with_goal(tb, r, now):
         _count_goal_block(tb, r, goal, now)
         _clear_goal(rob, r)
         return cfg[C_BACKOFF]
-    fwork = tb[K_FWORK]
-    iwork = tb[K_IWORK]
-    cells_n = g * g
-    cap = fwork.shape[0] - cells_n
-    nxt = iwork[2 * cells_n + 2 * cap]
+    nxt = tb[K_IWORK][path_offset(g * g, tb[K_FWORK].shape[0])]  # the path's first cell
     if _protected(peer, r, nxt, PLOC, PNEXT):
         return _block(tb, r, nxt, now)
     return _start_step(tb, r, nxt, now)
@@ -474,8 +488,7 @@ def _decided(tb, r, goal, now):
     if goal < 0:
         return _idle(tb, r, now)
     rob[r, GOAL] = goal
-    cell, target = rob[r, CELL], tcell[goal]
-    rob[r, GDIST] = abs(cell // g - target // g) + abs(cell % g - target % g)
+    rob[r, GDIST] = _manhattan(rob[r, CELL], tcell[goal], g)
     return _plan_with_goal(tb, r, now)
 
 
@@ -521,8 +534,7 @@ def _move(tb, r, now):
     goal = rob[r, GOAL]
     tcell = tb[K_TCELL]
     if goal >= 0 and nxt != tcell[goal]:
-        target = tcell[goal]
-        distance = abs(nxt // g - target // g) + abs(nxt % g - target % g)
+        distance = _manhattan(nxt, tcell[goal], g)
         if rob[r, GDIST] >= 0 and distance < rob[r, GDIST]:
             rt[r, goal, QLEVEL] = 0
         rob[r, GDIST] = distance
@@ -530,7 +542,7 @@ def _move(tb, r, now):
     if k >= 0 and rt[r, k, ACTIVE] != 0:
         _remove_target(tb, r, k, True, now)
     motion = cfg[C_MMEAN] + cfg[C_MJIT] * (2.0 * _draw(tb[K_RAND], tb[K_RPOS], R_SHELL) - 1.0)
-    return min(max(motion, cfg[C_MMIN]), cfg[C_MMAX]) / 1.0
+    return min(max(motion, cfg[C_MMIN]), cfg[C_MMAX])  # the shell divides by the speed, 1 here
 
 
 @njit(cache=True, _nrt=False)
@@ -658,7 +670,7 @@ def run(tb, goal):
     state, fstate, rand_len, rpos = tb[K_STATE], tb[K_FSTATE], tb[K_RLEN], tb[K_RPOS]
     wake_t, wake_i, rob = tb[K_WAKE_T], tb[K_WAKE_I], tb[K_ROB]
     n = rob.shape[0]
-    need = 4 * n + 8
+    need = draws_per_event(n)
     log_room = tb[K_LOG_I].shape[0] - n - 2
     while True:
         r = state[S_PENDING]
@@ -836,7 +848,7 @@ class CompiledShell:
             links[:] = np.array(loss._bad, np.int64)
         elif model == M_RAYLEIGH:
             thresholds = _rayleigh_thresholds(loss, g)
-        icfg = np.zeros(8, np.int64)
+        icfg = np.zeros(6, np.int64)
         icfg[[I_BLOCKS, I_MAXEV, I_MAXSTAG, I_SENSE_REST, I_MODEL, I_G]] = (
             cfg.blocks_to_quarantine, cfg.max_events, cfg.max_stagnant_events, int(cfg.sense_at_rest), model, g)
         self._sizes = _message_sizes()
@@ -881,7 +893,7 @@ class CompiledShell:
     @staticmethod
     def _block(n: int) -> int:
         """Width of a random buffer: a block, and at least four events' worth of draws."""
-        return max(RANDOM_BLOCK, 4 * (4 * n + 8))
+        return max(RANDOM_BLOCK, 4 * draws_per_event(n))
 
     @staticmethod
     def _buffer_source(buffer):
@@ -901,7 +913,7 @@ class CompiledShell:
 
     def _refill(self) -> None:
         rand, rpos, rlen = self.tables[K_RAND], self.tables[K_RPOS], self.tables[K_RLEN]
-        need = 4 * self.n + 8  # what run() asks the shared streams to hold before each event
+        need = draws_per_event(self.n)  # what run() asks the shared streams to hold before each event
         state = self.tables[K_STATE]
         want, state[S_WANT] = int(state[S_WANT]), -1  # a robot whose stream run() asked for
         for s, source in enumerate(self._sources):
@@ -914,13 +926,12 @@ class CompiledShell:
             rpos[s], rlen[s] = 0, size
 
     # -- views ------------------------------------------------------------------------------------
-    def _make_view(self, rid, now, cell, heading, goal, active, until, seen):
-        """The view :meth:`Simulation.view` builds from the same local state (``active``: the
-        sorted active targets; ``until``: the
-        robot's quarantine ends per target, NaN for none, or ``None`` when it never held
-        one; ``seen``: perceived peer cells, -1 for unknown)."""
+    def _make_view(self, rid, now, cell, heading, goal, active_sorted, until, seen):
+        """The view :meth:`Simulation.view` builds from the same local state (``active_sorted``:
+        the active targets in order; ``until``: the robot's quarantine ends per target, NaN for
+        none, or ``None`` when it never held one; ``seen``: perceived peer cells, -1 for
+        unknown)."""
         sim, g, index = self.sim, self.g, self._index
-        active_sorted = active
         if until is not None and any(v == v for v in until):  # some quarantine entry (NaN is none)
             quarantined = tuple(c for c in active_sorted if until[index[c]] > now)
             valid = tuple(c for c in active_sorted if not until[index[c]] > now)
@@ -1002,15 +1013,9 @@ class CompiledShell:
         """Answer the paused robot's decision with ``goal`` (a valid target cell or ``None``),
         which took ``elapsed_s`` of allocator time, and go on."""
         rid = self.paused
-        if goal is not None:
-            goal = (int(goal[0]), int(goal[1]))
-            if goal not in self.decision_view().valid_targets:
-                from .shell import InvalidGoalError
-                raise InvalidGoalError(f"{type(self.sim.allocators[rid]).__name__} (robot {rid}) returned {goal}, "
-                                       f"which is not a valid target (valid: {list(self.decision_view().valid_targets)})")
-        k = -1 if goal is None else self.cells_of.index(goal)
         self.sim.recorder.record_call(rid, elapsed_s)
-        return self.advance(k)
+        goal = checked_goal(self.sim.allocators[rid], rid, goal, self.decision_view())
+        return self.advance(-1 if goal is None else self._index[goal])
 
     def _sync(self, full: bool = True) -> None:
         """Write the compiled trial's counters into the simulation's recorder and bus: at a

@@ -19,6 +19,13 @@ BLOCKED, VISITED, TARGETS, STATIC, CLOSED = 0, 1, 2, 3, 4
 
 
 @njit(cache=True)
+def path_offset(n_cells, fwork_size):
+    """Where :func:`astar_masks` writes the path in ``iwork`` (after heading, parent, heap
+    counters and heap nodes), for a grid of ``n_cells`` and an ``fwork`` of ``fwork_size``."""
+    return 2 * n_cells + 2 * (fwork_size - n_cells)
+
+
+@njit(cache=True)
 def astar_masks(g, start, heading, goal, cells, costs, fwork, iwork):
     """Fill the path buffer with the path's flat indices (after ``start``); return its length or -1.
 
@@ -40,7 +47,7 @@ def astar_masks(g, start, heading, goal, cells, costs, fwork, iwork):
     move, turn, revisit, floor = costs[0], costs[1], costs[2], costs[3]
     # Offsets: fwork = best cost [0, n), heap priorities from P; iwork = heading [0, n),
     # parent [n, 2n), heap counters from C, heap nodes from N, path buffer from O.
-    P, C, N, O = n, 2 * n, 2 * n + cap, 2 * n + 2 * cap
+    P, C, N, O = n, 2 * n, 2 * n + cap, path_offset(n, fwork.shape[0])
     if cells[BLOCKED, goal]:
         return -1
     if start == goal:
@@ -172,7 +179,7 @@ class GridMasks:
             self.blocked[:] = self.static
         self.fwork = np.empty(n + cap)
         self.iwork = np.zeros(3 * n + 2 * cap, np.int64)
-        self.out = self.iwork[2 * n + 2 * cap:]
+        self.out = self.iwork[path_offset(n, self.fwork.shape[0]):]
         self._costs = (None, None)
         for x, y in visited:
             self.visited[x * g + y] = 1

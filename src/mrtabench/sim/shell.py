@@ -40,6 +40,18 @@ class InvalidGoalError(RuntimeError):
     """An allocator returned a cell that is not one of its valid targets."""
 
 
+def checked_goal(allocator: Allocator, rid: int, goal, view: RobotView) -> Cell | None:
+    """An allocator's answer as an ``(int, int)`` cell (or ``None``): one of ``view``'s
+    valid targets, else :class:`InvalidGoalError`."""
+    if goal is None:
+        return None
+    goal = (int(goal[0]), int(goal[1]))
+    if goal not in view.valid_targets:
+        raise InvalidGoalError(f"{type(allocator).__name__} (robot {rid}) returned {goal}, "
+                               f"which is not a valid target (valid: {list(view.valid_targets)})")
+    return goal
+
+
 class DecisionPending(Exception):
     """Raised from an allocator's ``plan`` to suspend the loop at this planning event.
 
@@ -433,12 +445,7 @@ class Simulation:
         goal = allocator.plan(view)
         elapsed = self.clock() - start
         self.recorder.record_call(robot.rid, elapsed)
-        if goal is not None:
-            goal = (int(goal[0]), int(goal[1]))
-            if goal not in view.valid_targets:
-                raise InvalidGoalError(
-                    f"{type(allocator).__name__} (robot {robot.rid}) returned {goal}, "
-                    f"which is not a valid target (valid: {list(view.valid_targets)})")
+        goal = checked_goal(allocator, robot.rid, goal, view)
         if self.tracer is not None:
             self.tracer.allocator_call(self.now, robot.rid, goal, elapsed, allocator.current_route())
         think_s = self.compute.delay_s(elapsed, len(view.valid_targets), self.n)
