@@ -15,6 +15,7 @@ import pytest
 
 from mrtabench.allocators import resolve_setting
 from mrtabench.allocators.policy import ensure_registered
+from mrtabench.allocators.policy.observation import ObservationLayout
 from mrtabench.envs import AllocationSession
 from mrtabench.scenarios import generate_scenarios, nominal_scenarios
 from mrtabench.sim import core
@@ -94,6 +95,7 @@ def _episode(scenario, channel, compiled, seed):
     """Every decision's (robot, observation, mask) and the record, actions from a seeded stream."""
     session = AllocationSession(scenario, channel, compiled=compiled)
     assert (session.core is not None) == compiled
+    assert (session.observer is not None) == compiled  # the observations come from the tables
     rng = np.random.default_rng(seed)
     steps = []
     while not session.done:
@@ -105,14 +107,56 @@ def _episode(scenario, channel, compiled, seed):
     return steps, session.record()
 
 
-@pytest.mark.parametrize("channel", ["ideal", "gilbert_elliott:0.4", "rayleigh:-47"])
+def _observed(steps, layout: ObservationLayout) -> set[str]:
+    """Which encoder features the decisions exercised (so the comparison covers them)."""
+    seen = set()
+    for _, obs, _, _, _, _ in steps:
+        obs = np.frombuffer(obs, np.float32)
+        targets, peers, summary = layout.targets(obs), layout.peers(obs), layout.summary(obs)
+        if ((targets[:, 1] == 1) & (targets[:, 0] == 0)).any():
+            seen.add("quarantined target")
+        if (peers[:, 0] == 0).any():
+            seen.add("unknown peer")
+        if (peers[:, 4] > 0).any():
+            seen.add("peer age")
+        if summary[0] > 0:
+            seen.add("peer removal")
+        if summary[1] > 0:
+            seen.add("own removal")
+    return seen
+
+
+@pytest.mark.parametrize("channel", ["ideal", "bernoulli:0.5", "gilbert_elliott:0.4", "rayleigh:-47"])
 def test_the_session_sees_the_same_decisions_compiled_or_not(channel):
-    for k, scenario in enumerate(nominal_scenarios(8).scenarios):
+    """Every decision's observation bytes: the compiled observer against the robots'
+    ``ObservationEncoder`` over the Python shell's views (nominal and a larger team)."""
+    scenarios = nominal_scenarios(6).scenarios + generate_scenarios(12, 8, 20, 2, seed=5).scenarios
+    features = set()
+    for k, scenario in enumerate(scenarios):
         fast_steps, fast = _episode(scenario, channel, True, k)
         slow_steps, slow = _episode(scenario, channel, False, k)
         assert len(fast_steps) > 10
         assert fast_steps == slow_steps
         assert _differences(slow, fast) == {}
+        features |= _observed(slow_steps, ObservationLayout(scenario.n_robots, scenario.n_targets))
+    expected = {"unknown peer", "peer age", "peer removal", "own removal"}
+    if channel.startswith(("bernoulli", "gilbert")):
+        expected.add("quarantined target")
+    assert expected <= features
+
+
+def test_a_masked_out_action_is_refused_compiled_or_not():
+    scenario = nominal_scenarios(1).scenarios[0]
+    for compiled in (True, False):
+        session = AllocationSession(scenario, "ideal", compiled=compiled)
+        beyond = len(session.observation["action_mask"])  # no such slot
+        with pytest.raises(ValueError, match="mask forbids"):
+            session.decide(beyond)
+        while session.observation["action_mask"].all():  # go on until a target is visited
+            session.decide(1)
+        forbidden = int(np.flatnonzero(session.observation["action_mask"] == 0)[0])
+        with pytest.raises(ValueError, match="mask forbids"):
+            session.decide(forbidden)
 
 
 def test_trials_the_compiled_loop_cannot_reproduce_keep_the_python_shell():

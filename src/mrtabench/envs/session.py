@@ -12,14 +12,18 @@ PettingZoo import here: the two environment classes are thin faces on this.
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..allocators import resolve_setting
 from ..allocators.policy import ensure_registered
+from ..allocators.policy.observation import ObservationLayout, action_mask
 from ..metrics.record import TrialResult
 from ..scenarios import Scenario
 from ..sim import core as compiled_core
 from ..sim.config import ShellConfig
 from ..sim.engine import TrialSpec, build_simulation, trial_result
 from ..sim.shell import DecisionPending
+from .compiled_observation import CompiledObserver
 
 
 class _Driver:
@@ -53,7 +57,10 @@ class AllocationSession:
         compiled: run the shell's event loop compiled (:mod:`mrtabench.sim.core`) when it
             reproduces the trial exactly: no learned messages, no companion, and a trial
             :func:`~mrtabench.sim.core.supports` (static, homogeneous, the empty grid).
-            ``False``: always the Python shell (the reference; same records).
+            The observations then come from the loop's tables
+            (:class:`~.compiled_observation.CompiledObserver`) instead of the robots'
+            ``PolicyAllocator`` encoders. ``False``: always the Python shell and the
+            allocators (the reference; same observations, same records).
     """
 
     def __init__(self, scenario: Scenario, channel: str = "ideal", message_size: int = 0, protocol: str = "",
@@ -69,12 +76,15 @@ class AllocationSession:
         self.decisions = 0
         self.robot: int | None = None  # the robot that must decide now
         # Between decisions a policy without messages or companion does nothing but note
-        # removals (PolicyAllocator.quiet): the compiled loop can run the shell.
+        # removals (PolicyAllocator.quiet): the compiled loop can run the shell, and its
+        # tables give the observations.
+        self._observation = None
         if compiled and compiled_core.supports(self.sim, self.spec):
             self.core = compiled_core.CompiledShell(self.sim, start=True)
+            self.observer = CompiledObserver(self.core, ObservationLayout(scenario.n_robots, scenario.n_targets))
             self._ask(self.core.advance())
         else:
-            self.core = None
+            self.core = self.observer = None
             self.sim.start()
             self._advance()
 
@@ -85,7 +95,7 @@ class AllocationSession:
     @property
     def observation(self) -> dict:
         """The deciding robot's observation dict (``observation``, ``action_mask``)."""
-        return self.driver.observation
+        return self.driver.observation if self.core is None else self._observation
 
     def _advance(self) -> None:
         self.driver.observation = None
@@ -93,31 +103,35 @@ class AllocationSession:
         self.robot = None if termination is not None else self.sim.paused
 
     def _ask(self, termination) -> None:
-        """Compiled shell: ask each deciding robot's allocator (as the shell's
-        ``call_allocator`` does) until the driver suspends a decision or the trial ends."""
-        core = self.core
-        while termination is None:
-            rid = core.paused
-            try:
-                goal = self.sim.allocators[rid].plan(core.decision_view())
-            except DecisionPending:
-                self.robot = rid
-                return
-            termination = core.decide(goal)
-        self.robot = None
+        """Compiled shell: the paused robot's observation (every planning event is the
+        driver's decision, as the allocators would suspend each one), or the end."""
+        if termination is None:
+            self.robot = rid = self.core.paused
+            self._observation = self.observer.observe(rid)
+        else:
+            self.robot = self._observation = None
 
     def decide(self, action) -> None:
-        """Apply the deciding robot's action and run to the next decision or the end."""
+        """Apply the deciding robot's action and run to the next decision or the end.
+
+        An action the mask forbids raises ``ValueError`` (``PolicyAllocator.plan``'s check,
+        made here first) and changes nothing: the same robot still decides.
+        """
         if self.robot is None:
             raise RuntimeError("the episode has ended")
-        self.driver.action = action
+        target = int(action["target"] if isinstance(action, dict) else action)
+        mask = action_mask(self.observation)
+        if not (0 <= target < len(mask)) or not mask[target]:
+            raise ValueError(f"policy 'external' chose action {target}, which the mask forbids "
+                             f"(valid: {np.flatnonzero(mask).tolist()})")
         self.decisions += 1
         if self.core is None:
+            self.driver.action = action
             self._advance()
             return
-        rid, self.driver.observation = self.robot, None
-        goal = self.sim.allocators[rid].plan(self.core.decision_view())  # the driver answers
-        self._ask(self.core.decide(goal))
+        rid = self.robot
+        self.observer.commit(rid, self.sim.now)
+        self._ask(self.core.decide_index(self.observer.target_index(target)))
 
     def record(self) -> TrialResult:
         """The episode's trial record (the same columns ``run_trial`` writes)."""

@@ -880,6 +880,11 @@ class CompiledShell:
         self._starts = tuple(r.start_cell for r in sim.robots)
         self.paused: int | None = None
         self._view = None
+        #: What consumes the removal log after each compiled run: ``None`` replays it to the
+        #: allocators' ``on_target_removed`` with views; a callable stands in for the allocators
+        #: (:class:`mrtabench.envs.compiled_observation.CompiledObserver`), which are then not
+        #: asked (:meth:`decision_view` refuses) and are answered through :meth:`decide_index`.
+        self.removals = None
         if start:  # Simulation.start, robot by robot (a random buffer holds one robot's draws)
             tables = self.tables
             for rid in range(n):
@@ -980,6 +985,8 @@ class CompiledShell:
     def decision_view(self):
         """The deciding robot's view (one object per decision, as the Python shell's cache gives)."""
         if self._view is None:
+            if self.removals is not None:
+                raise RuntimeError("the removal log goes to a stand-in for the allocators; they see no views")
             rid = self.paused
             rob, peer, quntil = self.tables[K_ROB], self.tables[K_PEER], self.tables[K_QUNTIL]
             self._view = self._make_view(rid, float(self.tables[K_FSTATE][F_NOW]), int(rob[rid, CELL]),
@@ -994,7 +1001,10 @@ class CompiledShell:
         tables = self.tables
         while True:
             code = run(tables, goal)  # the goal is used once, by the pending robot (kept over refills)
-            self._replay_removals()
+            if self.removals is None:
+                self._replay_removals()
+            else:
+                self.removals()
             if code == REFILL:
                 self._refill()
                 continue
@@ -1016,6 +1026,12 @@ class CompiledShell:
         self.sim.recorder.record_call(rid, elapsed_s)
         goal = checked_goal(self.sim.allocators[rid], rid, goal, self.decision_view())
         return self.advance(-1 if goal is None else self._index[goal])
+
+    def decide_index(self, target: int, elapsed_s: float = 0.0) -> str | None:
+        """:meth:`decide` by the target's index in the tables (-1: no goal), for a caller that
+        checked it against the robot's valid targets itself (the compiled observer's mask)."""
+        self.sim.recorder.record_call(self.paused, elapsed_s)
+        return self.advance(target)
 
     def _sync(self, full: bool = True) -> None:
         """Write the compiled trial's counters into the simulation's recorder and bus: at a
