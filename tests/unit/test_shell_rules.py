@@ -82,6 +82,15 @@ def test_quarantine_jitter_stretches_each_duration_by_at_most_its_fraction():
     assert [quarantine_twice(again, again.robots[0], (5, 5)) for _ in range(5)] == durations[0]  # seeded
 
 
+def test_robot_streams_made_one_by_one_are_the_spawned_children_in_any_order():
+    for order in ((0, 1, 2), (2, 0, 1)):
+        sim = make_sim([(0, 0), (2, 2), (4, 4)], [(5, 5)])
+        spawned = np.random.Generator(np.random.PCG64(sim.rng.bit_generator.seed_seq)).spawn(3)
+        draws = {rid: sim.robot_rng(rid).random(5).tolist() for rid in order}
+        assert draws == {rid: spawned[rid].random(5).tolist() for rid in range(3)}
+        assert sim.robot_rngs[order[0]] is sim.robot_rng(order[0])  # made once, kept
+
+
 def test_quarantine_level_resets_when_the_robot_gets_closer_to_its_goal():
     sim = make_sim([(0, 0)], [(5, 0), (5, 5)], ShellConfig(quarantine_jitter=0.0))
     robot = sim.robots[0]

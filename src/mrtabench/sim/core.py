@@ -634,7 +634,7 @@ def _after_act(tb, r, now, delay):
 def _robot_stream_short(tb, r):
     """Whether robot ``r``'s next event may quarantine a goal (a goal one block short of
     it) while its stream holds no draw for the jitter: a robot's stream is asked for only
-    then (``Simulation.robot_rngs`` spawns the streams when first used)."""
+    then (``Simulation.robot_rng`` makes a stream when first used)."""
     cfg, icfg, rt = tb[K_CFG], tb[K_ICFG], tb[K_RT]
     s = R_ROBOT + r
     if tb[K_RLEN][s] - tb[K_RPOS][s] >= 2 or not cfg[C_QJIT] > 0.0:
@@ -861,7 +861,7 @@ class CompiledShell:
         work = sim.masks[0]
         self._sources = [self._buffer_source(sim.uniform), self._buffer_source(bus.uniform),
                          self._buffer_source(getattr(loss, "uniform", None))]
-        self._sources += [(lambda k, rid=rid: sim.robot_rngs[rid].random(k)) for rid in range(n)]
+        self._sources += [(lambda k, rid=rid: sim.robot_rng(rid).random(k)) for rid in range(n)]
         n_streams = len(self._sources)
         self.tables = (
             rob, none_since, peer, rt, quntil, cells,

@@ -144,17 +144,35 @@ class Simulation:
 
     @property
     def robot_rngs(self) -> list[np.random.Generator]:
-        """One child stream per robot (``rng.spawn``), made when first asked for (a
-        quarantine's jitter): spawning costs ~0.2 ms, most trials never quarantine, and
-        ``spawn`` reads only the seed sequence (nothing else spawns from ``rng``), so the
-        children are the same whenever they are made."""
-        if self._robot_rngs is None:
-            self._robot_rngs = self.rng.spawn(len(self.robots))
-        return self._robot_rngs
+        """One child stream per robot (``rng.spawn``), each made when first asked for (a
+        quarantine's jitter): making all of them costs ~0.2 ms, most trials never
+        quarantine, and a child is fixed by its position alone (``spawn`` reads only the
+        seed sequence, and nothing else spawns from ``rng``), so they are the same
+        streams whenever and in whatever order they are made (:meth:`robot_rng`)."""
+        return [self.robot_rng(rid) for rid in range(len(self.robots))]
 
     @robot_rngs.setter
     def robot_rngs(self, streams: list[np.random.Generator]) -> None:
         self._robot_rngs = list(streams)
+
+    def robot_rng(self, rid: int) -> np.random.Generator:
+        """Robot ``rid``'s stream: child ``rid`` of ``rng.spawn(n)``, made alone.
+
+        NumPy's ``spawn`` makes child ``i`` as ``SeedSequence(entropy, spawn_key=key + (i,),
+        pool_size=pool_size)`` of the parent's sequence, counting from the children spawned
+        so far (none here); ``tests/unit/test_shell_rules.py`` checks the streams equal.
+        """
+        streams = self._robot_rngs
+        if streams is None:
+            streams = self._robot_rngs = [None] * len(self.robots)
+        stream = streams[rid]
+        if stream is None:
+            bits = self.rng.bit_generator
+            parent = bits.seed_seq
+            child = np.random.SeedSequence(parent.entropy, spawn_key=parent.spawn_key + (rid,),
+                                           pool_size=parent.pool_size)
+            stream = streams[rid] = np.random.Generator(type(bits)(child))
+        return stream
 
     # -- views ------------------------------------------------------------------------
     def view(self, robot: RobotState) -> RobotView:
@@ -526,7 +544,7 @@ class Simulation:
         durations = self.cfg.quarantine_s
         duration = durations[min(level, len(durations) - 1)]
         if self.cfg.quarantine_jitter > 0.0:
-            duration *= 1.0 + self.cfg.quarantine_jitter * float(self.robot_rngs[robot.rid].random())
+            duration *= 1.0 + self.cfg.quarantine_jitter * float(self.robot_rng(robot.rid).random())
         robot.quarantine_until[goal] = self.now + duration
         robot.version += 1
         robot.quarantine_level[goal] = level + 1
