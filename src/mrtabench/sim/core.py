@@ -128,7 +128,9 @@ def run_quiet(sim) -> str:
 # -- compiled helpers -----------------------------------------------------------------------------
 # The helpers take the whole table tuple and are compiled with Numba's ``_nrt=False``: they
 # allocate nothing, and with reference counting on every call paid increfs and decrefs for
-# the ~30 arrays in the tuple (10.8 -> 7.3 ms per nominal episode without them).
+# the ~30 arrays in the tuple (10.8 -> 7.3 ms per nominal episode without them). The entry
+# points (run, start_robot, start_wakes) too: Python's call of run() then costs ~4.8
+# instead of ~9.3 us (measured on this tuple).
 @njit(cache=True, _nrt=False, inline="always")
 def _heap_less(times, ints, a, b):
     return times[a] < times[b] or (times[a] == times[b] and ints[a, 0] < ints[b, 0])
@@ -645,21 +647,21 @@ def _robot_stream_short(tb, r):
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def start_robot(tb, r):
     """:meth:`Simulation.start` for robot ``r``: its first state report and idle intent."""
     _publish_state(tb, r, 0.0)
     _publish_intent(tb, r, -1, 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def start_wakes(tb, first_wake_max_s):
     """The first wakes, spread uniformly in ``[0, first_wake_max_s]``, in id order."""
     for r in range(tb[K_ROB].shape[0]):
         _wake_push(tb, _draw(tb[K_RAND], tb[K_RPOS], R_SHELL) * first_wake_max_s, r)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def run(tb, goal):
     """Process events until a robot must decide (:data:`DECIDE`), a buffer needs Python
     (:data:`REFILL`, :data:`FLUSH_LOG`) or the trial ends (:data:`DONE`).
