@@ -26,7 +26,7 @@ from numba import njit
 from ..allocators.policy.observation import (AGE_CLIP_S, OWN_FEATURES, PEER_FEATURES, TARGET_FEATURES,
                                              ObservationLayout, observation_dict)
 from ..sim import core
-from ..sim.core import ACTIVE, CELL, HASQ, HEAD, LOG_PEERS, SEEN
+from ..sim.core import ACTIVE, CELL, F_NOW, HASQ, HEAD, LOG_PEERS, SEEN
 
 # Columns of the encoder's per-robot integer state: the sighted peer cells (flat, -1 for
 # never seen), then the removals since the last decision by the robot itself and by peers.
@@ -60,12 +60,14 @@ def note_removals(log_i, log_f, count, enc_i, enc_f):
 
 
 @njit(cache=True)
-def encode(rob, peer, rt, quntil, now, rid, g, targets, enc_i, enc_f, out, mask):
+def encode(rob, peer, rt, quntil, fstate, rid, g, targets, enc_i, enc_f, out, mask):
     """Note the decision view's sightings, then write ``ObservationEncoder.encode_noted``'s
     vector into ``out`` (zeros, float32) and its mask into ``mask`` (zeros, int8).
 
-    ``targets``: per target index of the tables, its flat cell and its slot.
+    ``fstate``: the loop's float scalars (the clock); ``targets``: per target index of
+    the tables, its flat cell and its slot.
     """
+    now = fstate[F_NOW]
     n, m = rob.shape[0], rt.shape[1]
     _note(enc_i, enc_f, rid, now, peer[rid, :, SEEN])
     s = float(max(g - 1, 1))
@@ -136,7 +138,10 @@ class CompiledObserver:
         self._enc_i = np.full((n, n + 2), -1, np.int64)
         self._enc_i[:, n:] = 0
         self._enc_f = np.zeros((n, n + 1))  # sighting times, then the last decision's time
-        self._tables = shell.tables
+        self._tables = t = shell.tables  # the arrays live as long as the shell: bound once
+        self._rob, self._peer, self._rt, self._quntil, self._fstate = (
+            t[core.K_ROB], t[core.K_PEER], t[core.K_RT], t[core.K_QUNTIL], t[core.K_FSTATE])
+        self._n, self._g, self._size, self._n_actions = n, g, layout.size, layout.n_actions
         shell.removals = self.note_removals
 
     def note_removals(self) -> None:
@@ -150,11 +155,10 @@ class CompiledObserver:
 
     def observe(self, rid: int) -> dict:
         """The paused robot's observation dict (``observation``, ``action_mask``)."""
-        t, layout = self._tables, self.layout
-        out = np.zeros(layout.size, np.float32)
-        mask = np.zeros(layout.n_actions, np.int8)
-        encode(t[core.K_ROB], t[core.K_PEER], t[core.K_RT], t[core.K_QUNTIL], float(t[core.K_FSTATE][core.F_NOW]),
-               rid, self.shell.g, self._targets, self._enc_i, self._enc_f, out, mask)
+        out = np.zeros(self._size, np.float32)
+        mask = np.zeros(self._n_actions, np.int8)
+        encode(self._rob, self._peer, self._rt, self._quntil, self._fstate, rid, self._g, self._targets,
+               self._enc_i, self._enc_f, out, mask)
         return observation_dict(out, mask)
 
     def target_index(self, action: int) -> int:
@@ -163,6 +167,6 @@ class CompiledObserver:
 
     def commit(self, rid: int, time_s: float) -> None:
         """The robot decided: its next observation counts what arrives from now on."""
-        n = self.shell.n
+        n, enc_i = self._n, self._enc_i
         self._enc_f[rid, n] = time_s
-        self._enc_i[rid, n:] = 0
+        enc_i[rid, n + _OWN] = enc_i[rid, n + _PEERS] = 0

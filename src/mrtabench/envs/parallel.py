@@ -41,6 +41,7 @@ class AllocationParallelEnv(ParallelEnv):
         self.episode: Episode | None = None
         self._wait_only = np.zeros(self.layout.n_actions, np.int8)
         self._wait_only[0] = 1
+        self._wait_info = info_mask(self.layout, self._wait_only)
         self._mask_key = mask_key(self.layout)
 
     @functools.lru_cache(maxsize=None)
@@ -64,7 +65,7 @@ class AllocationParallelEnv(ParallelEnv):
         self.agents = list(self.possible_agents)
         zero = np.zeros(self.layout.size, np.float32)
         self._last = [zero] * len(self.agents)
-        return self._observations(), self._infos()
+        return self._observations_and_infos()
 
     def _pick(self, options):
         scenarios = self._scenarios
@@ -82,30 +83,34 @@ class AllocationParallelEnv(ParallelEnv):
         robot = self.episode.session.robot if self.episode is not None else None
         return None if robot is None else self.possible_agents[robot]
 
-    def _observations(self) -> dict:
-        """Each live agent's last observation with the wait-only mask; the acting agent's
-        own observation dict (the one its policy is given)."""
-        session = self.episode.session
-        robot = session.robot
-        if robot is not None:
-            self._last[robot] = session.observation["observation"]
-        wait, key = self._wait_only, self._mask_key
-        out = {agent: {"observation": last, key: wait} for agent, last in zip(self.agents, self._last)}
-        if robot is not None and self.agents:
-            out[self.possible_agents[robot]] = session.observation
-        return out
+    def _observations_and_infos(self) -> tuple[dict, dict]:
+        """Per live agent, its observation and info.
 
-    def _infos(self) -> dict:
-        """Per agent: whether it acts, its mask, and the episode's time, remaining targets and
-        invalid-action count (read once: the same values for every agent of a step)."""
-        session = self.episode.session
+        Observations: the acting agent's own observation dict (the one its policy is
+        given); every other agent's last observation with the wait-only mask.
+        Infos: whether the agent acts, its mask, and the episode's time, remaining targets
+        and invalid-action count (the same values for every agent of a step).
+        """
+        episode = self.episode
+        session = episode.session
         robot, sim = session.robot, session.sim
-        wait = info_mask(self.layout, self._wait_only)
-        acting = info_mask(self.layout, action_mask(session.observation)) if robot is not None else wait
-        now, remaining, invalid = sim.now, sim.recorder.remaining, self.episode.invalid_actions
-        return {agent: {"acting": i == robot, "action_mask": acting if i == robot else wait, "time_s": now,
-                        "remaining": remaining, "invalid_actions": invalid}
-                for i, agent in enumerate(self.agents)}
+        last, key, wait, wait_info = self._last, self._mask_key, self._wait_only, self._wait_info
+        now, remaining, invalid = sim.now, sim.recorder.remaining, episode.invalid_actions
+        current = None
+        if robot is not None:
+            current = session.observation
+            last[robot] = current["observation"]
+        observations, infos = {}, {}
+        for i, agent in enumerate(self.agents):
+            if i == robot:
+                observations[agent] = current
+                infos[agent] = {"acting": True, "action_mask": info_mask(self.layout, action_mask(current)),
+                                "time_s": now, "remaining": remaining, "invalid_actions": invalid}
+            else:
+                observations[agent] = {"observation": last[i], key: wait}
+                infos[agent] = {"acting": False, "action_mask": wait_info, "time_s": now, "remaining": remaining,
+                                "invalid_actions": invalid}
+        return observations, infos
 
     def step(self, actions):
         """Apply the acting agent's action (a missing one means wait); others are ignored."""
@@ -117,7 +122,7 @@ class AllocationParallelEnv(ParallelEnv):
         rewards = dict.fromkeys(agents, reward)
         terminations = dict.fromkeys(agents, episode.terminated)
         truncations = dict.fromkeys(agents, episode.truncated)
-        observations, infos = self._observations(), self._infos()
+        observations, infos = self._observations_and_infos()
         if episode.session.done:
             infos = {agent: dict(info, termination=episode.session.sim.termination)
                      for agent, info in infos.items()}
