@@ -16,6 +16,7 @@ from .. import __version__
 from ..comms.bus import ALLOC, INTENT, STATE, Bus
 from ..metrics.record import EXTRA_COLUMNS, RECORD_COLUMNS, TrialResult, dynamic_summary, gini
 from . import core as compiled_core
+from .seeding import spawned_generators
 from .shell import Simulation
 from .spec import TrialSpec
 from .tasks import Announcer, TaskSchedule
@@ -27,9 +28,9 @@ _OPERATOR_KEY = 1 << 20
 
 
 def trial_streams(seed: int, n_robots: int) -> list[np.random.Generator]:
-    """The trial's independent generators, all from ``SeedSequence(seed)``."""
-    children = np.random.SeedSequence(int(seed)).spawn(_ROBOTS + n_robots)
-    return [np.random.Generator(np.random.PCG64(c)) for c in children]
+    """The trial's independent generators: the children of ``SeedSequence(seed)``, made
+    in bulk (:func:`~.seeding.spawned_generators`, ~10x faster than NumPy's spawn)."""
+    return spawned_generators(seed, _ROBOTS + n_robots)
 
 
 def build_simulation(spec: TrialSpec, tracer=None) -> Simulation:
