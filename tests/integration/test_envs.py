@@ -170,3 +170,22 @@ def test_dynamic_and_capability_missions_keep_one_observation_size(greedy):
         setting = resolve_setting("policy", policy="follow", protocol="greedy_nearest")
         got = run_trial(TrialSpec(scenario, setting, "bernoulli:0.25")).record
         assert got["error"] == "" and outcome(got) == outcome(expected)
+
+
+def test_the_action_space_samples_a_mask_as_gymnasiums_discrete():
+    """``MaskedDiscrete.sample(mask)`` skips ``Generator.choice``: the same actions, types
+    and generator state as Gymnasium's ``Discrete`` for every mask (all-zero included)."""
+    from gymnasium.spaces import Discrete
+    ours = parallel_env().action_space("robot_0")
+    theirs = Discrete(ours.n)
+    ours.seed(11)
+    theirs.seed(11)
+    rng = np.random.default_rng(5)
+    for _ in range(3000):
+        mask = (rng.random(ours.n) < rng.random()).astype(np.int8)
+        a, b = ours.sample(mask), theirs.sample(mask)
+        assert a == b and type(a) is type(b)
+    assert ours.sample() == theirs.sample()  # no mask: Gymnasium's own draw
+    assert ours.np_random.bit_generator.state == theirs.np_random.bit_generator.state
+    with pytest.raises(AssertionError):
+        ours.sample(np.full(ours.n, 2, np.int8))  # a mask Gymnasium refuses, refused the same way
