@@ -912,6 +912,8 @@ class CompiledShell:
 
         def take(k):
             left = state["left"]
+            if not left:  # the buffer's block is used up: the generator's next values
+                return buffer._rng.random(k)
             head, state["left"] = left[:k], left[k:]
             if len(head) == k:
                 return np.array(head, np.float64)
@@ -919,17 +921,21 @@ class CompiledShell:
         return take
 
     def _refill(self) -> None:
+        """Top up the shared streams that hold less than one event's draws, and the stream of
+        the robot run() asked for (``state[S_WANT]``) if it holds less than two."""
         rand, rpos, rlen = self.tables[K_RAND], self.tables[K_RPOS], self.tables[K_RLEN]
         need = draws_per_event(self.n)  # what run() asks the shared streams to hold before each event
         state = self.tables[K_STATE]
-        want, state[S_WANT] = int(state[S_WANT]), -1  # a robot whose stream run() asked for
-        for s, source in enumerate(self._sources):
-            left = rlen[s] - rpos[s]
-            if s < R_ROBOT and left >= need or s >= R_ROBOT and (s != R_ROBOT + want or left >= 2):
-                continue
+        want, state[S_WANT] = int(state[S_WANT]), -1
+        lefts = (rlen - rpos).tolist()
+        short = [s for s in range(R_ROBOT) if lefts[s] < need]
+        if want >= 0 and lefts[R_ROBOT + want] < 2:
+            short.append(R_ROBOT + want)
+        for s in short:
+            left = lefts[s]
             size = rand.shape[1] if s < R_ROBOT else 2 * need  # a robot's stream serves only quarantines
             rand[s, :left] = rand[s, rpos[s]:rlen[s]]
-            rand[s, left:size] = source(size - left)
+            rand[s, left:size] = self._sources[s](size - left)
             rpos[s], rlen[s] = 0, size
 
     # -- views ------------------------------------------------------------------------------------
