@@ -10,8 +10,8 @@ that the evaluation never uses, half ideal and half Bernoulli 0.25. ``evaluate``
 ``examples/learned_policy.toml`` (the saved policy against CBAA, DMCHBA and a random
 policy) and writes the report and the paired statistics.
 
-    nice -n 10 python examples/learn_allocation.py train --workers 2      # ~3-5 min on 2 cores
-    nice -n 10 python examples/learn_allocation.py evaluate --workers 2   # ~2 min
+    nice -n 10 python examples/learn_allocation.py train --workers 2      # ~1 min on 2 cores
+    nice -n 10 python examples/learn_allocation.py evaluate --workers 2   # ~1 min
 """
 
 from __future__ import annotations
