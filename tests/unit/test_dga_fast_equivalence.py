@@ -346,3 +346,41 @@ def test_the_cached_best_seed_is_the_encoded_best_repaired(hetero):
         allocator.improve = checking
     sim.run()
     assert len(checked) > 20
+
+
+@pytest.mark.parametrize("objective", ["minmax", "minsum"])
+def test_the_bounded_challenge_decides_as_the_full_repair_on_a_mission(objective, monkeypatch):
+    """Every received plan of an 8-robot, 40-target mission (the inputs the allocator really
+    challenges): the bounded kernel, which gives up on a plan once it must lose, decides as
+    the full compiled repair (:func:`fast.challenge_into`) and, on every fifth plan, as the
+    reference; a winner's rows are the full repair's."""
+    from mrtabench.allocators.dga import fast as dga_fast
+    from mrtabench.allocators.dga.search import FastBackend
+    from mrtabench.scenarios import generate_scenarios
+
+    bounded = FastBackend.challenge
+    seen = {"calls": 0, "wins": 0}
+
+    def checked(self, problem, genes, lookups, best):
+        challenger, better = bounded(self, problem, genes, lookups, best)
+        if best is not None:
+            rows = tuple(np.empty_like(a) for a in problem.challenge_rows)
+            full = dga_fast.challenge_into(genes, *lookups, *problem.kernel_args, best.routes, best.lens, best.keys,
+                                           *rows)
+            assert full == better
+            if better:
+                assert_same(challenger, Population(*rows))
+            seen["calls"] += 1
+            seen["wins"] += better
+        if seen["calls"] % 5 == 0:
+            ref, ref_better = REF.challenge(problem, genes, lookups, best)
+            assert ref_better == better
+            if better:
+                assert_same(challenger, ref)
+        return challenger, better
+
+    monkeypatch.setattr(FastBackend, "challenge", checked)
+    scenario = generate_scenarios(19, 8, 40, 1, 17).scenarios[0]
+    record = run_trial(TrialSpec(scenario, resolve_setting("dga", objective), "ideal")).record
+    assert record["completed"]
+    assert seen["calls"] > 1000 and seen["wins"] > 0

@@ -134,17 +134,22 @@ class DGA(Allocator):
         """Self plus the peers with a known position that are still predictable.
 
         Cached while the own cell, the peer positions and the bad-prediction counts are
-        unchanged (a receiver asks for it at every received delta).
+        unchanged (a receiver asks for it at every received delta). The view's position
+        snapshot is a mapping the shell replaces and never mutates (:class:`RobotView`), so
+        the same object means the same positions; another object is compared by value.
         """
         bad = self.tracker.bad
         cached = self._team_cache
-        if (cached is not None and cached[0] == view.cell and cached[1] == view.peer_positions
-                and cached[2] == bad):
+        positions = view.peer_positions
+        if (cached is not None and cached[0] == view.cell and cached[2] == bad
+                and (cached[4] is positions or cached[1] == positions)):
+            if cached[4] is not positions:
+                self._team_cache = cached[:4] + (positions,)
             return cached[3]
-        members = [(pid, cell) for pid, cell in view.peer_positions.items() if self.tracker.predictable(pid)]
+        members = [(pid, cell) for pid, cell in positions.items() if self.tracker.predictable(pid)]
         members.append((self.robot_id, view.cell))
         team = tuple(sorted(members))
-        self._team_cache = (view.cell, dict(view.peer_positions), dict(bad), team)
+        self._team_cache = (view.cell, dict(positions), dict(bad), team, positions)
         return team
 
     def context(self, view: RobotView) -> PlanningContext:

@@ -849,3 +849,95 @@ def finish(routes, lens, keys, start, dist, speed, allowed, timed, objective, n_
         keys = np.concatenate((keys, s_k))
     return evolve(routes, lens, keys, start, dist, speed, allowed, timed, objective, generations, elites,
                   tournament, p_cross, p_mut, draws[n_random * n_cand:])
+
+
+@njit(cache=True, inline="always")
+def _key_floor(j_max, j_sum, rest, n_slots, objective):
+    """A lower bound on the key repair ends with, from its running ``(J_max, J_sum)`` and
+    ``rest``, the summed append floors of the cells still missing.
+
+    The final ``J_sum`` is at least ``j_sum + rest`` (each append costs at least its floor);
+    the final ``J_max`` at least the running one (it never decreases) and at least the
+    final mean route length, so at least ``ceil((j_sum + rest) / n_slots)``. The key grows
+    with both.
+    """
+    total = j_sum + rest
+    mean_up = -((-total) // n_slots)
+    return _combine(j_max if j_max > mean_up else mean_up, total, objective)
+
+
+@njit(cache=True)
+def _append_missing_steps_bounded(start, dist, allowed, objective, seen, lengths, out_routes, out_lens, row,
+                                  floors, bound):
+    """:func:`_append_missing_steps`, abandoned as soon as the key must exceed ``bound``.
+
+    Returns ``(key, complete)``: the key and True when every missing cell was appended
+    (the plan in ``row`` is then exactly :func:`_append_missing_steps`'s), else
+    ``(a lower bound above bound, False)`` with the row left half-repaired.
+    """
+    n_slots, n_cand = out_lens.shape[1], dist.shape[0]
+    j_max, j_sum = _int_totals(lengths)
+    rest = 0
+    for c in range(n_cand):
+        if not seen[c]:
+            rest += floors[c]
+    floor_key = _key_floor(j_max, j_sum, rest, n_slots, objective)
+    if floor_key > bound:
+        return float(floor_key), False
+    for c in range(n_cand):
+        if seen[c]:
+            continue
+        best_r, best_key, best_d = -1, 0, 0
+        for r in range(n_slots):
+            if not allowed[r, c]:
+                continue
+            n = out_lens[row, r]
+            d = start[r, c] if n == 0 else dist[out_routes[row, r, n - 1], c]
+            new_len = lengths[r] + d
+            key = _combine(j_max if j_max > new_len else new_len, j_sum + d, objective)
+            if best_r < 0 or key < best_key or (key == best_key and d < best_d):
+                best_r, best_key, best_d = r, key, d
+        out_routes[row, best_r, out_lens[row, best_r]] = c
+        out_lens[row, best_r] += 1
+        lengths[best_r] += best_d
+        j_sum += best_d
+        if lengths[best_r] > j_max:
+            j_max = lengths[best_r]
+        rest -= floors[c]
+        floor_key = _key_floor(j_max, j_sum, rest, n_slots, objective)
+        if floor_key > bound:
+            return float(floor_key), False
+    return float(_combine(j_max, j_sum, objective)), True
+
+
+@njit(cache=True)
+def challenge_bounded_into(genes, slot_lookup, cell_lookup, grid_size, start, dist, speed, allowed, timed,
+                           objective, floors, best_routes, best_lens, best_keys, routes, lens, keys):
+    """:func:`challenge_into`, giving up on a plan as soon as it must lose.
+
+    A received plan wins only if its key is at most the local best's (equal keys go to
+    the signature), and repair's key only grows as it appends: once a lower bound on the
+    final key (:func:`_key_floor`, from ``floors``, :attr:`.ops.GaProblem.append_floors`) exceeds the
+    best's, the plan loses whatever the remaining appends do, and the rows, which only a
+    winner's caller reads, are left as they are. About 99 % of received plans lose; the
+    bound stops most of them part-way through the appends. Timed problems (docs/dynamic_hetero.md)
+    and challenges without a local best repair in full, as :func:`challenge_into`.
+    """
+    if timed or best_keys.shape[0] == 0:
+        return challenge_into(genes, slot_lookup, cell_lookup, grid_size, start, dist, speed, allowed, timed,
+                              objective, best_routes, best_lens, best_keys, routes, lens, keys)
+    counts = np.full(1, genes.shape[0], np.int64)
+    raw, raw_lens = encode_genes(genes, counts, slot_lookup, cell_lookup, grid_size, start.shape[0])
+    seen = np.zeros(dist.shape[0], np.bool_)
+    lengths = np.zeros(start.shape[0], np.int64)
+    n_kept = _keep_first_valid(raw[0], raw_lens[0], start, dist, allowed, seen, lengths, routes, lens, 0)
+    if n_kept == dist.shape[0]:
+        j_max, j_sum = _int_totals(lengths)
+        keys[0] = float(_combine(j_max, j_sum, objective))
+    else:
+        keys[0], complete = _append_missing_steps_bounded(start, dist, allowed, objective, seen, lengths, routes,
+                                                          lens, 0, floors, best_keys[0])
+        if not complete:
+            return False
+    _pad(routes, lens, 0)
+    return _precedes(routes, lens, 0, keys[0], best_routes, best_lens, 0, best_keys[0])

@@ -116,6 +116,21 @@ class GaProblem:
                 np.empty(1, np.float64))
 
     @cached_property
+    def append_floors(self) -> np.ndarray:
+        """Per candidate ``c``, the least step count :func:`repair` can pay to append it: the
+        smaller of its distance from any slot's start and from any other candidate.
+
+        A missing cell is appended after a route's last cell (another candidate: it is kept
+        already, ``c`` is not) or, on an empty route, from that slot's start, so its append
+        costs at least this whatever the routes hold (no metric property is assumed). The
+        fast backend's challenge bounds a received plan's key with it.
+        """
+        big = np.iinfo(np.int64).max
+        between = np.array(self.cell_dist, np.int64)
+        np.fill_diagonal(between, big)
+        return np.minimum(self.start_dist.min(axis=0, initial=big), between.min(axis=0, initial=big))
+
+    @cached_property
     def lists(self) -> tuple[list, list]:
         """The two matrices as nested lists (fast element access in plain Python)."""
         return self.start_dist.tolist(), self.cell_dist.tolist()

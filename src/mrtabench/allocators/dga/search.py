@@ -207,12 +207,13 @@ class FastBackend:
         return Population(*fast.repair_batch(raw, raw_lens, *problem.kernel_args))
 
     def challenge(self, problem, genes, lookups, best: Population | None) -> tuple[Population | None, bool]:
-        """One compiled call into the problem's reusable rows; copies them out only for a winner."""
+        """One compiled call into the problem's reusable rows (:func:`.fast.challenge_bounded_into`,
+        which stops repairing a plan once it must lose); copies them out only for a winner."""
         if best is None:
             best = Population(*empty_seeds(problem.n_slots), np.empty(0, np.float64))
         routes, lens, keys = problem.challenge_rows
-        if not fast.challenge_into(genes, *lookups, *problem.kernel_args, best.routes, best.lens, best.keys,
-                                   routes, lens, keys):
+        if not fast.challenge_bounded_into(genes, *lookups, *problem.kernel_args, problem.append_floors, best.routes,
+                                           best.lens, best.keys, routes, lens, keys):
             return None, False
         return Population(routes.copy(), lens.copy(), keys.copy()), True
 
