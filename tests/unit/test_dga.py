@@ -346,6 +346,38 @@ def test_planning_snapshot_tables_equal_the_oracle_and_lookup_construction():
         assert np.array_equal(ctx.cell_lookup, lookup)
 
 
+def test_snapshots_on_a_kept_candidate_table_equal_fresh_ones():
+    """A snapshot built on a kept candidate table (the allocator keeps one across moves)
+    has every table a snapshot built from scratch has, on the empty grid and on a map; a
+    table is used only for its own cells, grid and oracle."""
+    from mrtabench.allocators.dga.plans import CandidateTable, PlanningContext
+    from mrtabench.maps import FieldOracle, OccupancyGrid
+    from mrtabench.maps.oracle import EmptyGridOracle
+    walls = np.zeros((13, 13), bool)
+    walls[6, :10] = True
+    free = [(x, y) for x in range(13) for y in range(13) if not walls[x, y]]
+    rng = np.random.default_rng(11)
+    for oracle in (EmptyGridOracle(13), FieldOracle(OccupancyGrid("wall", walls), free)):
+        cells = tuple(sorted(free[i] for i in rng.choice(len(free), 9, replace=False)))
+        table = CandidateTable(cells, 13, oracle)
+        assert table.serves(cells, 13, oracle) and table.serves(tuple(cells), 13, oracle)
+        assert not table.serves(cells[1:], 13, oracle) and not table.serves(cells, 14, oracle)
+        assert not table.serves(cells, 13, EmptyGridOracle(13))
+        for trial in range(6):
+            ids = sorted(rng.choice(9, int(rng.integers(1, 5)), replace=False).tolist())
+            team = tuple((rid, free[int(rng.integers(len(free)))]) for rid in ids)
+            kept = PlanningContext(cells, team, ids[0], MINSUM, 13, oracle, table=table)
+            fresh = PlanningContext(cells, team, ids[0], MINSUM, 13, oracle)
+            assert kept.index == fresh.index and kept.team == fresh.team and kept.slot == fresh.slot
+            for a, b in ((kept.problem.start_dist, fresh.problem.start_dist),
+                         (kept.problem.cell_dist, fresh.problem.cell_dist),
+                         (kept.slot_lookup, fresh.slot_lookup), (kept.cell_lookup, fresh.cell_lookup)):
+                assert a.dtype == b.dtype and np.array_equal(a, b)
+            assert kept.problem.cell_dist is table.cell_dist
+            other = PlanningContext(cells[:-1], team, ids[0], MINSUM, 13, oracle, table=table)
+            assert other.problem.cell_dist.shape == (8, 8)  # another candidate set: its own tables
+
+
 def test_stacking_seed_batches_equals_the_numpy_construction():
     from mrtabench.allocators.dga.plans import stack_raw, stack_raw_reference
     rng = np.random.default_rng(8)

@@ -384,3 +384,24 @@ def test_the_bounded_challenge_decides_as_the_full_repair_on_a_mission(objective
     record = run_trial(TrialSpec(scenario, resolve_setting("dga", objective), "ideal")).record
     assert record["completed"]
     assert seen["calls"] > 1000 and seen["wins"] > 0
+
+
+def test_compiled_append_floors_equal_the_numpy_definition():
+    """The challenge's per-candidate append floors (compiled) equal :func:`ops.append_floors`
+    on random, also asymmetric and single-candidate, distance tables, and no append repair
+    makes costs less than its cell's floor."""
+    from mrtabench.allocators.dga import fast as dga_fast
+    for seed in range(30):
+        rng = np.random.default_rng(seed)
+        n_slots, n_cand = int(rng.integers(1, 6)), int(rng.integers(1, 12))
+        start = rng.integers(0, 30, (n_slots, n_cand)).astype(np.int64)
+        dist = rng.integers(0, 30, (n_cand, n_cand)).astype(np.int64)
+        floors = dga_fast.append_floors(start, dist)
+        assert np.array_equal(floors, dga_ops.append_floors(start, dist))
+        problem = GaProblem(start, dist, int(rng.integers(2)), 0)
+        assert np.array_equal(problem.append_floors, floors)
+        for route in (rng.permutation(n_cand)[:k] for k in range(n_cand)):  # any route end, any missing cell
+            last = int(route[-1]) if len(route) else None
+            for c in set(range(n_cand)) - set(route.tolist()):
+                cost = dist[last, c] if last is not None else start[:, c].min()
+                assert cost >= floors[c]

@@ -38,7 +38,7 @@ from ..base import Allocator, AllocatorMessage, RobotView
 from ...params import Param, ParamError
 from ..prediction import PredictionTracker
 from .ops import KEY_SCALE, MINMAX, MINSUM
-from .plans import DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas, stack_raw
+from .plans import CandidateTable, DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas, stack_raw
 from .search import BACKENDS, DgaConfig, DrawBuffer, Population, search
 
 #: Parameters of the pre-allocation frame exchange (SPEC 8), not of the GA.
@@ -126,6 +126,7 @@ class DGA(Allocator):
         self._pool_cache = None
         self._context_key = None
         self._context: PlanningContext | None = None
+        self._candidate_table: CandidateTable | None = None  # the current candidates' tables (PlanningContext)
         self._team_cache = None
         self._best_eval = None
 
@@ -156,10 +157,13 @@ class DGA(Allocator):
         team = self.team(view)
         key = (view.valid_targets, team)
         if key != self._context_key:
+            table = self._candidate_table
+            if table is None or not table.serves(view.valid_targets, view.grid_size, view.oracle):
+                table = self._candidate_table = CandidateTable(view.valid_targets, view.grid_size, view.oracle)
             self._context = PlanningContext(view.valid_targets, team, self.robot_id, self.objective_code,
                                             view.grid_size, view.oracle,
                                             view.speed_of if view.team_speeds else None,
-                                            view.may_serve if view.target_tags else None)
+                                            view.may_serve if view.target_tags else None, table)
             self._context_key = key
         return self._context
 

@@ -692,15 +692,37 @@ def encode_genes(genes, counts, slot_lookup, cell_lookup, grid_size, n_slots):
 
 
 @njit(cache=True)
-def snapshot_tables(team_ids, positions, candidates, grid_size, manhattan):
-    """A planning snapshot's lookups and, on an obstacle-free grid, its distance matrices.
+def candidate_tables(candidates, grid_size, manhattan):
+    """A candidate set's lookup and, on an obstacle-free grid, its distance matrix.
 
-    Returns ``(slot_lookup, cell_lookup, start, dist)``: ``slot_lookup[robot id]`` is the
-    robot's team slot (-1: not in the team), ``cell_lookup[x * g + y]`` the cell's
-    candidate index (-1: not a candidate); with ``manhattan`` ``start[r, c]`` and
-    ``dist[c, c']`` are the Manhattan distances (``EmptyGridOracle.matrix``), else they
-    are empty and the caller asks the trial's oracle. One call instead of some twenty
-    small NumPy operations (~190 us per snapshot here at 24 robots).
+    Returns ``(cell_lookup, dist)``: ``cell_lookup[x * g + y]`` is the cell's candidate
+    index (-1: not a candidate); with ``manhattan`` ``dist[c, c']`` is the Manhattan
+    distance (``EmptyGridOracle.matrix``), else it is empty and the caller asks the
+    trial's oracle. They depend on the candidates alone, so snapshots share them
+    (:class:`.plans.CandidateTable`); :func:`team_tables` gives the rest of a snapshot.
+    """
+    n_cand = candidates.shape[0]
+    cell_lookup = np.full(grid_size * grid_size, -1, np.int64)
+    for c in range(n_cand):
+        cell_lookup[candidates[c, 0] * grid_size + candidates[c, 1]] = c
+    if not manhattan:
+        return cell_lookup, np.empty((0, 0), np.int64)
+    dist = np.empty((n_cand, n_cand), np.int64)
+    for a in range(n_cand):
+        for c in range(n_cand):
+            dist[a, c] = abs(candidates[a, 0] - candidates[c, 0]) + abs(candidates[a, 1] - candidates[c, 1])
+    return cell_lookup, dist
+
+
+@njit(cache=True)
+def team_tables(team_ids, positions, candidates, manhattan):
+    """A planning snapshot's team lookup and, on an obstacle-free grid, its start distances.
+
+    Returns ``(slot_lookup, start)``: ``slot_lookup[robot id]`` is the robot's team slot
+    (-1: not in the team); with ``manhattan`` ``start[r, c]`` is the Manhattan distance
+    from slot ``r``'s position to candidate ``c``, else it is empty and the caller asks
+    the trial's oracle. One call instead of some twenty small NumPy operations (~190 us
+    per snapshot here at 24 robots, with :func:`candidate_tables`).
     """
     n_slots, n_cand = positions.shape[0], candidates.shape[0]
     top = 0
@@ -709,20 +731,13 @@ def snapshot_tables(team_ids, positions, candidates, grid_size, manhattan):
     slot_lookup = np.full(top + 1, -1, np.int64)
     for r in range(n_slots):
         slot_lookup[team_ids[r]] = r
-    cell_lookup = np.full(grid_size * grid_size, -1, np.int64)
-    for c in range(n_cand):
-        cell_lookup[candidates[c, 0] * grid_size + candidates[c, 1]] = c
     if not manhattan:
-        return slot_lookup, cell_lookup, np.empty((0, 0), np.int64), np.empty((0, 0), np.int64)
+        return slot_lookup, np.empty((0, 0), np.int64)
     start = np.empty((n_slots, n_cand), np.int64)
     for r in range(n_slots):
         for c in range(n_cand):
             start[r, c] = abs(positions[r, 0] - candidates[c, 0]) + abs(positions[r, 1] - candidates[c, 1])
-    dist = np.empty((n_cand, n_cand), np.int64)
-    for a in range(n_cand):
-        for c in range(n_cand):
-            dist[a, c] = abs(candidates[a, 0] - candidates[c, 0]) + abs(candidates[a, 1] - candidates[c, 1])
-    return slot_lookup, cell_lookup, start, dist
+    return slot_lookup, start
 
 
 @njit(cache=True, inline="always")
@@ -849,6 +864,22 @@ def finish(routes, lens, keys, start, dist, speed, allowed, timed, objective, n_
         keys = np.concatenate((keys, s_k))
     return evolve(routes, lens, keys, start, dist, speed, allowed, timed, objective, generations, elites,
                   tournament, p_cross, p_mut, draws[n_random * n_cand:])
+
+
+@njit(cache=True)
+def append_floors(start, dist):
+    """:func:`.ops.append_floors`: per candidate, the least start distance and the least
+    distance from another candidate (:attr:`.ops.GaProblem.append_floors`)."""
+    n_slots, n_cand = start.shape[0], dist.shape[0]
+    floors = np.full(n_cand, np.iinfo(np.int64).max, np.int64)
+    for r in range(n_slots):
+        for c in range(n_cand):
+            floors[c] = min(floors[c], start[r, c])
+    for a in range(n_cand):
+        for c in range(n_cand):
+            if a != c:
+                floors[c] = min(floors[c], dist[a, c])
+    return floors
 
 
 @njit(cache=True, inline="always")

@@ -123,12 +123,12 @@ class GaProblem:
         A missing cell is appended after a route's last cell (another candidate: it is kept
         already, ``c`` is not) or, on an empty route, from that slot's start, so its append
         costs at least this whatever the routes hold (no metric property is assumed). The
-        fast backend's challenge bounds a received plan's key with it.
+        fast backend's received-plan challenge bounds a plan's key with it; it is computed by
+        :func:`.fast.append_floors` (a snapshot is built at nearly every move of a receiver,
+        and the NumPy form took ~30 us), which is tested equal to :func:`append_floors`.
         """
-        big = np.iinfo(np.int64).max
-        between = np.array(self.cell_dist, np.int64)
-        np.fill_diagonal(between, big)
-        return np.minimum(self.start_dist.min(axis=0, initial=big), between.min(axis=0, initial=big))
+        from .fast import append_floors as compiled  # fast imports this module
+        return compiled(self.start_dist, self.cell_dist)
 
     @cached_property
     def lists(self) -> tuple[list, list]:
@@ -142,6 +142,15 @@ class GaProblem:
     @cached_property
     def may_serve(self) -> list[list[bool]]:
         return self.allowed.tolist()
+
+
+def append_floors(start_dist: np.ndarray, cell_dist: np.ndarray) -> np.ndarray:
+    """:attr:`GaProblem.append_floors` in NumPy: per column, the least start distance and
+    the least distance from another candidate (the diagonal left out)."""
+    big = np.iinfo(np.int64).max
+    between = np.array(cell_dist, np.int64)
+    np.fill_diagonal(between, big)
+    return np.minimum(start_dist.min(axis=0, initial=big), between.min(axis=0, initial=big))
 
 
 def pick(u: float, n: int) -> int:

@@ -23,7 +23,7 @@ import numpy as np
 from ...geometry import Cell
 from ..base import AllocatorMessage
 from .ops import KEY_SCALE, GaProblem
-from .fast import encode_genes, remap_population, snapshot_tables, stack_three
+from .fast import candidate_tables, encode_genes, remap_population, stack_three, team_tables
 from .search import Population, empty_seeds
 
 
@@ -231,6 +231,35 @@ class PeerPlanMirror:
         return TeamPlan(self._routes, fitness, source, solution_id)
 
 
+class CandidateTable:
+    """One candidate set's tables, shared by the planning snapshots built on it.
+
+    A receiver's snapshot changes at nearly every move (its own cell and its peers' are
+    part of it), its candidates only when a target is removed or released; the cells'
+    index, their lookup and the candidate-to-candidate distances depend on the candidates
+    alone (and the trial's oracle), so the allocator keeps one table while the
+    candidates last (:meth:`serves`) rather than rebuilding them per snapshot. Read-only
+    once built.
+    """
+
+    __slots__ = ("cells", "grid_size", "oracle", "index", "array", "cell_lookup", "cell_dist")
+
+    def __init__(self, cells: tuple[Cell, ...], grid_size: int, oracle):
+        self.cells = cells
+        self.grid_size = g = int(grid_size)
+        self.oracle = oracle
+        self.index = {cell: i for i, cell in enumerate(cells)}
+        self.array = np.fromiter(chain.from_iterable(cells), np.int64, 2 * len(cells)).reshape(-1, 2)
+        manhattan = bool(oracle.closed_form)
+        self.cell_lookup, self.cell_dist = candidate_tables(self.array, g, manhattan)
+        if not manhattan:
+            self.cell_dist = oracle.matrix(self.array, self.array)
+
+    def serves(self, cells: tuple[Cell, ...], grid_size: int, oracle) -> bool:
+        """Whether this is the table of ``cells`` on this grid and oracle."""
+        return (self.cells is cells or self.cells == cells) and self.grid_size == grid_size and self.oracle is oracle
+
+
 class PlanningContext:
     """One snapshot: candidates (sorted cells), the team (robot ids) and the GA problem."""
 
@@ -238,25 +267,30 @@ class PlanningContext:
                  "lookups")
 
     def __init__(self, candidates: tuple[Cell, ...], team: tuple[tuple[int, Cell], ...], own_id: int,
-                 objective: int, grid_size: int, oracle, speed_of=None, may_serve=None):
+                 objective: int, grid_size: int, oracle, speed_of=None, may_serve=None,
+                 table: CandidateTable | None = None):
         """``oracle``: the trial's distance oracle (the view's), which prices the GA problem.
 
         ``speed_of(robot)`` and ``may_serve(robot, cell)`` (the view's, docs/dynamic_hetero.md)
         give each slot's speed factor and capability mask; ``None``: a homogeneous team (all
-        speeds 1, every slot may serve every candidate).
+        speeds 1, every slot may serve every candidate). ``table``: the candidates' tables
+        when the caller keeps them (:class:`CandidateTable`; built here otherwise).
         """
+        if table is None or not table.serves(candidates, grid_size, oracle):
+            table = CandidateTable(candidates, grid_size, oracle)
         self.candidates = candidates
-        self.index = {cell: i for i, cell in enumerate(candidates)}
+        self.index = table.index
         self.team = tuple(rid for rid, _ in team)
         self.slot = {rid: i for i, rid in enumerate(self.team)}
-        self.grid_size = g = int(grid_size)
+        self.grid_size = g = table.grid_size
         ids = np.fromiter(self.team, np.int64, len(self.team))
         pos = np.fromiter(chain.from_iterable(cell for _, cell in team), np.int64, 2 * len(team)).reshape(-1, 2)
-        cand = np.fromiter(chain.from_iterable(candidates), np.int64, 2 * len(candidates)).reshape(-1, 2)
+        cand = table.array
         manhattan = bool(oracle.closed_form)
-        self.slot_lookup, self.cell_lookup, start, dist = snapshot_tables(ids, pos, cand, g, manhattan)
+        self.slot_lookup, start = team_tables(ids, pos, cand, manhattan)
+        self.cell_lookup, dist = table.cell_lookup, table.cell_dist
         if not manhattan:
-            start, dist = oracle.matrix(pos, cand), oracle.matrix(cand, cand)
+            start = oracle.matrix(pos, cand)
         speed = None if speed_of is None else np.array([speed_of(rid) for rid in self.team], np.float64)
         allowed = None if may_serve is None else np.array(
             [[may_serve(rid, cell) for cell in candidates] for rid in self.team], np.bool_,
