@@ -405,3 +405,34 @@ def test_compiled_append_floors_equal_the_numpy_definition():
             for c in set(range(n_cand)) - set(route.tolist()):
                 cost = dist[last, c] if last is not None else start[:, c].min()
                 assert cost >= floors[c]
+
+
+def test_greedy_by_slot_equals_the_pairwise_greedy():
+    """The greedy seed that prices each slot's nearest candidate gives the plan of the one
+    that prices every pair (and so :func:`ops.greedy_seed`'s), with and without a forced
+    prefix and a capability mask, on tie-heavy small grids and at 16 slots x 100 candidates."""
+    from mrtabench.allocators.dga import fast as dga_fast
+    checked = 0
+    for seed in range(300):
+        rng = np.random.default_rng(seed)
+        side = int(rng.choice([3, 5, 19]))
+        n_slots, n_cand = (16, 100) if seed % 50 == 0 else (int(rng.integers(1, 7)), int(rng.integers(1, 25)))
+        pos, cand = rng.integers(0, side, (n_slots, 2)), rng.integers(0, side, (n_cand, 2))
+        start = np.abs(pos[:, None, :] - cand[None]).sum(-1).astype(np.int64)
+        dist = np.abs(cand[:, None, :] - cand[None]).sum(-1).astype(np.int64)
+        own = int(rng.integers(n_slots))
+        allowed = None
+        if seed % 3 == 0:
+            allowed = rng.random((n_slots, n_cand)) < 0.5
+            allowed[own] = True
+        problem = GaProblem(start, dist, int(rng.integers(2)), own, None, allowed)
+        forced = rng.integers(-1, n_cand + 1, int(rng.integers(0, 4))).astype(np.int64)
+        for prefix in (forced[:0], forced):
+            by_slot = dga_fast.greedy_seed_by_slot(*problem.kernel_args, own, prefix)
+            pairwise = dga_fast.greedy_seed(*problem.kernel_args, own, prefix)
+            assert all(np.array_equal(a, b) for a, b in zip(by_slot, pairwise))
+            checked += 1
+        if n_cand <= 12:
+            ref = Population.from_lists([dga_ops.greedy_seed(problem, [int(c) for c in forced])], problem)
+            assert_same(Population(*dga_fast.greedy_seed_by_slot(*problem.kernel_args, own, forced)), ref)
+    assert checked == 600

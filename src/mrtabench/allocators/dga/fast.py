@@ -273,6 +273,87 @@ def greedy_seed(start, dist, speed, allowed, timed, objective, own_slot, forced)
 
 
 @njit(cache=True)
+def _nearest_untaken(end, r, start, dist, allowed, taken):
+    """Slot ``r``'s cheapest append among the untaken candidates it may serve, ``(c, d)``:
+    ``d`` steps from its route's last cell ``end`` (-1: an empty route, from its start),
+    the lowest index on equal steps; ``(-1, 0)`` when there is none."""
+    best_c, best_d = -1, 0
+    for c in range(dist.shape[0]):
+        if taken[c] or not allowed[r, c]:
+            continue
+        d = start[r, c] if end < 0 else dist[end, c]
+        if best_c < 0 or d < best_d:
+            best_c, best_d = c, d
+    return best_c, best_d
+
+
+@njit(cache=True)
+def greedy_seed_by_slot(start, dist, speed, allowed, timed, objective, own_slot, forced):
+    """:func:`greedy_seed`, pricing each slot's nearest candidate per step instead of every
+    (candidate, slot) pair.
+
+    In step units a pair's key and cost grow strictly with its append distance ``d`` for a
+    fixed slot (the key is ``KEY_SCALE * max(J_max, L_r + d) + J_sum + d`` or the MinSum
+    form, both increasing in ``d``), so each slot's best pair is its nearest untaken
+    candidate (lowest index on equal ``d``) and the greedy step's pick, the least ``(key,
+    cost, candidate, slot)`` over all pairs, is the least over the slots' nearest pairs.
+    A step changes only the chosen slot's route end and takes one candidate, so only that
+    slot and the slots whose nearest it was are searched again. At 16 slots and 100
+    candidates the seed took ~0.8 ms, two per update. Timed problems keep
+    :func:`greedy_seed` (their keys are floats, where the strict growth is not guaranteed).
+    """
+    if timed:
+        return greedy_seed(start, dist, speed, allowed, timed, objective, own_slot, forced)
+    n_slots, n_cand = start.shape[0], dist.shape[0]
+    routes = np.full((1, n_slots, n_cand), -1, np.int64)
+    lens = np.zeros((1, n_slots), np.int64)
+    taken = np.zeros(n_cand, np.bool_)
+    own = routes[0, own_slot]
+    for c in forced:
+        if 0 <= c < n_cand and not taken[c] and allowed[own_slot, c]:
+            taken[c] = True
+            own[lens[0, own_slot]] = c
+            lens[0, own_slot] += 1
+    kept = lens[0, own_slot]
+    lengths = np.zeros(n_slots, np.int64)
+    for r in range(n_slots):
+        lengths[r] = _route_length(routes[0, r], lens[0, r], start[r], dist)
+    j_max, j_sum = _int_totals(lengths)
+    near_c = np.empty(n_slots, np.int64)
+    near_d = np.empty(n_slots, np.int64)
+    for r in range(n_slots):
+        end = routes[0, r, lens[0, r] - 1] if lens[0, r] else -1
+        near_c[r], near_d[r] = _nearest_untaken(end, r, start, dist, allowed, taken)
+    for _ in range(n_cand - kept):
+        best_r, best_key, best_d, best_c = -1, 0, 0, -1
+        for r in range(n_slots):
+            c = near_c[r]
+            if c < 0:
+                continue
+            d = near_d[r]
+            new_len = lengths[r] + d
+            key = _combine(j_max if j_max > new_len else new_len, j_sum + d, objective)
+            if best_r < 0 or key < best_key or (key == best_key and (d < best_d or (d == best_d and c < best_c))):
+                best_r, best_key, best_d, best_c = r, key, d, c
+        taken[best_c] = True
+        routes[0, best_r, lens[0, best_r]] = best_c
+        lens[0, best_r] += 1
+        lengths[best_r] += best_d
+        j_sum += best_d
+        if lengths[best_r] > j_max:
+            j_max = lengths[best_r]
+        for r in range(n_slots):
+            if r == best_r or near_c[r] == best_c:
+                end = routes[0, r, lens[0, r] - 1] if lens[0, r] else -1
+                near_c[r], near_d[r] = _nearest_untaken(end, r, start, dist, allowed, taken)
+    for r in range(n_slots):
+        _nn_order(routes[0, r], lens[0, r], kept if r == own_slot else 0, start[r], dist)
+    keys = np.empty(1, np.float64)
+    keys[0] = _plan_key(routes[0], lens[0], start, dist, speed, timed, objective)
+    return routes, lens, keys
+
+
+@njit(cache=True)
 def _plan_key(routes, lens, start, dist, speed, timed, objective):
     lengths = np.empty(routes.shape[0], np.int64)
     for r in range(routes.shape[0]):
@@ -802,11 +883,11 @@ def prepare(raw, raw_lens, start, dist, speed, allowed, timed, objective, own_sl
     routes = np.empty((n_all, n_slots, n_cand), np.int64)
     lens = np.empty((n_all, n_slots), np.int64)
     keys = np.empty(n_all, np.float64)
-    g_r, g_l, g_k = greedy_seed(start, dist, speed, allowed, timed, objective, own_slot, forced[:0])
+    g_r, g_l, g_k = greedy_seed_by_slot(start, dist, speed, allowed, timed, objective, own_slot, forced[:0])
     routes[0], lens[0], keys[0] = g_r[0], g_l[0], g_k[0]
     first = 1
     if forced.shape[0]:
-        g_r, g_l, g_k = greedy_seed(start, dist, speed, allowed, timed, objective, own_slot, forced)
+        g_r, g_l, g_k = greedy_seed_by_slot(start, dist, speed, allowed, timed, objective, own_slot, forced)
         routes[1], lens[1], keys[1] = g_r[0], g_l[0], g_k[0]
         first = 2
     seen = np.zeros(n_cand, np.bool_)
