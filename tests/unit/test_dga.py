@@ -391,3 +391,41 @@ def test_stacking_seed_batches_equals_the_numpy_construction():
         raw, lens = stack_raw(parts)
         ref_raw, ref_lens = stack_raw_reference(parts)
         assert raw.dtype == ref_raw.dtype and np.array_equal(raw, ref_raw) and np.array_equal(lens, ref_lens)
+
+
+@pytest.mark.parametrize("channel", ["ideal", "bernoulli:0.3"])
+def test_the_pool_holds_what_a_copy_per_delta_would_hold(channel, monkeypatch):
+    """The pool keeps a sender's newest plan as its mirror's table (copied only when a delta
+    of another solution arrives): after every delivery of an 8-robot, 40-target mission each
+    robot's pool has the keys, in eviction order, and the tables of a pool that copied the
+    table at every delta (the rule before)."""
+    from mrtabench.scenarios import generate_scenarios
+    shadows, checks = {}, [0]
+    pool_add, receive = DGA._pool_add, DGA.receive
+
+    def copying_pool_add(self, source, solution_id, genes, live=False):
+        shadow = shadows.setdefault(id(self), {})
+        shadow.pop((source, solution_id), None)
+        shadow[(source, solution_id)] = genes.copy()
+        while len(shadow) > self.config.pool_size:
+            del shadow[next(iter(shadow))]
+        pool_add(self, source, solution_id, genes, live)
+
+    def checked_receive(self, message, view):
+        out = receive(self, message, view)
+        shadow = shadows.get(id(self), {})
+        assert list(self.pool) == list(shadow)
+        assert all(np.array_equal(self.pool[key], table) for key, table in shadow.items())
+        checks[0] += 1
+        return out
+
+    def resetting(self, reset=DGA._reset_search):
+        shadows.pop(id(self), None)  # stall recovery empties the pool
+        reset(self)
+
+    monkeypatch.setattr(DGA, "_pool_add", copying_pool_add)
+    monkeypatch.setattr(DGA, "receive", checked_receive)
+    monkeypatch.setattr(DGA, "_reset_search", resetting)
+    scenario = generate_scenarios(19, 8, 40, 1, 23).scenarios[0]
+    record = run_trial(TrialSpec(scenario, resolve_setting("dga", "minmax", generations=10), channel)).record
+    assert record["completed"] and checks[0] > 1000

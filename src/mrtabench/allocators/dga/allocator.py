@@ -120,6 +120,7 @@ class DGA(Allocator):
         self.committed: list[Cell] = []
         self.rerun = True
         self.pool: dict[tuple[int, int], np.ndarray] = {}  # (source, solution id) -> gene table
+        self._live_pooled: dict[int, tuple[int, int]] = {}  # sender -> pool key holding its mirror's table
         self.mirrors: dict[int, PeerPlanMirror] = {}
         self.observed: dict[int, int] = {}
         self.pool_version = 0
@@ -248,23 +249,50 @@ class DGA(Allocator):
         mirror = self.mirrors.get(sender)
         if mirror is None:  # not setdefault: that would build a mirror for every message
             mirror = self.mirrors[sender] = PeerPlanMirror()
+        solution = (sender, message.solution_id)
+        self._freeze_pooled(sender, solution)
         if not mirror.apply(message):
             return False
         if message.owner == sender and self.observed.get(sender) != message.solution_id:
             self.observed[sender] = message.solution_id  # one prediction check per peer solution
             self.tracker.observe(sender, mirror.prefix(sender))
         # the receiver needs only the rebuilt plan's gene table (not its routes) to pool and challenge it
-        genes = mirror.genes()
-        self._pool_add(sender, message.solution_id, genes)
-        return self._consider(genes, sender, message.solution_id, view)
+        table = mirror.table
+        self._pool_add(sender, message.solution_id, table, live=True)
+        return self._consider(table, sender, message.solution_id, view)
 
-    def _pool_add(self, source: int, solution_id: int, genes: np.ndarray) -> None:
+    def _freeze_pooled(self, sender: int, solution: tuple[int, int]) -> None:
+        """Before ``sender``'s mirror takes a delta of ``solution``: if the pool holds the
+        mirror's own table under another solution, replace it by a copy.
+
+        The pool keeps, per received solution, the sender's plan as it was after that
+        solution's last delta. A copy per delta (~2.7 us here, 87,600 deltas per 16 x 100
+        mission) is needed only when a later delta of another solution changes the mirror,
+        so the newest pooled plan of each sender is the mirror's table itself (``live``
+        in :meth:`_pool_add`) until then: the same content as a copy at every moment.
+        """
+        live = self._live_pooled.get(sender)
+        if live is not None and live != solution:
+            del self._live_pooled[sender]
+            if live in self.pool:  # assignment keeps the entry's place in the eviction order
+                self.pool[live] = self.pool[live].copy()
+
+    def _pool_add(self, source: int, solution_id: int, genes: np.ndarray, live: bool = False) -> None:
+        """Pool ``genes`` under ``(source, solution_id)``, newest last, evicting the oldest;
+        ``live``: ``genes`` is ``source``'s mirror table (see :meth:`_freeze_pooled`)."""
         key = (source, solution_id)
         self.pool_version += 1
         self.pool.pop(key, None)
         self.pool[key] = genes
+        if live:
+            self._live_pooled[source] = key
+        elif self._live_pooled.get(source) == key:
+            del self._live_pooled[source]
         while len(self.pool) > self.config.pool_size:
-            del self.pool[next(iter(self.pool))]
+            evicted = next(iter(self.pool))
+            del self.pool[evicted]
+            if self._live_pooled.get(evicted[0]) == evicted:
+                del self._live_pooled[evicted[0]]
 
     def _consider(self, genes: np.ndarray, source: int, solution_id: int, view: RobotView) -> bool:
         """Adopt the plan ``genes`` (repaired to the snapshot) if it ranks before the local best.

@@ -215,6 +215,13 @@ class PeerPlanMirror:
         """A copy of the plan's padded gene table (encodes as the plan's :attr:`TeamPlan.genes`)."""
         return self._table.copy()
 
+    @property
+    def table(self) -> np.ndarray:
+        """The padded gene table itself, not a copy: the next :meth:`apply` that changes
+        something rewrites it in place (or replaces it, growing). For reading now, or for a
+        holder that copies it before the next delta (the allocator's pool)."""
+        return self._table
+
     def prefix(self, owner: int) -> tuple[Cell, ...]:
         cached = self._prefixes.get(owner)
         if cached is None:
