@@ -436,3 +436,74 @@ def test_greedy_by_slot_equals_the_pairwise_greedy():
             ref = Population.from_lists([dga_ops.greedy_seed(problem, [int(c) for c in forced])], problem)
             assert_same(Population(*dga_fast.greedy_seed_by_slot(*problem.kernel_args, own, forced)), ref)
     assert checked == 600
+
+
+def _random_batches(rng, problem):
+    """Up to three raw batches: partial plans (few cells, the pool's prefix plans) and
+    random complete ones first, then complete repaired plans and their repeats (a best and
+    a population)."""
+    n_slots, n_cand = problem.n_slots, problem.n_candidates
+    width = max(3, n_cand)
+    partial = np.full((int(rng.integers(0, 12)), n_slots, width), -1, np.int64)
+    partial_lens = np.zeros((partial.shape[0], n_slots), np.int64)
+    for i in range(partial.shape[0]):
+        if rng.random() < 0.5:  # a prefix plan
+            partial[i, :, :3] = rng.integers(-1, n_cand + 1, (n_slots, 3))
+            partial_lens[i] = rng.integers(0, 4, n_slots)
+        else:  # a random complete plan, often tied with the others on a small grid
+            cuts = np.sort(rng.integers(0, n_cand + 1, n_slots - 1))
+            for r, route in enumerate(np.split(rng.permutation(n_cand), cuts)):
+                partial[i, r, :len(route)], partial_lens[i, r] = route, len(route)
+    complete = FAST.repair(problem, *random_raw(rng, problem, int(rng.integers(1, 12))))
+    repeats = complete.take(rng.integers(0, len(complete), int(rng.integers(0, 6))))
+    batches = [(partial, partial_lens), (complete.routes, complete.lens), (repeats.routes, repeats.lens)]
+    return batches[:int(rng.integers(1, 4))]
+
+
+def tied_problem(rng, hetero):
+    """:func:`random_problem` on a 3 x 3 grid (many plans of equal key)."""
+    problem = random_problem(rng, hetero=hetero)
+    n_slots, n_cand = problem.n_slots, problem.n_candidates
+    pos, cand = rng.integers(0, 3, (n_slots, 2)), rng.integers(0, 3, (n_cand, 2))
+    start = np.abs(pos[:, None, :] - cand[None]).sum(-1).astype(np.int64)
+    dist = np.abs(cand[:, None, :] - cand[None]).sum(-1).astype(np.int64)
+    return GaProblem(start, dist, problem.objective, problem.own_slot,
+                     problem.speed if hetero else None, problem.allowed if hetero else None)
+
+
+@HETERO
+def test_prepare_batches_equals_prepare_of_the_stacked_seeds(hetero):
+    """Seeding from the batches as they are, with received plans dropped once they cannot be
+    kept, gives the population seeding from the stacked seeds gives, and the reference's."""
+    from mrtabench.allocators.dga.plans import stack_raw
+    for seed in range(300):
+        rng = np.random.default_rng(seed)
+        problem = (tied_problem if seed % 2 else random_problem)(rng, hetero=hetero)
+        batches = _random_batches(rng, problem)
+        forced = rng.integers(-1, problem.n_candidates + 1, int(rng.integers(0, 3))).astype(np.int64)
+        size = int(rng.integers(2, 12))
+        fast = FAST.prepare_batches(problem, batches, forced, size)
+        assert_same(fast, FAST.prepare(problem, *stack_raw(batches), forced, size))
+        assert_same(fast, REF.prepare_batches(problem, batches, forced, size))
+
+
+@pytest.mark.parametrize("objective", ["minmax", "minsum"])
+def test_prepare_batches_equals_prepare_on_every_update_of_a_mission(objective, monkeypatch):
+    """Every update of an 8-robot, 40-target mission (the seeds the allocator really has):
+    the batch seeding equals the seeding from the stacked seeds."""
+    from mrtabench.allocators.dga.plans import stack_raw
+    from mrtabench.allocators.dga.search import FastBackend
+    from mrtabench.scenarios import generate_scenarios
+
+    by_batches, calls = FastBackend.prepare_batches, [0]
+
+    def checked(self, problem, batches, forced, size):
+        out = by_batches(self, problem, batches, forced, size)
+        assert_same(out, FAST.prepare(problem, *stack_raw(batches), forced, size))
+        calls[0] += 1
+        return out
+
+    monkeypatch.setattr(FastBackend, "prepare_batches", checked)
+    scenario = generate_scenarios(19, 8, 40, 1, 29).scenarios[0]
+    record = run_trial(TrialSpec(scenario, resolve_setting("dga", objective), "ideal")).record
+    assert record["completed"] and calls[0] > 50

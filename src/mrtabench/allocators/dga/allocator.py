@@ -38,7 +38,7 @@ from ..base import Allocator, AllocatorMessage, RobotView
 from ...params import Param, ParamError
 from ..prediction import PredictionTracker
 from .ops import KEY_SCALE, MINMAX, MINSUM
-from .plans import CandidateTable, DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas, stack_raw
+from .plans import CandidateTable, DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas
 from .search import BACKENDS, DgaConfig, DrawBuffer, Population, search
 
 #: Parameters of the pre-allocation frame exchange (SPEC 8), not of the GA.
@@ -199,9 +199,8 @@ class DGA(Allocator):
             parts.append(self._best_seed(ctx))
         if self.population is not None:
             parts.append(ctx.encode_population(self.population, self.population_context))
-        raw_seeds = stack_raw(parts)
         forced = [ctx.index[cell] for cell in self.committed if cell in ctx.index]
-        population = search(ctx.problem, self.config, self.rng, forced, raw_seeds, self._draws)
+        population = search(ctx.problem, self.config, self.rng, forced, draws=self._draws, seed_batches=parts)
         self.population, self.population_context = population, ctx
         self.generation += self.config.generations
         self.updates += 1

@@ -191,6 +191,13 @@ class ReferenceBackend:
                 kept.append(plan)
         return Population.from_lists(kept, problem)
 
+    def prepare_batches(self, problem, batches, forced, size: int) -> Population:
+        """:meth:`prepare` of up to three raw batches stacked in order (padded with -1)."""
+        width = max(raw.shape[2] for raw, _ in batches)
+        raw = np.concatenate([np.pad(r, ((0, 0), (0, 0), (0, width - r.shape[2])), constant_values=-1)
+                              for r, _ in batches])
+        return self.prepare(problem, raw, np.concatenate([lens for _, lens in batches]), forced, size)
+
     def finish(self, problem, pool: Population, n_random: int, config: DgaConfig, draws) -> Population:
         n_cand = problem.n_candidates
         if n_random:
@@ -235,6 +242,18 @@ class FastBackend:
         return Population(*fast.prepare(raw, raw_lens, *problem.kernel_args, problem.own_slot,
                                         np.asarray(forced, np.int64), size))
 
+    def prepare_batches(self, problem, batches, forced, size: int) -> Population:
+        """One compiled call on the batches as they are (:func:`.fast.prepare_batches`: no
+        stacking, and plans of the first batch, the received pool, dropped once they cannot
+        be kept)."""
+        if not 1 <= len(batches) <= 3:
+            raise ValueError(f"prepare_batches takes one to three batches, got {len(batches)}")
+        (raw_a, lens_a), (raw_b, lens_b), (raw_c, lens_c) = \
+            list(batches) + [empty_seeds(problem.n_slots)] * (3 - len(batches))
+        return Population(*fast.prepare_batches(raw_a, lens_a, raw_b, lens_b, raw_c, lens_c, *problem.kernel_args,
+                                                problem.append_floors, problem.own_slot,
+                                                np.asarray(forced, np.int64), size))
+
     def finish(self, problem, pool: Population, n_random: int, config: DgaConfig, draws) -> Population:
         return Population(*fast.finish(
             pool.routes, pool.lens, pool.keys, *problem.kernel_args, n_random, config.generations,
@@ -277,7 +296,8 @@ class DrawBuffer:
 
 
 def search(problem: GaProblem, config: DgaConfig, rng: np.random.Generator, forced=(),
-           raw_seeds: tuple[np.ndarray, np.ndarray] | None = None, draws: DrawBuffer | None = None) -> Population:
+           raw_seeds: tuple[np.ndarray, np.ndarray] | None = None, draws: DrawBuffer | None = None,
+           seed_batches=None) -> Population:
     """One GA update; returns the final population, ranked (best first).
 
     Seeds (SPEC 5.6): the greedy plan, the current-path plan (greedy with ``forced``,
@@ -287,10 +307,15 @@ def search(problem: GaProblem, config: DgaConfig, rng: np.random.Generator, forc
     random balanced plans fill the rest. All draws come from ``rng`` in one block,
     drawn after the seeding (its size depends on how many random plans are needed),
     into ``draws`` when given (the same values; the block is not kept by the result).
+    ``seed_batches`` (instead of ``raw_seeds``): up to three raw batches, the received
+    pool first, seeded as ``raw_seeds`` stacked in that order would be.
     """
     backend = BACKENDS[config.backend]
-    raw, raw_lens = raw_seeds if raw_seeds is not None else empty_seeds(problem.n_slots)
-    pool = backend.prepare(problem, raw, raw_lens, np.asarray(forced, np.int64), config.population)
+    if seed_batches is not None:
+        pool = backend.prepare_batches(problem, seed_batches, np.asarray(forced, np.int64), config.population)
+    else:
+        raw, raw_lens = raw_seeds if raw_seeds is not None else empty_seeds(problem.n_slots)
+        pool = backend.prepare(problem, raw, raw_lens, np.asarray(forced, np.int64), config.population)
     n_random = config.population - len(pool)
     n_draws = config.draws_needed(problem.n_slots, problem.n_candidates, n_random)
     block = rng.random(n_draws) if draws is None else draws.draw(rng, n_draws)
