@@ -272,7 +272,7 @@ def greedy_seed(start, dist, speed, allowed, timed, objective, own_slot, forced)
     return routes, lens, keys
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _nearest_untaken(end, r, start, dist, allowed, taken):
     """Slot ``r``'s cheapest append among the untaken candidates it may serve, ``(c, d)``:
     ``d`` steps from its route's last cell ``end`` (-1: an empty route, from its start),
