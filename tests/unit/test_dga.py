@@ -429,3 +429,25 @@ def test_the_pool_holds_what_a_copy_per_delta_would_hold(channel, monkeypatch):
     scenario = generate_scenarios(19, 8, 40, 1, 23).scenarios[0]
     record = run_trial(TrialSpec(scenario, resolve_setting("dga", "minmax", generations=10), channel)).record
     assert record["completed"] and checks[0] > 1000
+
+
+@pytest.mark.parametrize("channel", ["ideal", "bernoulli:0.3"])
+def test_a_view_given_again_gets_the_snapshot_the_team_check_gives(channel, monkeypatch):
+    """A robot answers a view it was already given with its last snapshot (no team check);
+    at every call of an 8-robot, 40-target mission (prediction checks changing the team on
+    the lossy channel) that is the snapshot the full check returns."""
+    from mrtabench.scenarios import generate_scenarios
+    context, shortcuts = DGA.context, [0]
+
+    def checked(self, view):
+        shortcut = view is self._context_view
+        ctx = context(self, view)
+        self._context_view = None
+        assert context(self, view) is ctx
+        shortcuts[0] += shortcut
+        return ctx
+
+    monkeypatch.setattr(DGA, "context", checked)
+    scenario = generate_scenarios(19, 8, 40, 1, 31).scenarios[0]
+    record = run_trial(TrialSpec(scenario, resolve_setting("dga", "minmax", generations=10), channel)).record
+    assert record["completed"] and shortcuts[0] > 1000
