@@ -13,7 +13,7 @@ from mrtabench.allocators.dga.plans import DgaPrefixDelta, PeerPlanMirror, TeamP
 from mrtabench.allocators.dga.search import DgaConfig, search
 from mrtabench.geometry import open_route_length
 from mrtabench.scenarios import nominal_scenarios
-from mrtabench.sim.engine import TrialSpec, run_trial
+from mrtabench.sim.engine import TrialSpec, build_simulation, run_trial
 
 G = 19
 STARTS = {0: (0, 0), 1: (0, 6), 2: (0, 12), 3: (0, 18)}
@@ -427,8 +427,13 @@ def test_the_pool_holds_what_a_copy_per_delta_would_hold(channel, monkeypatch):
     monkeypatch.setattr(DGA, "receive", checked_receive)
     monkeypatch.setattr(DGA, "_reset_search", resetting)
     scenario = generate_scenarios(19, 8, 40, 1, 23).scenarios[0]
-    record = run_trial(TrialSpec(scenario, resolve_setting("dga", "minmax", generations=10), channel)).record
-    assert record["completed"] and checks[0] > 1000
+    sim = build_simulation(TrialSpec(scenario, resolve_setting("dga", "minmax", generations=10), channel))
+    sim.run()
+    assert checks[0] > 1000
+    for allocator in sim.allocators:  # a pickled robot (process pools) keeps its pool on its mirrors' tables
+        clone = pickle.loads(pickle.dumps(allocator))
+        assert list(clone.pool) == list(allocator.pool) and clone._live_pooled == allocator._live_pooled
+        assert all(clone.pool[key] is clone.mirrors[sender].table for sender, key in clone._live_pooled.items())
 
 
 @pytest.mark.parametrize("channel", ["ideal", "bernoulli:0.3"])

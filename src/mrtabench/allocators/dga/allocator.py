@@ -132,6 +132,16 @@ class DGA(Allocator):
         self._team_cache = None
         self._best_eval = None
 
+    def __getstate__(self):
+        """The state without the last view and position snapshot objects: they serve only the
+        identity shortcuts of :meth:`context` and :meth:`team` (which fall back to comparing
+        values), and a view's read-only mappings do not pickle (process pools)."""
+        state = dict(self.__dict__)
+        state["_context_view"] = None
+        if state.get("_team_cache") is not None:
+            state["_team_cache"] = state["_team_cache"][:4] + (None,)
+        return state
+
     # -- the planning snapshot ------------------------------------------------------------
     def team(self, view: RobotView) -> tuple[tuple[int, Cell], ...]:
         """Self plus the peers with a known position that are still predictable.
