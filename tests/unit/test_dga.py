@@ -350,6 +350,7 @@ def test_snapshots_on_a_kept_candidate_table_equal_fresh_ones():
     """A snapshot built on a kept candidate table (the allocator keeps one across moves)
     has every table a snapshot built from scratch has, on the empty grid and on a map; a
     table is used only for its own cells, grid and oracle."""
+    from mrtabench.allocators.dga.ops import append_floors
     from mrtabench.allocators.dga.plans import CandidateTable, PlanningContext
     from mrtabench.maps import FieldOracle, OccupancyGrid
     from mrtabench.maps.oracle import EmptyGridOracle
@@ -374,6 +375,8 @@ def test_snapshots_on_a_kept_candidate_table_equal_fresh_ones():
                          (kept.slot_lookup, fresh.slot_lookup), (kept.cell_lookup, fresh.cell_lookup)):
                 assert a.dtype == b.dtype and np.array_equal(a, b)
             assert kept.problem.cell_dist is table.cell_dist
+            assert np.array_equal(kept.problem.append_floors,  # compiled in the snapshot, NumPy here
+                                  append_floors(kept.problem.start_dist, kept.problem.cell_dist))
             other = PlanningContext(cells[:-1], team, ids[0], MINSUM, 13, oracle, table=table)
             assert other.problem.cell_dist.shape == (8, 8)  # another candidate set: its own tables
 

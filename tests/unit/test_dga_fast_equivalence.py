@@ -399,7 +399,7 @@ def test_compiled_append_floors_equal_the_numpy_definition():
         floors = dga_fast.append_floors(start, dist)
         assert np.array_equal(floors, dga_ops.append_floors(start, dist))
         problem = GaProblem(start, dist, int(rng.integers(2)), 0)
-        assert np.array_equal(problem.append_floors, floors)
+        assert np.array_equal(problem.append_floors, floors)  # computed in NumPy (no floors given)
         for route in (rng.permutation(n_cand)[:k] for k in range(n_cand)):  # any route end, any missing cell
             last = int(route[-1]) if len(route) else None
             for c in set(range(n_cand)) - set(route.tolist()):

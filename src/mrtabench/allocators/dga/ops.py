@@ -65,6 +65,8 @@ class GaProblem:
         allowed: ``(R, C)`` bool, slot ``r`` may serve candidate ``c`` (``None``: all).
             Every candidate needs at least one capable slot.
         timed: price routes in time (``None``: exactly when some speed differs from 1).
+        floors: :attr:`append_floors` when the caller computed them (the planning snapshot,
+            compiled); ``None``: computed here on first use.
     """
 
     start_dist: np.ndarray
@@ -74,6 +76,7 @@ class GaProblem:
     speed: np.ndarray | None = None
     allowed: np.ndarray | None = None
     timed: bool | None = None
+    floors: np.ndarray | None = None
 
     def __post_init__(self):
         n_slots, n_cand = self.start_dist.shape
@@ -123,12 +126,11 @@ class GaProblem:
         A missing cell is appended after a route's last cell (another candidate: it is kept
         already, ``c`` is not) or, on an empty route, from that slot's start, so its append
         costs at least this whatever the routes hold (no metric property is assumed). The
-        fast backend's received-plan challenge bounds a plan's key with it; it is computed by
-        :func:`.fast.append_floors` (a snapshot is built at nearly every move of a receiver,
-        and the NumPy form took ~30 us), which is tested equal to :func:`append_floors`.
+        fast backend's challenge and seeding bound a plan's key with it. The planning
+        snapshot passes them as ``floors`` from :func:`.fast.append_floors` (it is built at
+        nearly every move of a receiver, and this NumPy form took ~30 us); tested equal.
         """
-        from .fast import append_floors as compiled  # fast imports this module
-        return compiled(self.start_dist, self.cell_dist)
+        return self.floors if self.floors is not None else append_floors(self.start_dist, self.cell_dist)
 
     @cached_property
     def lists(self) -> tuple[list, list]:

@@ -23,7 +23,7 @@ import numpy as np
 from ...geometry import Cell
 from ..base import AllocatorMessage
 from .ops import KEY_SCALE, GaProblem
-from .fast import candidate_tables, encode_genes, remap_population, stack_three, team_tables
+from .fast import append_floors, candidate_tables, encode_genes, remap_population, stack_three, team_tables
 from .search import Population, empty_seeds
 
 
@@ -302,7 +302,8 @@ class PlanningContext:
         allowed = None if may_serve is None else np.array(
             [[may_serve(rid, cell) for cell in candidates] for rid in self.team], np.bool_,
         ).reshape(len(self.team), len(candidates))
-        self.problem = GaProblem(start, dist, objective, self.slot[own_id], speed, allowed)
+        self.problem = GaProblem(start, dist, objective, self.slot[own_id], speed, allowed,
+                                 floors=append_floors(start, dist))
         self.lookups = (self.slot_lookup, self.cell_lookup, g)
 
     def encode_plans(self, plans) -> tuple[np.ndarray, np.ndarray]:

@@ -225,7 +225,8 @@ class FastBackend:
         return Population(routes.copy(), lens.copy(), keys.copy()), True
 
     def greedy(self, problem, forced) -> Population:
-        return Population(*fast.greedy_seed_by_slot(*problem.kernel_args, problem.own_slot, np.asarray(forced, np.int64)))
+        return Population(*fast.greedy_seed_by_slot(*problem.kernel_args, problem.own_slot,
+                                                    np.asarray(forced, np.int64)))
 
     def random_seeds(self, problem, n_seeds, draws) -> Population:
         return Population(*fast.random_seeds(*problem.kernel_args, n_seeds, draws))
