@@ -62,6 +62,18 @@ def load_revision_kernel(rev: str, workdir: Path):
     return module
 
 
+class WithFallback:
+    """A revision's kernel module whose functions added after it (issue 17's
+    ``challenge_bounded_into``, ``prepare_batches``, ``greedy_seed_by_slot``) come from the
+    working tree's, so the mission mode runs whatever the search calls."""
+
+    def __init__(self, module):
+        self.module = module
+
+    def __getattr__(self, name):
+        return getattr(self.module, name) if hasattr(self.module, name) else getattr(fast_now, name)
+
+
 def missions(objective: str, n: int, large: bool = False) -> list[TrialSpec]:
     setting = resolve_setting("dga", objective)
     scenarios = generate_scenarios(*LARGE[:3], n, LARGE[3]) if large else nominal_scenarios(n)
@@ -134,7 +146,7 @@ def main(argv=None) -> int:
             print(f"bench_dga_kernel: cannot read {KERNEL_PATH} at {args.before!r}: {exc.stderr.strip()}",
                   file=sys.stderr)
             return 2
-        kernels = {"before": before, "after": fast_now}
+        kernels = {"before": WithFallback(before), "after": fast_now}
         specs = missions(args.objective, args.missions, args.large)
         workload = "16x100" if args.large else "nominal"
         calls = capture_finish_calls(specs)
