@@ -7,7 +7,8 @@
   prefix plan from the deltas that arrived (Patel et al. 2020 share the best solution;
   SPEC 5.6 sends only the changed committed-prefix slots).
 * :class:`PlanningContext` maps cells and robots to the index encoding of the GA
-  (:mod:`.ops`) for one snapshot of candidates and team positions.
+  (:mod:`.ops`) for one snapshot of candidates and team positions; snapshots on the same
+  candidates share a :class:`CandidateTable`.
 """
 
 from __future__ import annotations
