@@ -13,7 +13,7 @@ from mrtabench.allocators.dga.plans import DgaPrefixDelta, PeerPlanMirror, TeamP
 from mrtabench.allocators.dga.search import DgaConfig, search
 from mrtabench.geometry import open_route_length
 from mrtabench.scenarios import nominal_scenarios
-from mrtabench.sim.engine import TrialSpec, run_trial
+from mrtabench.sim.engine import TrialSpec, build_simulation, run_trial
 
 G = 19
 STARTS = {0: (0, 0), 1: (0, 6), 2: (0, 12), 3: (0, 18)}
@@ -346,6 +346,41 @@ def test_planning_snapshot_tables_equal_the_oracle_and_lookup_construction():
         assert np.array_equal(ctx.cell_lookup, lookup)
 
 
+def test_snapshots_on_a_kept_candidate_table_equal_fresh_ones():
+    """A snapshot built on a kept candidate table (the allocator keeps one across moves)
+    has every table a snapshot built from scratch has, on the empty grid and on a map; a
+    table is used only for its own cells, grid and oracle."""
+    from mrtabench.allocators.dga.ops import append_floors
+    from mrtabench.allocators.dga.plans import CandidateTable, PlanningContext
+    from mrtabench.maps import FieldOracle, OccupancyGrid
+    from mrtabench.maps.oracle import EmptyGridOracle
+    walls = np.zeros((13, 13), bool)
+    walls[6, :10] = True
+    free = [(x, y) for x in range(13) for y in range(13) if not walls[x, y]]
+    rng = np.random.default_rng(11)
+    for oracle in (EmptyGridOracle(13), FieldOracle(OccupancyGrid("wall", walls), free)):
+        cells = tuple(sorted(free[i] for i in rng.choice(len(free), 9, replace=False)))
+        table = CandidateTable(cells, 13, oracle)
+        assert table.serves(cells, 13, oracle) and table.serves(tuple(cells), 13, oracle)
+        assert not table.serves(cells[1:], 13, oracle) and not table.serves(cells, 14, oracle)
+        assert not table.serves(cells, 13, EmptyGridOracle(13))
+        for trial in range(6):
+            ids = sorted(rng.choice(9, int(rng.integers(1, 5)), replace=False).tolist())
+            team = tuple((rid, free[int(rng.integers(len(free)))]) for rid in ids)
+            kept = PlanningContext(cells, team, ids[0], MINSUM, 13, oracle, table=table)
+            fresh = PlanningContext(cells, team, ids[0], MINSUM, 13, oracle)
+            assert kept.index == fresh.index and kept.team == fresh.team and kept.slot == fresh.slot
+            for a, b in ((kept.problem.start_dist, fresh.problem.start_dist),
+                         (kept.problem.cell_dist, fresh.problem.cell_dist),
+                         (kept.slot_lookup, fresh.slot_lookup), (kept.cell_lookup, fresh.cell_lookup)):
+                assert a.dtype == b.dtype and np.array_equal(a, b)
+            assert kept.problem.cell_dist is table.cell_dist
+            assert np.array_equal(kept.problem.append_floors,  # compiled in the snapshot, NumPy here
+                                  append_floors(kept.problem.start_dist, kept.problem.cell_dist))
+            other = PlanningContext(cells[:-1], team, ids[0], MINSUM, 13, oracle, table=table)
+            assert other.problem.cell_dist.shape == (8, 8)  # another candidate set: its own tables
+
+
 def test_stacking_seed_batches_equals_the_numpy_construction():
     from mrtabench.allocators.dga.plans import stack_raw, stack_raw_reference
     rng = np.random.default_rng(8)
@@ -359,3 +394,68 @@ def test_stacking_seed_batches_equals_the_numpy_construction():
         raw, lens = stack_raw(parts)
         ref_raw, ref_lens = stack_raw_reference(parts)
         assert raw.dtype == ref_raw.dtype and np.array_equal(raw, ref_raw) and np.array_equal(lens, ref_lens)
+
+
+@pytest.mark.parametrize("channel", ["ideal", "bernoulli:0.3"])
+def test_the_pool_holds_what_a_copy_per_delta_would_hold(channel, monkeypatch):
+    """The pool keeps a sender's newest plan as its mirror's table (copied only when a delta
+    of another solution arrives): after every delivery of an 8-robot, 40-target mission each
+    robot's pool has the keys, in eviction order, and the tables of a pool that copied the
+    table at every delta (the rule before)."""
+    from mrtabench.scenarios import generate_scenarios
+    shadows, checks = {}, [0]
+    pool_add, receive = DGA._pool_add, DGA.receive
+
+    def copying_pool_add(self, source, solution_id, genes, live=False):
+        shadow = shadows.setdefault(id(self), {})
+        shadow.pop((source, solution_id), None)
+        shadow[(source, solution_id)] = genes.copy()
+        while len(shadow) > self.config.pool_size:
+            del shadow[next(iter(shadow))]
+        pool_add(self, source, solution_id, genes, live)
+
+    def checked_receive(self, message, view):
+        out = receive(self, message, view)
+        shadow = shadows.get(id(self), {})
+        assert list(self.pool) == list(shadow)
+        assert all(np.array_equal(self.pool[key], table) for key, table in shadow.items())
+        checks[0] += 1
+        return out
+
+    def resetting(self, reset=DGA._reset_search):
+        shadows.pop(id(self), None)  # stall recovery empties the pool
+        reset(self)
+
+    monkeypatch.setattr(DGA, "_pool_add", copying_pool_add)
+    monkeypatch.setattr(DGA, "receive", checked_receive)
+    monkeypatch.setattr(DGA, "_reset_search", resetting)
+    scenario = generate_scenarios(19, 8, 40, 1, 23).scenarios[0]
+    sim = build_simulation(TrialSpec(scenario, resolve_setting("dga", "minmax", generations=10), channel))
+    sim.run()
+    assert checks[0] > 1000
+    for allocator in sim.allocators:  # a pickled robot (process pools) keeps its pool on its mirrors' tables
+        clone = pickle.loads(pickle.dumps(allocator))
+        assert list(clone.pool) == list(allocator.pool) and clone._live_pooled == allocator._live_pooled
+        assert all(clone.pool[key] is clone.mirrors[sender].table for sender, key in clone._live_pooled.items())
+
+
+@pytest.mark.parametrize("channel", ["ideal", "bernoulli:0.3"])
+def test_a_view_given_again_gets_the_snapshot_the_team_check_gives(channel, monkeypatch):
+    """A robot answers a view it was already given with its last snapshot (no team check);
+    at every call of an 8-robot, 40-target mission (prediction checks changing the team on
+    the lossy channel) that is the snapshot the full check returns."""
+    from mrtabench.scenarios import generate_scenarios
+    context, shortcuts = DGA.context, [0]
+
+    def checked(self, view):
+        shortcut = view is self._context_view
+        ctx = context(self, view)
+        self._context_view = None
+        assert context(self, view) is ctx
+        shortcuts[0] += shortcut
+        return ctx
+
+    monkeypatch.setattr(DGA, "context", checked)
+    scenario = generate_scenarios(19, 8, 40, 1, 31).scenarios[0]
+    record = run_trial(TrialSpec(scenario, resolve_setting("dga", "minmax", generations=10), channel)).record
+    assert record["completed"] and shortcuts[0] > 1000

@@ -346,3 +346,164 @@ def test_the_cached_best_seed_is_the_encoded_best_repaired(hetero):
         allocator.improve = checking
     sim.run()
     assert len(checked) > 20
+
+
+@pytest.mark.parametrize("objective", ["minmax", "minsum"])
+def test_the_bounded_challenge_decides_as_the_full_repair_on_a_mission(objective, monkeypatch):
+    """Every received plan of an 8-robot, 40-target mission (the inputs the allocator really
+    challenges): the bounded kernel, which gives up on a plan once it must lose, decides as
+    the full compiled repair (:func:`fast.challenge_into`) and, on every fifth plan, as the
+    reference; a winner's rows are the full repair's."""
+    from mrtabench.allocators.dga import fast as dga_fast
+    from mrtabench.allocators.dga.search import FastBackend
+    from mrtabench.scenarios import generate_scenarios
+
+    bounded = FastBackend.challenge
+    seen = {"calls": 0, "wins": 0}
+
+    def checked(self, problem, genes, lookups, best):
+        challenger, better = bounded(self, problem, genes, lookups, best)
+        if best is not None:
+            rows = tuple(np.empty_like(a) for a in problem.challenge_rows)
+            full = dga_fast.challenge_into(genes, *lookups, *problem.kernel_args, best.routes, best.lens, best.keys,
+                                           *rows)
+            assert full == better
+            if better:
+                assert_same(challenger, Population(*rows))
+            seen["calls"] += 1
+            seen["wins"] += better
+        if seen["calls"] % 5 == 0:
+            ref, ref_better = REF.challenge(problem, genes, lookups, best)
+            assert ref_better == better
+            if better:
+                assert_same(challenger, ref)
+        return challenger, better
+
+    monkeypatch.setattr(FastBackend, "challenge", checked)
+    scenario = generate_scenarios(19, 8, 40, 1, 17).scenarios[0]
+    record = run_trial(TrialSpec(scenario, resolve_setting("dga", objective), "ideal")).record
+    assert record["completed"]
+    assert seen["calls"] > 1000 and seen["wins"] > 0
+
+
+def test_compiled_append_floors_equal_the_numpy_definition():
+    """The challenge's per-candidate append floors (compiled) equal :func:`ops.append_floors`
+    on random, also asymmetric and single-candidate, distance tables, and no append repair
+    makes costs less than its cell's floor."""
+    from mrtabench.allocators.dga import fast as dga_fast
+    for seed in range(30):
+        rng = np.random.default_rng(seed)
+        n_slots, n_cand = int(rng.integers(1, 6)), int(rng.integers(1, 12))
+        start = rng.integers(0, 30, (n_slots, n_cand)).astype(np.int64)
+        dist = rng.integers(0, 30, (n_cand, n_cand)).astype(np.int64)
+        floors = dga_fast.append_floors(start, dist)
+        assert np.array_equal(floors, dga_ops.append_floors(start, dist))
+        problem = GaProblem(start, dist, int(rng.integers(2)), 0)
+        assert np.array_equal(problem.append_floors, floors)  # computed in NumPy (no floors given)
+        for route in (rng.permutation(n_cand)[:k] for k in range(n_cand)):  # any route end, any missing cell
+            last = int(route[-1]) if len(route) else None
+            for c in set(range(n_cand)) - set(route.tolist()):
+                cost = dist[last, c] if last is not None else start[:, c].min()
+                assert cost >= floors[c]
+
+
+def test_greedy_by_slot_equals_the_pairwise_greedy():
+    """The greedy seed that prices each slot's nearest candidate gives the plan of the one
+    that prices every pair (and so :func:`ops.greedy_seed`'s), with and without a forced
+    prefix and a capability mask, on tie-heavy small grids and at 16 slots x 100 candidates."""
+    from mrtabench.allocators.dga import fast as dga_fast
+    checked = 0
+    for seed in range(300):
+        rng = np.random.default_rng(seed)
+        side = int(rng.choice([3, 5, 19]))
+        n_slots, n_cand = (16, 100) if seed % 50 == 0 else (int(rng.integers(1, 7)), int(rng.integers(1, 25)))
+        pos, cand = rng.integers(0, side, (n_slots, 2)), rng.integers(0, side, (n_cand, 2))
+        start = np.abs(pos[:, None, :] - cand[None]).sum(-1).astype(np.int64)
+        dist = np.abs(cand[:, None, :] - cand[None]).sum(-1).astype(np.int64)
+        own = int(rng.integers(n_slots))
+        allowed = None
+        if seed % 3 == 0:
+            allowed = rng.random((n_slots, n_cand)) < 0.5
+            allowed[own] = True
+        problem = GaProblem(start, dist, int(rng.integers(2)), own, None, allowed)
+        forced = rng.integers(-1, n_cand + 1, int(rng.integers(0, 4))).astype(np.int64)
+        for prefix in (forced[:0], forced):
+            by_slot = dga_fast.greedy_seed_by_slot(*problem.kernel_args, own, prefix)
+            pairwise = dga_fast.greedy_seed(*problem.kernel_args, own, prefix)
+            assert all(np.array_equal(a, b) for a, b in zip(by_slot, pairwise))
+            checked += 1
+        if n_cand <= 12:
+            ref = Population.from_lists([dga_ops.greedy_seed(problem, [int(c) for c in forced])], problem)
+            assert_same(Population(*dga_fast.greedy_seed_by_slot(*problem.kernel_args, own, forced)), ref)
+    assert checked == 600
+
+
+def _random_batches(rng, problem):
+    """Up to three raw batches: partial plans (few cells, the pool's prefix plans) and
+    random complete ones first, then complete repaired plans and their repeats (a best and
+    a population)."""
+    n_slots, n_cand = problem.n_slots, problem.n_candidates
+    width = max(3, n_cand)
+    partial = np.full((int(rng.integers(0, 12)), n_slots, width), -1, np.int64)
+    partial_lens = np.zeros((partial.shape[0], n_slots), np.int64)
+    for i in range(partial.shape[0]):
+        if rng.random() < 0.5:  # a prefix plan
+            partial[i, :, :3] = rng.integers(-1, n_cand + 1, (n_slots, 3))
+            partial_lens[i] = rng.integers(0, 4, n_slots)
+        else:  # a random complete plan, often tied with the others on a small grid
+            cuts = np.sort(rng.integers(0, n_cand + 1, n_slots - 1))
+            for r, route in enumerate(np.split(rng.permutation(n_cand), cuts)):
+                partial[i, r, :len(route)], partial_lens[i, r] = route, len(route)
+    complete = FAST.repair(problem, *random_raw(rng, problem, int(rng.integers(1, 12))))
+    repeats = complete.take(rng.integers(0, len(complete), int(rng.integers(0, 6))))
+    batches = [(partial, partial_lens), (complete.routes, complete.lens), (repeats.routes, repeats.lens)]
+    return batches[:int(rng.integers(1, 4))]
+
+
+def tied_problem(rng, hetero):
+    """:func:`random_problem` on a 3 x 3 grid (many plans of equal key)."""
+    problem = random_problem(rng, hetero=hetero)
+    n_slots, n_cand = problem.n_slots, problem.n_candidates
+    pos, cand = rng.integers(0, 3, (n_slots, 2)), rng.integers(0, 3, (n_cand, 2))
+    start = np.abs(pos[:, None, :] - cand[None]).sum(-1).astype(np.int64)
+    dist = np.abs(cand[:, None, :] - cand[None]).sum(-1).astype(np.int64)
+    return GaProblem(start, dist, problem.objective, problem.own_slot,
+                     problem.speed if hetero else None, problem.allowed if hetero else None)
+
+
+@HETERO
+def test_prepare_batches_equals_prepare_of_the_stacked_seeds(hetero):
+    """Seeding from the batches as they are, with received plans dropped once they cannot be
+    kept, gives the population seeding from the stacked seeds gives, and the reference's."""
+    from mrtabench.allocators.dga.plans import stack_raw
+    for seed in range(300):
+        rng = np.random.default_rng(seed)
+        problem = (tied_problem if seed % 2 else random_problem)(rng, hetero=hetero)
+        batches = _random_batches(rng, problem)
+        forced = rng.integers(-1, problem.n_candidates + 1, int(rng.integers(0, 3))).astype(np.int64)
+        size = int(rng.integers(2, 12))
+        fast = FAST.prepare_batches(problem, batches, forced, size)
+        assert_same(fast, FAST.prepare(problem, *stack_raw(batches), forced, size))
+        assert_same(fast, REF.prepare_batches(problem, batches, forced, size))
+
+
+@pytest.mark.parametrize("objective", ["minmax", "minsum"])
+def test_prepare_batches_equals_prepare_on_every_update_of_a_mission(objective, monkeypatch):
+    """Every update of an 8-robot, 40-target mission (the seeds the allocator really has):
+    the batch seeding equals the seeding from the stacked seeds."""
+    from mrtabench.allocators.dga.plans import stack_raw
+    from mrtabench.allocators.dga.search import FastBackend
+    from mrtabench.scenarios import generate_scenarios
+
+    by_batches, calls = FastBackend.prepare_batches, [0]
+
+    def checked(self, problem, batches, forced, size):
+        out = by_batches(self, problem, batches, forced, size)
+        assert_same(out, FAST.prepare(problem, *stack_raw(batches), forced, size))
+        calls[0] += 1
+        return out
+
+    monkeypatch.setattr(FastBackend, "prepare_batches", checked)
+    scenario = generate_scenarios(19, 8, 40, 1, 29).scenarios[0]
+    record = run_trial(TrialSpec(scenario, resolve_setting("dga", objective), "ideal")).record
+    assert record["completed"] and calls[0] > 50

@@ -38,7 +38,7 @@ from ..base import Allocator, AllocatorMessage, RobotView
 from ...params import Param, ParamError
 from ..prediction import PredictionTracker
 from .ops import KEY_SCALE, MINMAX, MINSUM
-from .plans import DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas, stack_raw
+from .plans import CandidateTable, DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas
 from .search import BACKENDS, DgaConfig, DrawBuffer, Population, search
 
 #: Parameters of the pre-allocation frame exchange (SPEC 8), not of the GA.
@@ -120,42 +120,74 @@ class DGA(Allocator):
         self.committed: list[Cell] = []
         self.rerun = True
         self.pool: dict[tuple[int, int], np.ndarray] = {}  # (source, solution id) -> gene table
+        self._live_pooled: dict[int, tuple[int, int]] = {}  # sender -> pool key holding its mirror's table
         self.mirrors: dict[int, PeerPlanMirror] = {}
         self.observed: dict[int, int] = {}
         self.pool_version = 0
         self._pool_cache = None
         self._context_key = None
         self._context: PlanningContext | None = None
+        self._context_view: RobotView | None = None  # the view self._context was last asked for
+        self._candidate_table: CandidateTable | None = None  # the current candidates' tables (PlanningContext)
         self._team_cache = None
         self._best_eval = None
+
+    def __getstate__(self):
+        """The state without the last view and position snapshot objects: they serve only the
+        identity shortcuts of :meth:`context` and :meth:`team` (which fall back to comparing
+        values), and a view's read-only mappings do not pickle (process pools)."""
+        state = dict(self.__dict__)
+        state["_context_view"] = None
+        if state.get("_team_cache") is not None:
+            state["_team_cache"] = state["_team_cache"][:4] + (None,)
+        return state
 
     # -- the planning snapshot ------------------------------------------------------------
     def team(self, view: RobotView) -> tuple[tuple[int, Cell], ...]:
         """Self plus the peers with a known position that are still predictable.
 
         Cached while the own cell, the peer positions and the bad-prediction counts are
-        unchanged (a receiver asks for it at every received delta).
+        unchanged (a receiver asks for it at every received delta). The view's position
+        snapshot is a mapping the shell replaces and never mutates (:class:`RobotView`), so
+        the same object means the same positions; another object is compared by value.
         """
         bad = self.tracker.bad
         cached = self._team_cache
-        if (cached is not None and cached[0] == view.cell and cached[1] == view.peer_positions
-                and cached[2] == bad):
+        positions = view.peer_positions
+        if (cached is not None and cached[0] == view.cell and cached[2] == bad
+                and (cached[4] is positions or cached[1] == positions)):
+            if cached[4] is not positions:
+                self._team_cache = cached[:4] + (positions,)
             return cached[3]
-        members = [(pid, cell) for pid, cell in view.peer_positions.items() if self.tracker.predictable(pid)]
+        members = [(pid, cell) for pid, cell in positions.items() if self.tracker.predictable(pid)]
         members.append((self.robot_id, view.cell))
         team = tuple(sorted(members))
-        self._team_cache = (view.cell, dict(view.peer_positions), dict(bad), team)
+        self._team_cache = (view.cell, dict(positions), dict(bad), team, positions)
         return team
 
     def context(self, view: RobotView) -> PlanningContext:
+        """The planning snapshot of ``view`` (:class:`PlanningContext`), rebuilt only when the
+        candidates or the team changed.
+
+        A view is frozen, so while the bad-prediction counts are unchanged the same view
+        object gives the same snapshot: most received deltas (94 % at 16 robots x 100
+        targets) reach a robot at a time whose view it was already given, and are answered
+        without the team check. A prediction check or a reset forgets the view.
+        """
+        if view is self._context_view:
+            return self._context
         team = self.team(view)
         key = (view.valid_targets, team)
         if key != self._context_key:
+            table = self._candidate_table
+            if table is None or not table.serves(view.valid_targets, view.grid_size, view.oracle):
+                table = self._candidate_table = CandidateTable(view.valid_targets, view.grid_size, view.oracle)
             self._context = PlanningContext(view.valid_targets, team, self.robot_id, self.objective_code,
                                             view.grid_size, view.oracle,
                                             view.speed_of if view.team_speeds else None,
-                                            view.may_serve if view.target_tags else None)
+                                            view.may_serve if view.target_tags else None, table)
             self._context_key = key
+        self._context_view = view
         return self._context
 
     def _evaluate(self, plans, ctx: PlanningContext) -> Population:
@@ -189,9 +221,8 @@ class DGA(Allocator):
             parts.append(self._best_seed(ctx))
         if self.population is not None:
             parts.append(ctx.encode_population(self.population, self.population_context))
-        raw_seeds = stack_raw(parts)
         forced = [ctx.index[cell] for cell in self.committed if cell in ctx.index]
-        population = search(ctx.problem, self.config, self.rng, forced, raw_seeds, self._draws)
+        population = search(ctx.problem, self.config, self.rng, forced, draws=self._draws, seed_batches=parts)
         self.population, self.population_context = population, ctx
         self.generation += self.config.generations
         self.updates += 1
@@ -239,23 +270,51 @@ class DGA(Allocator):
         mirror = self.mirrors.get(sender)
         if mirror is None:  # not setdefault: that would build a mirror for every message
             mirror = self.mirrors[sender] = PeerPlanMirror()
+        solution = (sender, message.solution_id)
+        self._freeze_pooled(sender, solution)
         if not mirror.apply(message):
             return False
         if message.owner == sender and self.observed.get(sender) != message.solution_id:
             self.observed[sender] = message.solution_id  # one prediction check per peer solution
             self.tracker.observe(sender, mirror.prefix(sender))
+            self._context_view = None  # the team may have changed
         # the receiver needs only the rebuilt plan's gene table (not its routes) to pool and challenge it
-        genes = mirror.genes()
-        self._pool_add(sender, message.solution_id, genes)
-        return self._consider(genes, sender, message.solution_id, view)
+        table = mirror.table
+        self._pool_add(sender, message.solution_id, table, live=True)
+        return self._consider(table, sender, message.solution_id, view)
 
-    def _pool_add(self, source: int, solution_id: int, genes: np.ndarray) -> None:
+    def _freeze_pooled(self, sender: int, solution: tuple[int, int]) -> None:
+        """Before ``sender``'s mirror takes a delta of ``solution``: if the pool holds the
+        mirror's own table under another solution, replace it by a copy.
+
+        The pool keeps, per received solution, the sender's plan as it was after that
+        solution's last delta. A copy per delta (~2.7 us here, 87,600 deltas per 16 x 100
+        mission) is needed only when a later delta of another solution changes the mirror,
+        so the newest pooled plan of each sender is the mirror's table itself (``live``
+        in :meth:`_pool_add`) until then: the same content as a copy at every moment.
+        """
+        live = self._live_pooled.get(sender)
+        if live is not None and live != solution:
+            del self._live_pooled[sender]
+            if live in self.pool:  # assignment keeps the entry's place in the eviction order
+                self.pool[live] = self.pool[live].copy()
+
+    def _pool_add(self, source: int, solution_id: int, genes: np.ndarray, live: bool = False) -> None:
+        """Pool ``genes`` under ``(source, solution_id)``, newest last, evicting the oldest;
+        ``live``: ``genes`` is ``source``'s mirror table (see :meth:`_freeze_pooled`)."""
         key = (source, solution_id)
         self.pool_version += 1
         self.pool.pop(key, None)
         self.pool[key] = genes
+        if live:
+            self._live_pooled[source] = key
+        elif self._live_pooled.get(source) == key:
+            del self._live_pooled[source]
         while len(self.pool) > self.config.pool_size:
-            del self.pool[next(iter(self.pool))]
+            evicted = next(iter(self.pool))
+            del self.pool[evicted]
+            if self._live_pooled.get(evicted[0]) == evicted:
+                del self._live_pooled[evicted[0]]
 
     def _consider(self, genes: np.ndarray, source: int, solution_id: int, view: RobotView) -> bool:
         """Adopt the plan ``genes`` (repaired to the snapshot) if it ranks before the local best.

@@ -272,6 +272,87 @@ def greedy_seed(start, dist, speed, allowed, timed, objective, own_slot, forced)
     return routes, lens, keys
 
 
+@njit(cache=True, inline="always")
+def _nearest_untaken(end, r, start, dist, allowed, taken):
+    """Slot ``r``'s cheapest append among the untaken candidates it may serve, ``(c, d)``:
+    ``d`` steps from its route's last cell ``end`` (-1: an empty route, from its start),
+    the lowest index on equal steps; ``(-1, 0)`` when there is none."""
+    best_c, best_d = -1, 0
+    for c in range(dist.shape[0]):
+        if taken[c] or not allowed[r, c]:
+            continue
+        d = start[r, c] if end < 0 else dist[end, c]
+        if best_c < 0 or d < best_d:
+            best_c, best_d = c, d
+    return best_c, best_d
+
+
+@njit(cache=True)
+def greedy_seed_by_slot(start, dist, speed, allowed, timed, objective, own_slot, forced):
+    """:func:`greedy_seed`, pricing each slot's nearest candidate per step instead of every
+    (candidate, slot) pair.
+
+    In step units a pair's key and cost grow strictly with its append distance ``d`` for a
+    fixed slot (the key is ``KEY_SCALE * max(J_max, L_r + d) + J_sum + d`` or the MinSum
+    form, both increasing in ``d``), so each slot's best pair is its nearest untaken
+    candidate (lowest index on equal ``d``) and the greedy step's pick, the least ``(key,
+    cost, candidate, slot)`` over all pairs, is the least over the slots' nearest pairs.
+    A step changes only the chosen slot's route end and takes one candidate, so only that
+    slot and the slots whose nearest it was are searched again. At 16 slots and 100
+    candidates the seed took ~0.8 ms, two per update. Timed problems keep
+    :func:`greedy_seed` (their keys are floats, where the strict growth is not guaranteed).
+    """
+    if timed:
+        return greedy_seed(start, dist, speed, allowed, timed, objective, own_slot, forced)
+    n_slots, n_cand = start.shape[0], dist.shape[0]
+    routes = np.full((1, n_slots, n_cand), -1, np.int64)
+    lens = np.zeros((1, n_slots), np.int64)
+    taken = np.zeros(n_cand, np.bool_)
+    own = routes[0, own_slot]
+    for c in forced:
+        if 0 <= c < n_cand and not taken[c] and allowed[own_slot, c]:
+            taken[c] = True
+            own[lens[0, own_slot]] = c
+            lens[0, own_slot] += 1
+    kept = lens[0, own_slot]
+    lengths = np.zeros(n_slots, np.int64)
+    for r in range(n_slots):
+        lengths[r] = _route_length(routes[0, r], lens[0, r], start[r], dist)
+    j_max, j_sum = _int_totals(lengths)
+    near_c = np.empty(n_slots, np.int64)
+    near_d = np.empty(n_slots, np.int64)
+    for r in range(n_slots):
+        end = routes[0, r, lens[0, r] - 1] if lens[0, r] else -1
+        near_c[r], near_d[r] = _nearest_untaken(end, r, start, dist, allowed, taken)
+    for _ in range(n_cand - kept):
+        best_r, best_key, best_d, best_c = -1, 0, 0, -1
+        for r in range(n_slots):
+            c = near_c[r]
+            if c < 0:
+                continue
+            d = near_d[r]
+            new_len = lengths[r] + d
+            key = _combine(j_max if j_max > new_len else new_len, j_sum + d, objective)
+            if best_r < 0 or key < best_key or (key == best_key and (d < best_d or (d == best_d and c < best_c))):
+                best_r, best_key, best_d, best_c = r, key, d, c
+        taken[best_c] = True
+        routes[0, best_r, lens[0, best_r]] = best_c
+        lens[0, best_r] += 1
+        lengths[best_r] += best_d
+        j_sum += best_d
+        if lengths[best_r] > j_max:
+            j_max = lengths[best_r]
+        for r in range(n_slots):
+            if r == best_r or near_c[r] == best_c:
+                end = routes[0, r, lens[0, r] - 1] if lens[0, r] else -1
+                near_c[r], near_d[r] = _nearest_untaken(end, r, start, dist, allowed, taken)
+    for r in range(n_slots):
+        _nn_order(routes[0, r], lens[0, r], kept if r == own_slot else 0, start[r], dist)
+    keys = np.empty(1, np.float64)
+    keys[0] = _plan_key(routes[0], lens[0], start, dist, speed, timed, objective)
+    return routes, lens, keys
+
+
 @njit(cache=True)
 def _plan_key(routes, lens, start, dist, speed, timed, objective):
     lengths = np.empty(routes.shape[0], np.int64)
@@ -692,15 +773,37 @@ def encode_genes(genes, counts, slot_lookup, cell_lookup, grid_size, n_slots):
 
 
 @njit(cache=True)
-def snapshot_tables(team_ids, positions, candidates, grid_size, manhattan):
-    """A planning snapshot's lookups and, on an obstacle-free grid, its distance matrices.
+def candidate_tables(candidates, grid_size, manhattan):
+    """A candidate set's lookup and, on an obstacle-free grid, its distance matrix.
 
-    Returns ``(slot_lookup, cell_lookup, start, dist)``: ``slot_lookup[robot id]`` is the
-    robot's team slot (-1: not in the team), ``cell_lookup[x * g + y]`` the cell's
-    candidate index (-1: not a candidate); with ``manhattan`` ``start[r, c]`` and
-    ``dist[c, c']`` are the Manhattan distances (``EmptyGridOracle.matrix``), else they
-    are empty and the caller asks the trial's oracle. One call instead of some twenty
-    small NumPy operations (~190 us per snapshot here at 24 robots).
+    Returns ``(cell_lookup, dist)``: ``cell_lookup[x * g + y]`` is the cell's candidate
+    index (-1: not a candidate); with ``manhattan`` ``dist[c, c']`` is the Manhattan
+    distance (``EmptyGridOracle.matrix``), else it is empty and the caller asks the
+    trial's oracle. They depend on the candidates alone, so snapshots share them
+    (:class:`.plans.CandidateTable`); :func:`team_tables` gives the rest of a snapshot.
+    """
+    n_cand = candidates.shape[0]
+    cell_lookup = np.full(grid_size * grid_size, -1, np.int64)
+    for c in range(n_cand):
+        cell_lookup[candidates[c, 0] * grid_size + candidates[c, 1]] = c
+    if not manhattan:
+        return cell_lookup, np.empty((0, 0), np.int64)
+    dist = np.empty((n_cand, n_cand), np.int64)
+    for a in range(n_cand):
+        for c in range(n_cand):
+            dist[a, c] = abs(candidates[a, 0] - candidates[c, 0]) + abs(candidates[a, 1] - candidates[c, 1])
+    return cell_lookup, dist
+
+
+@njit(cache=True)
+def team_tables(team_ids, positions, candidates, manhattan):
+    """A planning snapshot's team lookup and, on an obstacle-free grid, its start distances.
+
+    Returns ``(slot_lookup, start)``: ``slot_lookup[robot id]`` is the robot's team slot
+    (-1: not in the team); with ``manhattan`` ``start[r, c]`` is the Manhattan distance
+    from slot ``r``'s position to candidate ``c``, else it is empty and the caller asks
+    the trial's oracle. One call instead of some twenty small NumPy operations (~190 us
+    per snapshot here at 24 robots, with :func:`candidate_tables`).
     """
     n_slots, n_cand = positions.shape[0], candidates.shape[0]
     top = 0
@@ -709,20 +812,13 @@ def snapshot_tables(team_ids, positions, candidates, grid_size, manhattan):
     slot_lookup = np.full(top + 1, -1, np.int64)
     for r in range(n_slots):
         slot_lookup[team_ids[r]] = r
-    cell_lookup = np.full(grid_size * grid_size, -1, np.int64)
-    for c in range(n_cand):
-        cell_lookup[candidates[c, 0] * grid_size + candidates[c, 1]] = c
     if not manhattan:
-        return slot_lookup, cell_lookup, np.empty((0, 0), np.int64), np.empty((0, 0), np.int64)
+        return slot_lookup, np.empty((0, 0), np.int64)
     start = np.empty((n_slots, n_cand), np.int64)
     for r in range(n_slots):
         for c in range(n_cand):
             start[r, c] = abs(positions[r, 0] - candidates[c, 0]) + abs(positions[r, 1] - candidates[c, 1])
-    dist = np.empty((n_cand, n_cand), np.int64)
-    for a in range(n_cand):
-        for c in range(n_cand):
-            dist[a, c] = abs(candidates[a, 0] - candidates[c, 0]) + abs(candidates[a, 1] - candidates[c, 1])
-    return slot_lookup, cell_lookup, start, dist
+    return slot_lookup, start
 
 
 @njit(cache=True, inline="always")
@@ -787,11 +883,11 @@ def prepare(raw, raw_lens, start, dist, speed, allowed, timed, objective, own_sl
     routes = np.empty((n_all, n_slots, n_cand), np.int64)
     lens = np.empty((n_all, n_slots), np.int64)
     keys = np.empty(n_all, np.float64)
-    g_r, g_l, g_k = greedy_seed(start, dist, speed, allowed, timed, objective, own_slot, forced[:0])
+    g_r, g_l, g_k = greedy_seed_by_slot(start, dist, speed, allowed, timed, objective, own_slot, forced[:0])
     routes[0], lens[0], keys[0] = g_r[0], g_l[0], g_k[0]
     first = 1
     if forced.shape[0]:
-        g_r, g_l, g_k = greedy_seed(start, dist, speed, allowed, timed, objective, own_slot, forced)
+        g_r, g_l, g_k = greedy_seed_by_slot(start, dist, speed, allowed, timed, objective, own_slot, forced)
         routes[1], lens[1], keys[1] = g_r[0], g_l[0], g_k[0]
         first = 2
     seen = np.zeros(n_cand, np.bool_)
@@ -849,3 +945,235 @@ def finish(routes, lens, keys, start, dist, speed, allowed, timed, objective, n_
         keys = np.concatenate((keys, s_k))
     return evolve(routes, lens, keys, start, dist, speed, allowed, timed, objective, generations, elites,
                   tournament, p_cross, p_mut, draws[n_random * n_cand:])
+
+
+@njit(cache=True)
+def append_floors(start, dist):
+    """:func:`.ops.append_floors`: per candidate, the least start distance and the least
+    distance from another candidate (:attr:`.ops.GaProblem.append_floors`)."""
+    n_slots, n_cand = start.shape[0], dist.shape[0]
+    floors = np.full(n_cand, np.iinfo(np.int64).max, np.int64)
+    for r in range(n_slots):
+        for c in range(n_cand):
+            floors[c] = min(floors[c], start[r, c])
+    for a in range(n_cand):
+        for c in range(n_cand):
+            if a != c:
+                floors[c] = min(floors[c], dist[a, c])
+    return floors
+
+
+@njit(cache=True, inline="always")
+def _key_floor(j_max, j_sum, rest, n_slots, objective):
+    """A lower bound on the key repair ends with, from its running ``(J_max, J_sum)`` and
+    ``rest``, the summed append floors of the cells still missing.
+
+    The final ``J_sum`` is at least ``j_sum + rest`` (each append costs at least its floor);
+    the final ``J_max`` at least the running one (it never decreases) and at least the
+    final mean route length, so at least ``ceil((j_sum + rest) / n_slots)``. The key grows
+    with both.
+    """
+    total = j_sum + rest
+    mean_up = -((-total) // n_slots)
+    return _combine(j_max if j_max > mean_up else mean_up, total, objective)
+
+
+@njit(cache=True)
+def _append_missing_steps_bounded(start, dist, allowed, objective, seen, lengths, out_routes, out_lens, row,
+                                  floors, bound):
+    """:func:`_append_missing_steps`, abandoned as soon as the key must exceed ``bound``.
+
+    Returns ``(key, complete)``: the key and True when every missing cell was appended
+    (the plan in ``row`` is then exactly :func:`_append_missing_steps`'s), else
+    ``(a lower bound above bound, False)`` with the row left half-repaired.
+    """
+    n_slots, n_cand = out_lens.shape[1], dist.shape[0]
+    j_max, j_sum = _int_totals(lengths)
+    rest = 0
+    for c in range(n_cand):
+        if not seen[c]:
+            rest += floors[c]
+    floor_key = _key_floor(j_max, j_sum, rest, n_slots, objective)
+    if floor_key > bound:
+        return float(floor_key), False
+    for c in range(n_cand):
+        if seen[c]:
+            continue
+        best_r, best_key, best_d = -1, 0, 0
+        for r in range(n_slots):
+            if not allowed[r, c]:
+                continue
+            n = out_lens[row, r]
+            d = start[r, c] if n == 0 else dist[out_routes[row, r, n - 1], c]
+            new_len = lengths[r] + d
+            key = _combine(j_max if j_max > new_len else new_len, j_sum + d, objective)
+            if best_r < 0 or key < best_key or (key == best_key and d < best_d):
+                best_r, best_key, best_d = r, key, d
+        out_routes[row, best_r, out_lens[row, best_r]] = c
+        out_lens[row, best_r] += 1
+        lengths[best_r] += best_d
+        j_sum += best_d
+        if lengths[best_r] > j_max:
+            j_max = lengths[best_r]
+        rest -= floors[c]
+        floor_key = _key_floor(j_max, j_sum, rest, n_slots, objective)
+        if floor_key > bound:
+            return float(floor_key), False
+    return float(_combine(j_max, j_sum, objective)), True
+
+
+@njit(cache=True)
+def challenge_bounded_into(genes, slot_lookup, cell_lookup, grid_size, start, dist, speed, allowed, timed,
+                           objective, floors, best_routes, best_lens, best_keys, routes, lens, keys):
+    """:func:`challenge_into`, giving up on a plan as soon as it must lose.
+
+    A received plan wins only if its key is at most the local best's (equal keys go to
+    the signature), and repair's key only grows as it appends: once a lower bound on the
+    final key (:func:`_key_floor`, from ``floors``, :attr:`.ops.GaProblem.append_floors`) exceeds the
+    best's, the plan loses whatever the remaining appends do, and the rows, which only a
+    winner's caller reads, are left as they are. About 99 % of received plans lose; the
+    bound stops most of them part-way through the appends. Timed problems (docs/dynamic_hetero.md)
+    and challenges without a local best repair in full, as :func:`challenge_into`.
+    """
+    if timed or best_keys.shape[0] == 0:
+        return challenge_into(genes, slot_lookup, cell_lookup, grid_size, start, dist, speed, allowed, timed,
+                              objective, best_routes, best_lens, best_keys, routes, lens, keys)
+    counts = np.full(1, genes.shape[0], np.int64)
+    raw, raw_lens = encode_genes(genes, counts, slot_lookup, cell_lookup, grid_size, start.shape[0])
+    seen = np.zeros(dist.shape[0], np.bool_)
+    lengths = np.zeros(start.shape[0], np.int64)
+    n_kept = _keep_first_valid(raw[0], raw_lens[0], start, dist, allowed, seen, lengths, routes, lens, 0)
+    if n_kept == dist.shape[0]:
+        j_max, j_sum = _int_totals(lengths)
+        keys[0] = float(_combine(j_max, j_sum, objective))
+    else:
+        keys[0], complete = _append_missing_steps_bounded(start, dist, allowed, objective, seen, lengths, routes,
+                                                          lens, 0, floors, best_keys[0])
+        if not complete:
+            return False
+    _pad(routes, lens, 0)
+    return _precedes(routes, lens, 0, keys[0], best_routes, best_lens, 0, best_keys[0])
+
+
+@njit(cache=True)
+def rank_rows(routes, lens, keys, rows):
+    """:func:`rank_order` of the plans in ``rows`` only (ascending row indices): the same
+    stable insertion sort, so their order is the one they have in the ranking of all rows."""
+    order = rows.copy()
+    for a in range(1, order.shape[0]):
+        item = order[a]
+        key = keys[item]
+        b = a - 1
+        while b >= 0 and (key < keys[order[b]] or (key == keys[order[b]] and
+                                                  _signature_less(routes, lens, item, routes, lens, order[b]))):
+            order[b + 1] = order[b]
+            b -= 1
+        order[b + 1] = item
+    return order
+
+
+@njit(cache=True)
+def _repair_bounded_into(raw, raw_len, start, dist, allowed, objective, seen, lengths, out_routes, out_lens, row,
+                         floors, bound):
+    """:func:`_repair_into` of a step-priced plan, abandoned once its key must exceed ``bound``
+    (:func:`_append_missing_steps_bounded`); returns ``(key, complete)``, the row padded
+    when complete."""
+    n_kept = _keep_first_valid(raw, raw_len, start, dist, allowed, seen, lengths, out_routes, out_lens, row)
+    if n_kept == dist.shape[0]:
+        j_max, j_sum = _int_totals(lengths)
+        key, complete = float(_combine(j_max, j_sum, objective)), True
+    else:
+        key, complete = _append_missing_steps_bounded(start, dist, allowed, objective, seen, lengths, out_routes,
+                                                      out_lens, row, floors, bound)
+    if complete:
+        _pad(out_routes, out_lens, row)
+    return key, complete
+
+
+@njit(cache=True)
+def prepare_batches(raw_a, lens_a, raw_b, lens_b, raw_c, lens_c, start, dist, speed, allowed, timed, objective,
+                    floors, own_slot, forced, size):
+    """:func:`prepare` of the three seed batches stacked (``a``, ``b``, ``c``, as
+    :func:`stack_three` stacks them), without stacking them, and with the plans of batch
+    ``a`` (the received pool) dropped once they cannot be kept.
+
+    The greedy seeds and batches ``b`` and ``c`` (the local best, the previous population)
+    are repaired first. When they hold ``size`` distinct plans, ``bound`` is the key of the
+    ``size``-th in rank order, and a plan of batch ``a`` whose key must exceed it (the
+    bound of :func:`challenge_bounded_into`, ``floors`` = :attr:`.ops.GaProblem.append_floors`)
+    ranks after ``size`` distinct plans: the first ``size`` distinct plans of the ranking,
+    all that is kept, are the same without it, so it is left out. Prefix plans repaired
+    with ~80 appends on 16 slots were about half of this call at 16 x 100 (MinSum), and most
+    lose. Timed problems repair every plan, as :func:`prepare`.
+    """
+    n_a, n_b, n_c = raw_a.shape[0], raw_b.shape[0], raw_c.shape[0]
+    n_slots, n_cand = start.shape[0], dist.shape[0]
+    first = 2 if forced.shape[0] else 1
+    n_all = first + n_a + n_b + n_c
+    routes = np.empty((n_all, n_slots, n_cand), np.int64)
+    lens = np.empty((n_all, n_slots), np.int64)
+    keys = np.empty(n_all, np.float64)
+    g_r, g_l, g_k = greedy_seed_by_slot(start, dist, speed, allowed, timed, objective, own_slot, forced[:0])
+    routes[0], lens[0], keys[0] = g_r[0], g_l[0], g_k[0]
+    if forced.shape[0]:
+        g_r, g_l, g_k = greedy_seed_by_slot(start, dist, speed, allowed, timed, objective, own_slot, forced)
+        routes[1], lens[1], keys[1] = g_r[0], g_l[0], g_k[0]
+    seen = np.zeros(n_cand, np.bool_)
+    lengths = np.zeros(n_slots, np.int64)
+    for j in range(n_b):
+        row = first + n_a + j
+        keys[row] = _repair_into(raw_b[j], lens_b[j], start, dist, speed, allowed, timed, objective, seen, lengths,
+                                 routes, lens, row)
+    for j in range(n_c):
+        row = first + n_a + n_b + j
+        keys[row] = _repair_into(raw_c[j], lens_c[j], start, dist, speed, allowed, timed, objective, seen, lengths,
+                                 routes, lens, row)
+    bounded, bound = False, 0.0
+    if not timed and n_a:
+        done = np.empty(n_all - n_a, np.int64)
+        for i in range(first):
+            done[i] = i
+        for i in range(first, n_all - n_a):
+            done[i] = i + n_a
+        order = rank_rows(routes, lens, keys, done)
+        n_distinct, last = 0, -1
+        for i in range(order.shape[0]):
+            if n_distinct and _same_plan(order[i], last, routes, lens, keys):
+                continue
+            last = order[i]
+            n_distinct += 1
+            if n_distinct == size:
+                bounded, bound = True, keys[last]
+                break
+    included = np.ones(n_all, np.bool_)
+    for j in range(n_a):
+        row = first + j
+        if bounded:
+            key, complete = _repair_bounded_into(raw_a[j], lens_a[j], start, dist, allowed, objective, seen, lengths,
+                                                 routes, lens, row, floors, bound)
+            included[row] = complete
+            keys[row] = key
+        else:
+            keys[row] = _repair_into(raw_a[j], lens_a[j], start, dist, speed, allowed, timed, objective, seen,
+                                     lengths, routes, lens, row)
+    n_included = 0
+    for i in range(n_all):
+        n_included += included[i]
+    rows = np.empty(n_included, np.int64)
+    k = 0
+    for i in range(n_all):
+        if included[i]:
+            rows[k] = i
+            k += 1
+    order = rank_rows(routes, lens, keys, rows)
+    keep = np.empty(n_included, np.int64)
+    n_keep = 0
+    for i in range(n_included):
+        if n_keep == size:
+            break
+        if n_keep and _same_plan(order[i], keep[n_keep - 1], routes, lens, keys):
+            continue
+        keep[n_keep] = order[i]
+        n_keep += 1
+    keep = keep[:n_keep]
+    return routes[keep], lens[keep], keys[keep]

@@ -65,6 +65,8 @@ class GaProblem:
         allowed: ``(R, C)`` bool, slot ``r`` may serve candidate ``c`` (``None``: all).
             Every candidate needs at least one capable slot.
         timed: price routes in time (``None``: exactly when some speed differs from 1).
+        floors: :attr:`append_floors` when the caller computed them (the planning snapshot,
+            compiled); ``None``: computed here on first use.
     """
 
     start_dist: np.ndarray
@@ -74,6 +76,7 @@ class GaProblem:
     speed: np.ndarray | None = None
     allowed: np.ndarray | None = None
     timed: bool | None = None
+    floors: np.ndarray | None = None
 
     def __post_init__(self):
         n_slots, n_cand = self.start_dist.shape
@@ -116,6 +119,20 @@ class GaProblem:
                 np.empty(1, np.float64))
 
     @cached_property
+    def append_floors(self) -> np.ndarray:
+        """Per candidate ``c``, the least step count :func:`repair` can pay to append it: the
+        smaller of its distance from any slot's start and from any other candidate.
+
+        A missing cell is appended after a route's last cell (another candidate: it is kept
+        already, ``c`` is not) or, on an empty route, from that slot's start, so its append
+        costs at least this whatever the routes hold (no metric property is assumed). The
+        fast backend's challenge and seeding bound a plan's key with it. The planning
+        snapshot passes them as ``floors`` from :func:`.fast.append_floors` (it is built at
+        nearly every move of a receiver, and this NumPy form took ~30 us); tested equal.
+        """
+        return self.floors if self.floors is not None else append_floors(self.start_dist, self.cell_dist)
+
+    @cached_property
     def lists(self) -> tuple[list, list]:
         """The two matrices as nested lists (fast element access in plain Python)."""
         return self.start_dist.tolist(), self.cell_dist.tolist()
@@ -127,6 +144,15 @@ class GaProblem:
     @cached_property
     def may_serve(self) -> list[list[bool]]:
         return self.allowed.tolist()
+
+
+def append_floors(start_dist: np.ndarray, cell_dist: np.ndarray) -> np.ndarray:
+    """:attr:`GaProblem.append_floors` in NumPy: per column, the least start distance and
+    the least distance from another candidate (the diagonal left out)."""
+    big = np.iinfo(np.int64).max
+    between = np.array(cell_dist, np.int64)
+    np.fill_diagonal(between, big)
+    return np.minimum(start_dist.min(axis=0, initial=big), between.min(axis=0, initial=big))
 
 
 def pick(u: float, n: int) -> int:
