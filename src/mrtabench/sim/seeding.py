@@ -45,6 +45,22 @@ def _words32(value: int) -> list[int]:
     return out
 
 
+@njit(cache=True, inline="always")
+def _hashmix(value, h, mult):
+    """``SeedSequence``'s hashmix of one word with the running hash constant ``h``:
+    ``(mixed word, next h)``."""
+    value ^= h
+    h = (h * mult) & _MASK32
+    value = (value * h) & _MASK32
+    return value ^ (value >> _XSHIFT), h
+
+
+@njit(cache=True, inline="always")
+def _mix(x, y):
+    r = (_MIX_MULT_L * x - _MIX_MULT_R * y) & _MASK32
+    return r ^ (r >> _XSHIFT)
+
+
 @njit(cache=True)
 def _child_states(run_words, first, n_children):
     """The uint32 state words (``generate_state(4, uint64)`` before the view) of children
@@ -63,34 +79,20 @@ def _child_states(run_words, first, n_children):
             entropy[i] = run_words[i]
         entropy[n_run] = first + c
         h = _INIT_A
-        for i in range(_POOL_SIZE):  # hashmix of the first words into the pool
-            v = entropy[i] ^ h
-            h = (h * _MULT_A) & _MASK32
-            v = (v * h) & _MASK32
-            pool[i] = v ^ (v >> _XSHIFT)
-        for src in range(_POOL_SIZE):  # mix every pool word into every other
+        for i in range(_POOL_SIZE):  # the first words into the pool
+            pool[i], h = _hashmix(entropy[i], h, _MULT_A)
+        for src in range(_POOL_SIZE):  # every pool word into every other
             for dst in range(_POOL_SIZE):
                 if src != dst:
-                    v = pool[src] ^ h
-                    h = (h * _MULT_A) & _MASK32
-                    v = (v * h) & _MASK32
-                    v ^= v >> _XSHIFT
-                    r = (_MIX_MULT_L * pool[dst] - _MIX_MULT_R * v) & _MASK32
-                    pool[dst] = r ^ (r >> _XSHIFT)
+                    v, h = _hashmix(pool[src], h, _MULT_A)
+                    pool[dst] = _mix(pool[dst], v)
         for src in range(_POOL_SIZE, n_run + 1):  # then the remaining entropy words
             for dst in range(_POOL_SIZE):
-                v = entropy[src] ^ h
-                h = (h * _MULT_A) & _MASK32
-                v = (v * h) & _MASK32
-                v ^= v >> _XSHIFT
-                r = (_MIX_MULT_L * pool[dst] - _MIX_MULT_R * v) & _MASK32
-                pool[dst] = r ^ (r >> _XSHIFT)
+                v, h = _hashmix(entropy[src], h, _MULT_A)
+                pool[dst] = _mix(pool[dst], v)
         h = _INIT_B
         for i in range(_STATE_WORDS):  # generate_state
-            v = pool[i % _POOL_SIZE] ^ h
-            h = (h * _MULT_B) & _MASK32
-            v = (v * h) & _MASK32
-            out[c, i] = v ^ (v >> _XSHIFT)
+            out[c, i], h = _hashmix(pool[i % _POOL_SIZE], h, _MULT_B)
     return out
 
 
