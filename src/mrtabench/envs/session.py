@@ -12,10 +12,8 @@ PettingZoo import here: the two environment classes are thin faces on this.
 
 from __future__ import annotations
 
-import numpy as np
-
 from ..allocators import resolve_setting
-from ..allocators.policy import ensure_registered
+from ..allocators.policy import check_action, ensure_registered
 from ..allocators.policy.observation import ObservationLayout, action_mask
 from ..metrics.record import TrialResult
 from ..scenarios import Scenario
@@ -114,16 +112,13 @@ class AllocationSession:
     def decide(self, action) -> None:
         """Apply the deciding robot's action and run to the next decision or the end.
 
-        An action the mask forbids raises ``ValueError`` (``PolicyAllocator.plan``'s check,
-        made here first) and changes nothing: the same robot still decides.
+        An action the mask forbids raises ``ValueError`` (``PolicyAllocator.plan``'s
+        :func:`~mrtabench.allocators.policy.check_action`, made here first) and changes nothing: the same robot still decides.
         """
         if self.robot is None:
             raise RuntimeError("the episode has ended")
         target = int(action["target"] if isinstance(action, dict) else action)
-        mask = action_mask(self.observation)
-        if not (0 <= target < len(mask)) or not mask[target]:
-            raise ValueError(f"policy 'external' chose action {target}, which the mask forbids "
-                             f"(valid: {np.flatnonzero(mask).tolist()})")
+        check_action(self.sim.allocators[self.robot].policy, target, action_mask(self.observation))
         self.decisions += 1
         if self.core is None:
             self.driver.action = action

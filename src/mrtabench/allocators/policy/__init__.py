@@ -34,6 +34,14 @@ from .observation import ObservationEncoder, ObservationLayout, action_mask, obs
 from .policies import load_policy
 
 
+def check_action(policy: str, action: int, mask: np.ndarray) -> None:
+    """``ValueError`` naming the policy and the valid actions when ``mask`` forbids ``action``
+    (:meth:`PolicyAllocator.plan`, and the environments' session before it changes anything)."""
+    if not (0 <= action < len(mask)) or not mask[action]:
+        raise ValueError(f"policy {policy!r} chose action {action}, which the mask forbids "
+                         f"(valid: {np.flatnonzero(mask).tolist()})")
+
+
 @dataclass(frozen=True, slots=True)
 class LearnedMessage(AllocatorMessage):
     """A learned-communication payload (``cell=None``: never discarded as stale)."""
@@ -154,10 +162,7 @@ class PolicyAllocator(Allocator):
         if isinstance(action, dict):
             message, action = action.get("message"), action["target"]
         action = int(action)
-        mask = action_mask(observation)
-        if not (0 <= action < len(mask)) or not mask[action]:
-            raise ValueError(f"policy {self.policy!r} chose action {action}, which the mask forbids "
-                             f"(valid: {np.flatnonzero(mask).tolist()})")
+        check_action(self.policy, action, action_mask(observation))
         if self.message_size:
             if message is None:  # a bare target index: the message is all zeros
                 message = np.zeros(self.message_size)
@@ -213,4 +218,4 @@ def ensure_registered() -> None:
 
 register(PolicyAllocator)
 
-__all__ = ["LearnedMessage", "PolicyAllocator", "ensure_registered", "message_payload"]
+__all__ = ["LearnedMessage", "PolicyAllocator", "check_action", "ensure_registered", "message_payload"]
