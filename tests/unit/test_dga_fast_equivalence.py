@@ -507,3 +507,59 @@ def test_prepare_batches_equals_prepare_on_every_update_of_a_mission(objective, 
     scenario = generate_scenarios(19, 8, 40, 1, 29).scenarios[0]
     record = run_trial(TrialSpec(scenario, resolve_setting("dga", objective), "ideal")).record
     assert record["completed"] and calls[0] > 50
+
+
+@pytest.mark.parametrize("tags", [False, True], ids=["all-allowed", "capability-mask"])
+def test_the_packed_challenge_decides_and_writes_as_the_bounded_one(tags):
+    """:func:`fast.challenge_packed` (the snapshot's tables and scratch in one array,
+    :mod:`.packed`) against :func:`fast.challenge_bounded_into` on random snapshots: gene
+    tables with owners outside the team, cells off the grid or not candidates, plans longer
+    than the table's scratch (the table is then rebuilt), and local bests from a search so
+    that some plans win; equal decisions, and equal rows for every winner."""
+    from types import SimpleNamespace
+
+    from mrtabench.allocators.dga import fast as dga_fast
+    from mrtabench.allocators.dga.packed import tables_for
+    wins = losses = 0
+    for seed in range(120):
+        rng = np.random.default_rng(seed)
+        g = 9
+        n_slots, n_cand = int(rng.integers(1, 7)), int(rng.integers(1, 20))
+        cells = rng.choice(g * g, n_cand, replace=False)
+        cand = np.stack(np.divmod(cells, g), axis=1).astype(np.int64)
+        pos = rng.integers(0, g, (n_slots, 2))
+        start = np.abs(pos[:, None, :] - cand[None]).sum(-1).astype(np.int64)
+        dist = np.abs(cand[:, None, :] - cand[None]).sum(-1).astype(np.int64)
+        allowed = None
+        if tags:
+            allowed = rng.random((n_slots, n_cand)) < 0.5
+            allowed[0] = True
+        problem = GaProblem(start, dist, int(rng.integers(2)), 0, allowed=allowed)
+        team = rng.permutation(12)[:n_slots]
+        slot_lookup = np.full(12, -1, np.int64)
+        slot_lookup[team] = np.arange(n_slots)
+        cell_lookup = np.full(g * g, -1, np.int64)
+        cell_lookup[cells] = np.arange(n_cand)
+        lookups = (slot_lookup, cell_lookup, g)
+        config = DgaConfig(population=8, generations=3)
+        best = search(problem, config, np.random.default_rng(seed)).take(slice(int(rng.integers(0, 3)),
+                                                                           None)).take(slice(0, 1))
+        for _ in range(25):
+            n_rows = int(rng.integers(0, 3 * n_cand + 2))
+            genes = np.stack([rng.integers(-1, 13, n_rows), rng.integers(-1, g + 1, n_rows),
+                              rng.integers(-1, g + 1, n_rows)], axis=1).astype(np.int64)
+            known = rng.random(n_rows) < 0.7  # most rows: a team member and a candidate
+            genes[known, 0] = rng.choice(team, int(known.sum()))
+            genes[known, 1:] = cand[rng.integers(0, n_cand, int(known.sum()))]
+            rows_a = tuple(np.full_like(a, 7) for a in problem.challenge_rows)
+            rows_b = tuple(np.full_like(a, 7) for a in problem.challenge_rows)
+            expected = dga_fast.challenge_bounded_into(genes, *lookups, *problem.kernel_args, problem.append_floors,
+                                                       best.routes, best.lens, best.keys, *rows_a)
+            tables = tables_for(problem, lookups, n_rows)
+            got = dga_fast.challenge_packed(genes, tables, best.routes, best.lens, best.keys, *rows_b)
+            assert got == expected
+            if got:
+                assert all(np.array_equal(a, b) for a, b in zip(rows_a, rows_b))
+            wins += got
+            losses += not got
+    assert wins > 20 and losses > 500

@@ -1055,6 +1055,142 @@ def challenge_bounded_into(genes, slot_lookup, cell_lookup, grid_size, start, di
     return _precedes(routes, lens, 0, keys[0], best_routes, best_lens, 0, best_keys[0])
 
 
+#: Header fields of a packed challenge table (:mod:`.packed`): slots, candidates, grid side,
+#: objective, team-lookup length, scratch width, whether every slot may serve every candidate.
+PACK_HEADER = 7
+
+
+@njit(cache=True, _nrt=False)
+def _keep_first_valid_ext(raw, raw_len, ext, allowed, all_allowed, n_cand, seen, lengths, ends, out_routes,
+                          out_lens):
+    """:func:`_keep_first_valid` into plan 0, pricing with ``ext`` (:mod:`.packed`:
+    ``ext[c, a]`` is the distance to candidate ``c`` from candidate ``a``, or from slot
+    ``r``'s start at ``a = n_cand + r``), so a route's first cell needs no branch; also
+    leaves each route's end (as a column of ``ext``) in ``ends``."""
+    n_slots = raw.shape[0]
+    for c in range(n_cand):
+        seen[c] = False
+    n_kept = 0
+    for r in range(n_slots):
+        n, length, last = 0, 0, n_cand + r
+        for k in range(raw_len[r]):
+            c = raw[r, k]
+            if 0 <= c < n_cand and not seen[c] and (all_allowed or allowed[r, c]):
+                seen[c] = True
+                out_routes[0, r, n] = c
+                length += ext[c, last]
+                last = c
+                n += 1
+        out_lens[0, r] = n
+        lengths[r] = length
+        ends[r] = last
+        n_kept += n
+    return n_kept
+
+
+@njit(cache=True, _nrt=False)
+def _append_bounded_ext(ext, allowed, all_allowed, n_cand, objective, seen, lengths, ends, out_routes, out_lens,
+                        floors, bound):
+    """:func:`_append_missing_steps_bounded` of plan 0 with the ``ext`` table and the route
+    ends of :func:`_keep_first_valid_ext`: the same appends, ties and bound, and the same
+    ``(key, complete)``. For one missing cell every slot's append cost is read from one
+    row of ``ext``, instead of a branch and three dependent loads per slot."""
+    n_slots = ends.shape[0]
+    j_max, j_sum = _int_totals(lengths)
+    rest = 0
+    for c in range(n_cand):
+        if not seen[c]:
+            rest += floors[c]
+    floor_key = _key_floor(j_max, j_sum, rest, n_slots, objective)
+    if floor_key > bound:
+        return float(floor_key), False
+    for c in range(n_cand):
+        if seen[c]:
+            continue
+        best_r, best_key, best_d = -1, 0, 0
+        for r in range(n_slots):
+            if not all_allowed and not allowed[r, c]:
+                continue
+            d = ext[c, ends[r]]
+            new_len = lengths[r] + d
+            key = _combine(j_max if j_max > new_len else new_len, j_sum + d, objective)
+            if best_r < 0 or key < best_key or (key == best_key and d < best_d):
+                best_r, best_key, best_d = r, key, d
+        out_routes[0, best_r, out_lens[0, best_r]] = c
+        out_lens[0, best_r] += 1
+        ends[best_r] = c
+        lengths[best_r] += best_d
+        j_sum += best_d
+        if lengths[best_r] > j_max:
+            j_max = lengths[best_r]
+        rest -= floors[c]
+        floor_key = _key_floor(j_max, j_sum, rest, n_slots, objective)
+        if floor_key > bound:
+            return float(floor_key), False
+    return float(_combine(j_max, j_sum, objective)), True
+
+
+@njit(cache=True, _nrt=False)
+def challenge_packed(genes, tables, best_routes, best_lens, best_keys, routes, lens, keys):
+    """:func:`challenge_bounded_into` of a step-priced problem with a local best, its inputs
+    and scratch rows packed in one int64 array (:func:`.packed.challenge_tables`).
+
+    Why: a receiver makes ~150,000 of these calls per 16-robot, 100-target mission, and
+    most of each was the call and the appends. Numba's call pays per argument (its type,
+    and a runtime wrapper per array): ~2.6 us for the 17 of :func:`challenge_bounded_into`,
+    ~1.6 us for these 8 (no-op functions, measured). It allocates nothing (the slices
+    below are views), so it is compiled without reference counting. The appends read
+    each slot's cost from one row of the packed distance table (see
+    :func:`_append_bounded_ext`). The same decisions and rows as
+    :func:`challenge_bounded_into` (tested).
+    """
+    n_slots, n_cand, grid_size, objective, n_lookup, width, all_allowed = (
+        tables[0], tables[1], tables[2], tables[3], tables[4], tables[5], tables[6] != 0)
+    n_from = n_cand + n_slots
+    o = PACK_HEADER
+    ext = tables[o:o + n_cand * n_from].reshape((n_cand, n_from))
+    o += n_cand * n_from
+    allowed = tables[o:o + n_slots * n_cand].reshape((n_slots, n_cand))
+    o += n_slots * n_cand
+    floors = tables[o:o + n_cand]
+    o += n_cand
+    slot_lookup = tables[o:o + n_lookup]
+    o += n_lookup
+    cell_lookup = tables[o:o + grid_size * grid_size]
+    o += grid_size * grid_size
+    raw = tables[o:o + n_slots * width].reshape((n_slots, width))
+    o += n_slots * width
+    raw_lens = tables[o:o + n_slots]
+    o += n_slots
+    seen = tables[o:o + n_cand]
+    o += n_cand
+    lengths = tables[o:o + n_slots]
+    o += n_slots
+    ends = tables[o:o + n_slots]
+    for r in range(n_slots):
+        raw_lens[r] = 0
+    for row in range(genes.shape[0]):  # encode_genes of one plan
+        owner = genes[row, 0]
+        slot = slot_lookup[owner] if 0 <= owner < n_lookup else -1
+        if slot >= 0:
+            x, y = genes[row, 1], genes[row, 2]
+            cell = cell_lookup[x * grid_size + y] if 0 <= x < grid_size and 0 <= y < grid_size else -1
+            raw[slot, raw_lens[slot]] = cell
+            raw_lens[slot] += 1
+    n_kept = _keep_first_valid_ext(raw, raw_lens, ext, allowed, all_allowed, n_cand, seen, lengths, ends, routes,
+                                   lens)
+    if n_kept == n_cand:
+        j_max, j_sum = _int_totals(lengths)
+        keys[0] = float(_combine(j_max, j_sum, objective))
+    else:
+        keys[0], complete = _append_bounded_ext(ext, allowed, all_allowed, n_cand, objective, seen, lengths, ends,
+                                                routes, lens, floors, best_keys[0])
+        if not complete:
+            return False
+    _pad(routes, lens, 0)
+    return _precedes(routes, lens, 0, keys[0], best_routes, best_lens, 0, best_keys[0])
+
+
 @njit(cache=True)
 def rank_rows(routes, lens, keys, rows):
     """:func:`rank_order` of the plans in ``rows`` only (ascending row indices): the same

@@ -16,6 +16,7 @@ import numpy as np
 
 from . import fast, ops
 from .ops import GaProblem, child_stride
+from .packed import tables_for
 from .pcg64 import fill_random
 
 
@@ -216,9 +217,14 @@ class FastBackend:
     def challenge(self, problem, genes, lookups, best: Population | None) -> tuple[Population | None, bool]:
         """One compiled call into the problem's reusable rows (:func:`.fast.challenge_bounded_into`,
         which stops repairing a plan once it must lose); copies them out only for a winner."""
+        routes, lens, keys = problem.challenge_rows
+        if best is not None and not problem.timed:  # the common case, through the packed tables
+            tables = tables_for(problem, lookups, genes.shape[0])
+            if not fast.challenge_packed(genes, tables, best.routes, best.lens, best.keys, routes, lens, keys):
+                return None, False
+            return Population(routes.copy(), lens.copy(), keys.copy()), True
         if best is None:
             best = Population(*empty_seeds(problem.n_slots), np.empty(0, np.float64))
-        routes, lens, keys = problem.challenge_rows
         if not fast.challenge_bounded_into(genes, *lookups, *problem.kernel_args, problem.append_floors, best.routes,
                                            best.lens, best.keys, routes, lens, keys):
             return None, False
