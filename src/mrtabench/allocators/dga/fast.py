@@ -562,6 +562,55 @@ def _crossover(routes, lens, a, b, draws, base, p_cross, raw, raw_len, mark):
             raw_len[r] = la
 
 
+@njit(cache=True)
+def _crossover_keep(routes, lens, a, b, draws, base, p_cross, start, dist, allowed, seen, lengths, out_routes,
+                    out_lens, row):
+    """:func:`_crossover` then :func:`_keep_first_valid` in one pass, for a child that is not
+    mutated (seven in ten): the crossover's cells go straight into plan ``row`` of
+    ``out_routes`` when they pass repair's first half; returns how many cells were kept.
+
+    The same plan and lengths as the two steps, because both parents are valid plans (each
+    cell a candidate its slot may serve, no cell twice): a cell of parent B inside A's
+    slice was either kept from the slice or kept in an earlier slot, so ``seen`` alone
+    skips it where the crossover's slice mark did. Not writing and re-reading the raw
+    child: ~5 % of the kernel at 4 x 10 and at 16 x 100 (captured calls, in one process).
+    Tested through the kernel's equality with the reference operators and the captured calls.
+    """
+    n_slots, n_cand = routes.shape[1], dist.shape[0]
+    for c in range(n_cand):
+        seen[c] = False
+    n_kept = 0
+    for r in range(n_slots):
+        n, length, last = 0, 0, -1
+        la = lens[a, r]
+        lo, hi, from_b = 0, la, False
+        if draws[base + 3 * r] < p_cross:
+            i, j = _pick(draws[base + 3 * r + 1], la + 1), _pick(draws[base + 3 * r + 2], la + 1)
+            lo, hi = (i, j) if i <= j else (j, i)
+            from_b = True
+        for k in range(lo, hi):
+            c = routes[a, r, k]
+            if not seen[c] and allowed[r, c]:
+                seen[c] = True
+                out_routes[row, r, n] = c
+                length += start[r, c] if n == 0 else dist[last, c]
+                last = c
+                n += 1
+        if from_b:
+            for k in range(lens[b, r]):
+                c = routes[b, r, k]
+                if not seen[c] and allowed[r, c]:
+                    seen[c] = True
+                    out_routes[row, r, n] = c
+                    length += start[r, c] if n == 0 else dist[last, c]
+                    last = c
+                    n += 1
+        out_lens[row, r] = n
+        lengths[r] = length
+        n_kept += n
+    return n_kept
+
+
 @njit(cache=True, inline="always")
 def _pop_at(raw, raw_len, r, pos):
     cell = raw[r, pos]
@@ -715,12 +764,13 @@ def evolve(routes, lens, keys, start, dist, speed, allowed, timed, objective, ge
                 b = min(b, _pick(draws[pos + tournament + k], n_pop))
             a, b = order[a], order[b]
             base = pos + 2 * tournament
-            _crossover(cur_r, cur_l, a, b, draws, base, p_cross, raw, raw_len, mark)
             if draws[base + 3 * n_slots] < p_mut:
+                _crossover(cur_r, cur_l, a, b, draws, base, p_cross, raw, raw_len, mark)
                 _mutate(raw, raw_len, draws, base + 3 * n_slots, p_mut, n_cand)
-            # _repair_into written out: called here, its branches would keep reference-count
-            # updates in this loop (see _repair_into)
-            n_kept = _keep_first_valid(raw, raw_len, start, dist, allowed, seen, lengths, nxt_r, nxt_l, child)
+                n_kept = _keep_first_valid(raw, raw_len, start, dist, allowed, seen, lengths, nxt_r, nxt_l, child)
+            else:
+                n_kept = _crossover_keep(cur_r, cur_l, a, b, draws, base, p_cross, start, dist, allowed, seen,
+                                         lengths, nxt_r, nxt_l, child)
             if n_kept == dist.shape[0] and not timed:  # as in _repair_into (the route width may be larger)
                 j_max, j_sum = _int_totals(lengths)
                 nxt_k[child] = float(_combine(j_max, j_sum, objective))
