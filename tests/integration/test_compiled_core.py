@@ -1,7 +1,7 @@
 """The compiled shell loop (:mod:`mrtabench.sim.core`) reproduces the Python shell exactly.
 
 The Python :class:`~mrtabench.sim.shell.Simulation` is the reference. A trial of a quiet
-allocator (``PolicyAllocator`` without learned messages or companion) run through
+allocator (``PolicyAllocator`` without learned messages or companion) or a silent one (DMCHBA) run through
 :class:`~mrtabench.sim.core.CompiledShell` must give the same record, robot and target
 tables, and the learning environments the same observation at every decision.
 """
@@ -187,3 +187,50 @@ def test_run_trial_runs_quiet_policies_compiled_with_the_same_records_and_timed_
         assert _differences(reference, fast) == {}
         assert fast.record["alloc_calls"] == reference.record["alloc_calls"] > 0
         assert 0.0 < fast.record["alloc_entry_time_s"] <= fast.record["alloc_time_s"] < 1.0
+
+
+def test_a_silent_allocators_trials_give_the_python_shells_records():
+    """DMCHBA is silent (no messages; a collision always asks for a new solve): ``run_trial``
+    runs its static trials in the compiled loop, which logs its collision and stall-recovery
+    hooks and replays them, with removals, in order before the next decision. The same
+    records as the Python shell, timed calls included, over the four channel kinds, an
+    8-robot team and a short stall limit (so that recoveries happen)."""
+    setting = resolve_setting("dmchba", "minmax")
+    shells = (ShellConfig(), replace(ShellConfig(), stall_s=0.6))
+    totals = dict.fromkeys(("collision_preventions", "stall_recoveries", "quarantines"), 0)
+    for channel in CHANNELS:
+        for scenario in nominal_scenarios(8).scenarios + generate_scenarios(12, 8, 20, 2, 31).scenarios:
+            for shell in shells:
+                spec = TrialSpec(scenario, setting, channel, shell=shell, timing=True)
+                assert core.supports(build_simulation(spec), spec)
+                fast, reference = run_trial(spec), run_trial(spec, compiled=False)
+                assert _differences(reference, fast) == {}, (channel, scenario.scenario_id, shell)
+                assert fast.record["alloc_calls"] == reference.record["alloc_calls"] > 0
+                for name in totals:
+                    totals[name] += reference.record[name]
+    assert all(count > 0 for count in totals.values()), totals
+
+
+def test_a_silent_allocator_whose_collision_answer_differs_from_its_declaration_is_refused():
+    """The loop applies the declared ``collision_clears_goal`` at once and checks it when it
+    replays the hook: an allocator that answers otherwise stops the trial with an error."""
+    from mrtabench.allocators.dmchba import DMCHBA
+
+    class Undeclared(DMCHBA):
+        def on_collision_event(self, view):
+            super().on_collision_event(view)
+            return False
+
+    setting = resolve_setting("dmchba", "minmax")
+    for scenario in nominal_scenarios(40).scenarios:
+        spec = TrialSpec(scenario, setting, "bernoulli:0.5")
+        sim = build_simulation(spec)
+        sim.allocators = [Undeclared.__new__(Undeclared) for _ in sim.allocators]
+        for allocator, original in zip(sim.allocators, build_simulation(spec).allocators):
+            allocator.__dict__.update(original.__dict__)
+        if run_trial(spec, compiled=False).record["collision_preventions"] == 0:
+            continue
+        with pytest.raises(RuntimeError, match="collision_clears_goal"):
+            core.run_quiet(sim)
+        return
+    pytest.fail("no nominal trial with a collision event")

@@ -208,12 +208,22 @@ class Allocator:
             does nothing). The shell may then run a static trial in its compiled event
             loop (:mod:`mrtabench.sim.core`), which calls only those two. ``False`` by
             default.
+        silent: the allocator sends no messages and ignores the ones it receives; in a
+            static mission its hooks may change its own state, and its
+            ``on_collision_event`` always returns :attr:`collision_clears_goal`. The
+            compiled loop then runs its static trials too: it applies the declared answer
+            at once and replays ``on_target_removed``, ``on_collision_event`` and
+            ``recover`` in order, each with the view of its moment, before the robot's
+            next decision (it checks the answer then). ``False`` by default.
+        collision_clears_goal: what a silent allocator's ``on_collision_event`` returns.
     """
 
     name: ClassVar[str] = ""
     version: ClassVar[int] = 1
     objective_specific: ClassVar[bool] = False
     quiet: bool = False
+    silent: ClassVar[bool] = False
+    collision_clears_goal: ClassVar[bool] = False
     parameters: ClassVar[tuple[Param, ...]] = ()
     default_params: ClassVar[Mapping[str, Mapping[str, object]]] = {"shared": {}}
 

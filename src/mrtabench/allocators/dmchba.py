@@ -116,6 +116,10 @@ class DMCHBA(Allocator):
     name = "dmchba"
     objective_specific = False
     default_params = {"shared": {}}
+    #: No allocator messages, and a collision event always asks for a new solve
+    #: (:meth:`on_collision_event`): the compiled shell loop runs its static trials.
+    silent = True
+    collision_clears_goal = True
 
     def setup(self, robot_id, n_robots, objective, rng):
         super().setup(robot_id, n_robots, objective, rng)

@@ -1,4 +1,4 @@
-"""The robot shell's event loop in compiled code, for trials whose allocators stay quiet.
+"""The robot shell's event loop in compiled code, for trials whose allocators send no messages.
 
 Between two decisions of a learned policy (:mod:`mrtabench.envs`) nothing but the shell
 runs: robots turn, announce, move, publish their state reports and intents through the
@@ -10,13 +10,14 @@ loop over arrays with Numba and returns to Python only when a robot must decide.
 It is an exact re-implementation of :class:`~mrtabench.sim.shell.Simulation` for the
 trials it accepts (:func:`supports`): a static, homogeneous mission on the empty grid,
 no tracer, compute-aware timing off, the compiled planner, one of the four built-in loss
-models, and allocators that send no protocol messages and whose only hooks with an
-effect are ``plan`` and ``on_target_removed`` (:attr:`Allocator.quiet`:
-``PolicyAllocator`` without learned messages or a companion). The learning
-environments and ``run_trial`` (so campaigns of such policies) use it. The Python shell
-stays the reference: ``tests/integration/test_compiled_core.py`` runs both on the same
-trials and checks the records, the robot and target tables and every decision's
-observation equal.
+models, and allocators that send no protocol messages: quiet ones, whose only hooks
+with an effect are ``plan`` and ``on_target_removed`` (:attr:`Allocator.quiet`:
+``PolicyAllocator`` without learned messages or a companion), or silent ones, whose
+``on_collision_event`` and ``recover`` change their own state too and whose collision
+answer is declared (:attr:`Allocator.silent`: DMCHBA). The learning environments and
+``run_trial`` (so campaigns of such allocators) use it. The Python shell stays the
+reference: ``tests/integration/test_compiled_core.py`` runs both on the same trials and
+checks the records, the robot and target tables and every decision's observation equal.
 
 How it stays exact:
 
@@ -29,9 +30,11 @@ How it stays exact:
   event and otherwise returns so that Python tops it up; an event never stops half way.
 * Floating-point expressions are written in the Python shell's operation order.
 * Heaps pop by unique ``(time, sequence)`` keys, so any correct heap pops the same order.
-* ``on_target_removed`` calls are logged (robot, target, by whom, time, the robot's
-  perceived peer cells) and replayed in order, with the view Python would have built,
-  before the next decision is handed out.
+* ``on_target_removed`` calls, and a silent allocator's ``on_collision_event`` and
+  ``recover`` calls, are logged (robot, target, which hook, time, what the robot's view
+  is made of) and replayed in order, with the view Python would have built, before the
+  next decision is handed out. The loop applies a silent allocator's declared collision
+  answer (:attr:`Allocator.collision_clears_goal`) at once; the replay checks it.
 
 Once a simulation is driven here it must not be stepped by :meth:`Simulation.advance`
 again: the Python objects' generators are not moved on.
@@ -77,7 +80,7 @@ F_NOW, F_LASTC = range(2)
 (C_TURN, C_SETTLE, C_MMEAN, C_MJIT, C_MMIN, C_MMAX, C_BACKOFF, C_IDLE, C_DELAY, C_DJIT, C_QJIT, C_STALL,
  C_PDROP, C_PGG, C_PBB) = range(15)
 #: Configuration integers ``icfg``.
-I_BLOCKS, I_MAXEV, I_MAXSTAG, I_SENSE_REST, I_MODEL, I_G = range(6)
+I_BLOCKS, I_MAXEV, I_MAXSTAG, I_SENSE_REST, I_MODEL, I_G, I_HOOKS, I_CLEARS = range(8)
 #: Loss model kinds.
 M_IDEAL, M_BERNOULLI, M_GE, M_RAYLEIGH = range(4)
 #: Stream rows of the random buffer: the shell's, the bus delays', the loss model's, then one per robot.
@@ -90,9 +93,12 @@ TERMINATIONS = {T_ALL: "all_visited", T_CAP: "event_cap", T_STAG: "stagnation"}
 CAT_STATE, CAT_INTENT = 0, 1
 
 RANDOM_BLOCK = 256
-#: Columns of the removal log: robot, target, by itself, cell, heading, goal, quarantine flag, then the
-#: perceived peer cells.
+#: Columns of the hook log: robot, target (-1 for the other hooks), kind (below), cell, heading, goal,
+#: quarantine flag, then the perceived peer cells.
 LOG_PEERS = 7
+#: Kinds of hook-log rows: a removal by a peer or by the robot itself (``by_self``), a
+#: collision-prevention event, a stall recovery. Only trials of silent allocators log the last two.
+LOG_REMOVED_BY_PEER, LOG_REMOVED_BY_SELF, LOG_COLLISION, LOG_RECOVER = range(4)
 
 
 def supports(sim, spec) -> bool:
@@ -107,7 +113,22 @@ def supports(sim, spec) -> bool:
         return False
     if type(sim.bus.loss_model) not in (Ideal, Bernoulli, GilbertElliott, Rayleigh):
         return False
-    return sim.bus.observer is None and all(getattr(a, "quiet", False) for a in sim.allocators)
+    if sim.bus.observer is not None:
+        return False
+    return _hook_mode(sim.allocators) is not None
+
+
+def _hook_mode(allocators) -> tuple[bool, bool] | None:
+    """``(log the collision and recovery hooks, a collision clears the goal)`` of a team the
+    loop can run: all quiet (:attr:`Allocator.quiet`: neither hook has an effect), or all
+    silent (:attr:`Allocator.silent`) with one declared ``collision_clears_goal``; ``None``
+    otherwise."""
+    if all(getattr(a, "quiet", False) for a in allocators):
+        return False, False
+    if not all(getattr(a, "silent", False) for a in allocators):
+        return None
+    clears = {bool(a.collision_clears_goal) for a in allocators}
+    return (True, clears.pop()) if len(clears) == 1 else None
 
 
 def run_quiet(sim) -> str:
@@ -273,14 +294,22 @@ def _manhattan(a, b, g):
 @njit(cache=True, _nrt=False)
 def _remove_target(tb, r, k, by_self, now):
     """A local completion: the target leaves the robot's set; the hook call is logged."""
-    rob, peer, rt, quntil, cells, tcell = tb[K_ROB], tb[K_PEER], tb[K_RT], tb[K_QUNTIL], tb[K_CELLS], tb[K_TCELL]
-    state, log_i, log_f = tb[K_STATE], tb[K_LOG_I], tb[K_LOG_F]
+    rob, rt, quntil, cells, tcell = tb[K_ROB], tb[K_RT], tb[K_QUNTIL], tb[K_CELLS], tb[K_TCELL]
     rt[r, k, ACTIVE] = 0
     cells[r, TARGETS, tcell[k]] = 0
     quntil[r, k] = np.nan
     rt[r, k, QLEVEL] = 0
+    _log_hook(tb, r, k, LOG_REMOVED_BY_SELF if by_self else LOG_REMOVED_BY_PEER, now)
+    _clear_goal(rob, r)
+
+
+@njit(cache=True, _nrt=False)
+def _log_hook(tb, r, k, kind, now):
+    """Log an allocator hook call of robot ``r`` with what its view is made of at ``now``
+    (replayed in order, with that view, before the next decision is handed out)."""
+    rob, peer, quntil, state, log_i, log_f = tb[K_ROB], tb[K_PEER], tb[K_QUNTIL], tb[K_STATE], tb[K_LOG_I], tb[K_LOG_F]
     i = state[S_LOGN]
-    log_i[i, 0], log_i[i, 1], log_i[i, 2] = r, k, 1 if by_self else 0
+    log_i[i, 0], log_i[i, 1], log_i[i, 2] = r, k, kind
     log_i[i, 3], log_i[i, 4], log_i[i, 5], log_i[i, 6] = rob[r, CELL], rob[r, HEAD], rob[r, GOAL], rob[r, HASQ]
     for p in range(rob.shape[0]):
         log_i[i, LOG_PEERS + p] = peer[r, p, SEEN]
@@ -288,7 +317,6 @@ def _remove_target(tb, r, k, by_self, now):
     for j in range(quntil.shape[1]):
         log_f[i, 1 + j] = quntil[r, j]
     state[S_LOGN] = i + 1
-    _clear_goal(rob, r)
 
 
 @njit(cache=True, _nrt=False)
@@ -354,7 +382,12 @@ def _block(tb, r, cell, now):
     _cancel_pending(rob, r)
     if rob[r, GOAL] >= 0:
         _count_goal_block(tb, r, rob[r, GOAL], now)
-    return cfg[C_BACKOFF]  # on_collision_event of a quiet allocator returns False
+    icfg = tb[K_ICFG]
+    if icfg[I_HOOKS] != 0:  # a silent allocator's on_collision_event: logged, its declared answer applied
+        _log_hook(tb, r, -1, LOG_COLLISION, now)
+        if icfg[I_CLEARS] != 0:
+            _clear_goal(rob, r)
+    return cfg[C_BACKOFF]  # (on_collision_event of a quiet allocator returns False)
 
 
 @njit(cache=True, _nrt=False)
@@ -422,7 +455,9 @@ def _idle(tb, r, now):
         if np.isnan(none_since[r]):
             none_since[r] = now
         elif now - none_since[r] >= cfg[C_STALL]:
-            rob[r, STALL] += 1  # recover() of a quiet allocator does nothing
+            if tb[K_ICFG][I_HOOKS] != 0:  # a silent allocator's recover() (a quiet one's does nothing)
+                _log_hook(tb, r, -1, LOG_RECOVER, now)
+            rob[r, STALL] += 1
             none_since[r] = now
     return cfg[C_IDLE]
 
@@ -850,9 +885,14 @@ class CompiledShell:
             links[:] = np.array(loss._bad, np.int64)
         elif model == M_RAYLEIGH:
             thresholds = _rayleigh_thresholds(loss, g)
-        icfg = np.zeros(6, np.int64)
-        icfg[[I_BLOCKS, I_MAXEV, I_MAXSTAG, I_SENSE_REST, I_MODEL, I_G]] = (
-            cfg.blocks_to_quarantine, cfg.max_events, cfg.max_stagnant_events, int(cfg.sense_at_rest), model, g)
+        icfg = np.zeros(8, np.int64)
+        mode = _hook_mode(sim.allocators)
+        if mode is None:
+            raise ValueError("the compiled shell runs quiet or silent allocators only (see supports)")
+        hooks, clears = mode
+        icfg[[I_BLOCKS, I_MAXEV, I_MAXSTAG, I_SENSE_REST, I_MODEL, I_G, I_HOOKS, I_CLEARS]] = (
+            cfg.blocks_to_quarantine, cfg.max_events, cfg.max_stagnant_events, int(cfg.sense_at_rest), model, g,
+            int(hooks), int(clears))
         self._sizes = _message_sizes()
         first_time = np.array([np.nan if t is None else t for t in rec.first_time])
         first_robot = np.array([-1 if r is None else r for r in rec.first_robot], np.int64)
@@ -980,14 +1020,24 @@ class CompiledShell:
         if not count:
             return
         rows = log_i[:count].tolist()
+        allocators, work = self.sim.allocators, self.sim.work
         for i, row in enumerate(rows):
-            rid, k, by_self, cell, heading, goal, quarantined = row[:LOG_PEERS]
-            target = self.cells_of[k]
-            self._active[rid] = tuple(c for c in self._active[rid] if c != target)
+            rid, k, kind, cell, heading, goal, quarantined = row[:LOG_PEERS]
+            target = None if k < 0 else self.cells_of[k]
+            if target is not None:
+                self._active[rid] = tuple(c for c in self._active[rid] if c != target)
             until = log_f[i, 1:].tolist() if quarantined else None
             view = self._make_view(rid, float(log_f[i, 0]), cell, heading, goal, self._active[rid], until,
                                    row[LOG_PEERS:])
-            self.sim.work(rid, self.sim.allocators[rid].on_target_removed, target, bool(by_self), view)
+            if kind == LOG_COLLISION:
+                answer = bool(work(rid, allocators[rid].on_collision_event, view))
+                if answer != allocators[rid].collision_clears_goal:
+                    raise RuntimeError(f"robot {rid}'s {type(allocators[rid]).__name__}.on_collision_event returned "
+                                       f"{answer}, not its declared collision_clears_goal")
+            elif kind == LOG_RECOVER:
+                work(rid, allocators[rid].recover, view)
+            else:
+                work(rid, allocators[rid].on_target_removed, target, kind == LOG_REMOVED_BY_SELF, view)
         state[S_LOGN] = 0
 
     def decision_view(self):
