@@ -204,3 +204,28 @@ def test_nominal_trial_sends_no_allocator_messages_and_records_shared():
     record = run_trial(TrialSpec(scenario, resolve_setting("dmchba", "minsum"), "bernoulli:0.25")).record
     assert record["completed"] and record["m_alloc"] == 0
     assert record["objective"] == "shared" and record["algorithm"] == "dmchba"
+
+
+def test_the_compiled_manhattan_clone_matrix_is_the_numpy_one_bit_for_bit():
+    """On an obstacle-free grid a homogeneous team's clone matrix is computed in one
+    compiled pass (:func:`dmchba.manhattan_clone_costs`); every entry equals the NumPy
+    expression's (the generic path, forced here by an oracle that is not closed-form), so
+    the assignment is the same. Random teams of 1-16 robots, 0-100 targets, repeated cells."""
+    import numpy as np
+
+    from mrtabench.allocators import dmchba
+    from mrtabench.maps.oracle import EmptyGridOracle
+
+    class Generic(EmptyGridOracle):
+        closed_form = False
+
+    fast, generic = EmptyGridOracle(19), Generic(19)
+    rng = np.random.default_rng(3)
+    for _ in range(400):
+        n_agents, n_targets = int(rng.integers(1, 17)), int(rng.integers(0, 101))
+        positions = [tuple(int(v) for v in rng.integers(0, 19, 2)) for _ in range(n_agents)]
+        targets = tuple(tuple(int(v) for v in rng.integers(0, 19, 2)) for _ in range(n_targets))
+        a, k_a = dmchba.clone_cost_matrix(positions, targets, fast)
+        b, k_b = dmchba.clone_cost_matrix(positions, targets, generic)
+        assert k_a == k_b and a.dtype == b.dtype == np.float64 and a.shape == b.shape
+        assert np.array_equal(a.view(np.int64), b.view(np.int64))

@@ -19,8 +19,10 @@ recovery it plans for itself only for the rest of the trial.
 from __future__ import annotations
 
 import math
+from itertools import chain
 
 import numpy as np
+from numba import njit
 from scipy.optimize import linear_sum_assignment
 
 from ..geometry import Cell
@@ -58,6 +60,8 @@ def clone_cost_matrix(positions, targets, oracle, speeds=None, allowed=None) -> 
     if n_agents == 0:
         raise ValueError("the clone matrix needs at least one agent")
     k = max(1, math.ceil(n_targets / n_agents))
+    if speeds is None and allowed is None and oracle.closed_form:
+        return manhattan_clone_costs(positions, targets, k), k
     if allowed is not None:
         allowed = np.asarray(allowed, bool).reshape(n_agents, n_targets)
         patterns = [tuple(col) for col in allowed.T.tolist()]
@@ -79,6 +83,39 @@ def clone_cost_matrix(positions, targets, oracle, speeds=None, allowed=None) -> 
         real = cost[:, :n_targets]
         real[~np.repeat(allowed, k, axis=0)] = FORBIDDEN_COST
     return cost, k
+
+
+def manhattan_clone_costs(positions, targets, k: int) -> np.ndarray:
+    """:func:`clone_cost_matrix` of a homogeneous team on an obstacle-free grid, compiled.
+
+    A DMCHBA robot solves at most of its planning events, and once its trial runs in the
+    compiled shell loop (DMCHBA is silent, :mod:`mrtabench.sim.core`) the matrix was about
+    40 % of a solve: the oracle's distance matrix and six broadcast NumPy operations on a
+    12 x 12 array, ~1-3 us each. One compiled pass computes every entry in the NumPy
+    expression's operation order, so the matrix is bit for bit the same (tested), and so is
+    the assignment.
+    """
+    pos = np.fromiter(chain.from_iterable(positions), np.int64, 2 * len(positions)).reshape(-1, 2)
+    cells = np.fromiter(chain.from_iterable(targets), np.int64, 2 * len(targets)).reshape(-1, 2)
+    size = len(positions) * k
+    n_targets = len(targets)
+    eps_row = _TIE_BUDGET / (max(1, n_targets) * size)
+    eps_pair = _TIE_BUDGET / (max(1, n_targets) ** 2 * size)
+    return _manhattan_clone_costs(pos, cells, k, REWARD, eps_row, eps_pair, PSEUDO_TASK_COST)
+
+
+@njit(cache=True)
+def _manhattan_clone_costs(pos, cells, k, reward, eps_row, eps_pair, pseudo):
+    size, n_targets = pos.shape[0] * k, cells.shape[0]
+    cost = np.full((size, size), pseudo)
+    for row in range(size):
+        a = row // k
+        rank = float(row + 1)
+        row_term, pair_weight = eps_row * rank, eps_pair * rank
+        for c in range(n_targets):
+            d = float(abs(pos[a, 0] - cells[c, 0]) + abs(pos[a, 1] - cells[c, 1]))
+            cost[row, c] = ((d - reward) + row_term) + pair_weight * (n_targets - c)
+    return cost
 
 
 def clone_assignment(positions, targets, oracle, speeds=None, allowed=None) -> list[list[int]]:
