@@ -1028,6 +1028,17 @@ def _key_floor(j_max, j_sum, rest, n_slots, objective):
     return _combine(j_max if j_max > mean_up else mean_up, total, objective)
 
 
+@njit(cache=True, inline="always")
+def _missing_floors(seen, floors, n_cand):
+    """The summed append floors of the candidates not in ``seen`` (what the bounded repairs
+    must still pay at least)."""
+    rest = 0
+    for c in range(n_cand):
+        if not seen[c]:
+            rest += floors[c]
+    return rest
+
+
 @njit(cache=True)
 def _append_missing_steps_bounded(start, dist, allowed, objective, seen, lengths, out_routes, out_lens, row,
                                   floors, bound):
@@ -1039,10 +1050,7 @@ def _append_missing_steps_bounded(start, dist, allowed, objective, seen, lengths
     """
     n_slots, n_cand = out_lens.shape[1], dist.shape[0]
     j_max, j_sum = _int_totals(lengths)
-    rest = 0
-    for c in range(n_cand):
-        if not seen[c]:
-            rest += floors[c]
+    rest = _missing_floors(seen, floors, n_cand)
     floor_key = _key_floor(j_max, j_sum, rest, n_slots, objective)
     if floor_key > bound:
         return float(floor_key), False
@@ -1147,10 +1155,7 @@ def _append_bounded_ext(ext, allowed, all_allowed, n_cand, objective, seen, leng
     row of ``ext``, instead of a branch and three dependent loads per slot."""
     n_slots = ends.shape[0]
     j_max, j_sum = _int_totals(lengths)
-    rest = 0
-    for c in range(n_cand):
-        if not seen[c]:
-            rest += floors[c]
+    rest = _missing_floors(seen, floors, n_cand)
     floor_key = _key_floor(j_max, j_sum, rest, n_slots, objective)
     if floor_key > bound:
         return float(floor_key), False
