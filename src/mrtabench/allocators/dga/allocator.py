@@ -131,6 +131,7 @@ class DGA(Allocator):
         self._candidate_table: CandidateTable | None = None  # the current candidates' tables (PlanningContext)
         self._team_cache = None
         self._best_eval = None
+        self._speeds_cache = None  # (team speeds tuple, whether one differs from 1)
 
     def __getstate__(self):
         """The state without the last view and position snapshot objects: they serve only the
@@ -184,11 +185,24 @@ class DGA(Allocator):
                 table = self._candidate_table = CandidateTable(view.valid_targets, view.grid_size, view.oracle)
             self._context = PlanningContext(view.valid_targets, team, self.robot_id, self.objective_code,
                                             view.grid_size, view.oracle,
-                                            view.speed_of if view.team_speeds else None,
+                                            view.speed_of if self._timed_team(view.team_speeds) else None,
                                             view.may_serve if view.target_tags else None, table)
             self._context_key = key
         self._context_view = view
         return self._context
+
+    def _timed_team(self, team_speeds: tuple[float, ...]) -> bool:
+        """Whether some robot's speed factor differs from 1 (cached per speeds tuple).
+
+        The shell gives every view its team's speeds, all 1 in a homogeneous team. A
+        snapshot of all-1 speeds builds the same problem with or without them (speeds 1,
+        not timed: :class:`~.ops.GaProblem`), so it is built without: the speed array and
+        its two checks were ~10 us of a ~15 us snapshot here (4 robots x 10 targets).
+        """
+        cached = self._speeds_cache
+        if cached is None or cached[0] is not team_speeds:
+            cached = self._speeds_cache = (team_speeds, any(s != 1.0 for s in team_speeds))
+        return cached[1]
 
     def _evaluate(self, plans, ctx: PlanningContext) -> Population:
         """Repair plans to the snapshot (drop stale cells and non-team owners, add missing)."""

@@ -37,7 +37,7 @@ two implementations index the same draws by construction.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -81,13 +81,13 @@ class GaProblem:
     def __post_init__(self):
         n_slots, n_cand = self.start_dist.shape
         if self.speed is None:
-            speed = np.ones(n_slots)
+            speed = uniform_speeds(n_slots)
         else:
             speed = np.asarray(self.speed, np.float64)
             if speed.shape != (n_slots,) or not (speed > 0).all():
                 raise ValueError(f"DGA speeds must be {n_slots} positive factors, got {speed!r}")
         if self.allowed is None:
-            allowed = np.ones((n_slots, n_cand), np.bool_)
+            allowed = open_mask(n_slots, n_cand)
         else:
             allowed = np.asarray(self.allowed, np.bool_)
             if allowed.shape != (n_slots, n_cand) or (n_cand and not allowed.any(axis=0).all()):
@@ -144,6 +144,25 @@ class GaProblem:
     @cached_property
     def may_serve(self) -> list[list[bool]]:
         return self.allowed.tolist()
+
+
+@lru_cache(maxsize=64)
+def uniform_speeds(n_slots: int) -> np.ndarray:
+    """All-1 speed factors of ``n_slots`` slots, one array per size shared by every problem.
+
+    Nothing writes a problem's ``speed`` or ``allowed`` (the kernels and the reference
+    operators only read them), so a homogeneous snapshot need not allocate its own: a
+    receiver builds a problem at nearly every move, and the two ``np.ones`` were ~2.5 us of
+    a ~5 us problem here. Not read-only arrays: Numba would compile every kernel again
+    for that array type.
+    """
+    return np.ones(n_slots)
+
+
+@lru_cache(maxsize=256)
+def open_mask(n_slots: int, n_cand: int) -> np.ndarray:
+    """The all-True ``(n_slots, n_cand)`` capability mask, shared as :func:`uniform_speeds`."""
+    return np.ones((n_slots, n_cand), np.bool_)
 
 
 def append_floors(start_dist: np.ndarray, cell_dist: np.ndarray) -> np.ndarray:
