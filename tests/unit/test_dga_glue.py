@@ -62,3 +62,69 @@ def test_an_update_on_all_one_speeds_plans_as_one_without_speeds():
         allocator.plan(view)
         return allocator.export_plan(), allocator.flush(view)
     assert run((1.0,) * 4) == run(())
+
+
+def contexts_and_population(seed):
+    """Two snapshots (the second: some cells gone, one added, a robot gone, one joined, moves)
+    and a random population of plans of the first."""
+    from mrtabench.maps.oracle import MANHATTAN
+    rng = np.random.default_rng(seed)
+    cells = sorted({(int(x), int(y)) for x, y in rng.integers(0, G, (12, 2))})
+    old_cells = tuple(cells[:-1])
+    new_cells = tuple(sorted(set(cells[1:]) - {cells[len(cells) // 2]}))
+    old_team = tuple((rid, (int(rng.integers(G)), int(rng.integers(G)))) for rid in (0, 1, 3, 5))
+    new_team = tuple((rid, (int(rng.integers(G)), int(rng.integers(G)))) for rid in (0, 2, 3, 5, 9))
+    old = PlanningContext(old_cells, old_team, 0, 1, G, MANHATTAN)
+    new = PlanningContext(new_cells, new_team, 0, 1, G, MANHATTAN)
+    n_pop, n_slots, n_cand = 7, len(old_team), len(old_cells)
+    routes = np.full((n_pop, n_slots, n_cand), -1, np.int64)
+    lens = np.zeros((n_pop, n_slots), np.int64)
+    for i in range(n_pop):
+        cut = np.sort(rng.integers(0, n_cand + 1, n_slots - 1))
+        for s, part in enumerate(np.split(rng.permutation(n_cand), cut)):
+            routes[i, s, :len(part)] = part
+            lens[i, s] = len(part)
+    from mrtabench.allocators.dga.search import Population
+    return old, new, Population(routes, lens, np.zeros(n_pop))
+
+
+def trimmed(raw, lens):
+    return [[raw[i, s, :lens[i, s]].tolist() for s in range(lens.shape[1])] for i in range(lens.shape[0])]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_compiled_population_re_encoding_is_the_plain_one(seed):
+    old, new, population = contexts_and_population(seed)
+    raw, lens = new.encode_population(population, old)
+    ref_raw, ref_lens = new.encode_population_reference(population, old)
+    assert raw.dtype == lens.dtype == np.int64
+    assert np.array_equal(raw, ref_raw) and np.array_equal(lens, ref_lens)
+    assert (raw == -1).any() and lens.sum() < population.lens.sum()  # cells and a robot did go
+    assert new.encode_population(population, new) == (population.routes, population.lens)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_re_encoded_first_plan_is_the_encoding_of_its_team_plan(seed):
+    """What DGA._best_seed relies on: row 0 of the previous population re-encoded for the
+    new snapshot holds the plan that encoding the best (its team plan) gives."""
+    old, new, population = contexts_and_population(seed)
+    raw, lens = new.encode_population(population, old)
+    best = old.team_plan(population, 0, 0, 0)
+    best_raw, best_lens = new.encode_plans([best])
+    assert trimmed(raw[:1], lens[:1]) == trimmed(best_raw, best_lens)
+
+
+def test_an_update_after_a_move_seeds_the_best_from_the_previous_population():
+    """The shortcut is taken (the population's best) and gives the encoding's seed."""
+    allocator = resolve_setting("dga", "minsum").build()
+    allocator.setup(1, 4, "minsum", np.random.default_rng(3))
+    allocator.plan(view_of(1))
+    moved = view_of(1, cells={**STARTS, 1: (1, 6), 2: (2, 12)}, targets=TARGETS[1:])
+    ctx = allocator.context(moved)
+    previous = ctx.encode_population(allocator.population, allocator.population_context)
+    assert allocator.best is allocator._population_best
+    seed = allocator._best_seed(ctx, previous)
+    assert trimmed(*seed) == trimmed(*ctx.encode_plans([allocator.best]))
+    allocator.best = allocator.best.without(TARGETS[2])  # no longer the population's best: encoded
+    raw, lens = allocator._best_seed(ctx, previous)
+    assert trimmed(raw, lens) == trimmed(*ctx.encode_plans([allocator.best]))

@@ -131,6 +131,7 @@ class DGA(Allocator):
         self._candidate_table: CandidateTable | None = None  # the current candidates' tables (PlanningContext)
         self._team_cache = None
         self._best_eval = None
+        self._population_best: TeamPlan | None = None  # the team plan of the population's first plan
         self._speeds_cache = None  # (team speeds tuple, whether one differs from 1)
 
     def __getstate__(self):
@@ -231,16 +232,19 @@ class DGA(Allocator):
             self.best, self.committed = TeamPlan((), 0.0, self.robot_id, self.solution_id), []
             return
         parts = [self._encoded_pool(ctx)]
-        if self.best is not None:
-            parts.append(self._best_seed(ctx))
+        previous = None
         if self.population is not None:
-            parts.append(ctx.encode_population(self.population, self.population_context))
+            previous = ctx.encode_population(self.population, self.population_context)
+        if self.best is not None:
+            parts.append(self._best_seed(ctx, previous))
+        if previous is not None:
+            parts.append(previous)
         forced = [ctx.index[cell] for cell in self.committed if cell in ctx.index]
         population = search(ctx.problem, self.config, self.rng, forced, draws=self._draws, seed_batches=parts)
         self.population, self.population_context = population, ctx
         self.generation += self.config.generations
         self.updates += 1
-        self.best = ctx.team_plan(population, 0, self.robot_id, self.solution_id)
+        self.best = self._population_best = ctx.team_plan(population, 0, self.robot_id, self.solution_id)
         self._best_eval = (ctx, self.best, population.take(slice(0, 1)))  # the best, repaired to ctx
         self.committed = list(self.best.route_of(self.robot_id)[:self.config.commit_depth])
         self._predict(view, ctx)
@@ -349,11 +353,20 @@ class DGA(Allocator):
         self.rerun = True
         return True
 
-    def _best_seed(self, ctx: PlanningContext) -> tuple[np.ndarray, np.ndarray]:
+    def _best_seed(self, ctx: PlanningContext, previous=None) -> tuple[np.ndarray, np.ndarray]:
         """The local best as a raw seed for ``ctx``: its evaluation when one is cached for
         ``ctx`` (the population's first plan after an update, an adopted plan), else its
         encoding. Both give the same plan in the search: repair of a plan already repaired
-        to ``ctx`` returns it unchanged, with the same key."""
+        to ``ctx`` returns it unchanged, with the same key.
+
+        ``previous``: the previous population encoded for ``ctx``. While the best is that
+        population's first plan (:attr:`_population_best`), its first row is the best's
+        encoding: the same cells in the same slots and order, -1 where a cell is no longer a
+        candidate, only padded wider, which repair ignores. A quarter of the updates here
+        (4 x 10) come after a move, and encoding the plan's cells again cost ~20 us of them.
+        """
+        if previous is not None and self.best is self._population_best:
+            return previous[0][:1], previous[1][:1]
         cached = self._best_eval
         if cached is not None and cached[0] is ctx and cached[1] is self.best:
             return cached[2].routes, cached[2].lens

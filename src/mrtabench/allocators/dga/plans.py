@@ -24,7 +24,8 @@ import numpy as np
 from ...geometry import Cell
 from ..base import AllocatorMessage
 from .ops import KEY_SCALE, GaProblem
-from .fast import append_floors, candidate_tables, encode_genes, remap_population, stack_three, team_tables
+from .fast import append_floors, candidate_tables, encode_genes, stack_three, team_tables
+from .remap import reencode_population, reencode_population_reference
 from .search import Population, empty_seeds
 
 
@@ -250,7 +251,7 @@ class CandidateTable:
     once built.
     """
 
-    __slots__ = ("cells", "grid_size", "oracle", "index", "array", "cell_lookup", "cell_dist")
+    __slots__ = ("cells", "grid_size", "oracle", "index", "array", "flat", "cell_lookup", "cell_dist")
 
     def __init__(self, cells: tuple[Cell, ...], grid_size: int, oracle):
         self.cells = cells
@@ -258,6 +259,7 @@ class CandidateTable:
         self.oracle = oracle
         self.index = {cell: i for i, cell in enumerate(cells)}
         self.array = np.fromiter(chain.from_iterable(cells), np.int64, 2 * len(cells)).reshape(-1, 2)
+        self.flat = self.array[:, 0] * g + self.array[:, 1]  # each cell as x * g + y (cell_lookup's index)
         manhattan = bool(oracle.closed_form)
         self.cell_lookup, self.cell_dist = candidate_tables(self.array, g, manhattan)
         if not manhattan:
@@ -272,7 +274,7 @@ class PlanningContext:
     """One snapshot: candidates (sorted cells), the team (robot ids) and the GA problem."""
 
     __slots__ = ("candidates", "index", "team", "slot", "problem", "grid_size", "slot_lookup", "cell_lookup",
-                 "lookups")
+                 "lookups", "team_ids", "cell_keys")
 
     def __init__(self, candidates: tuple[Cell, ...], team: tuple[tuple[int, Cell], ...], own_id: int,
                  objective: int, grid_size: int, oracle, speed_of=None, may_serve=None,
@@ -291,7 +293,8 @@ class PlanningContext:
         self.team = tuple(rid for rid, _ in team)
         self.slot = {rid: i for i, rid in enumerate(self.team)}
         self.grid_size = g = table.grid_size
-        ids = np.fromiter(self.team, np.int64, len(self.team))
+        self.team_ids = ids = np.fromiter(self.team, np.int64, len(self.team))
+        self.cell_keys = table.flat
         pos = np.fromiter(chain.from_iterable(cell for _, cell in team), np.int64, 2 * len(team)).reshape(-1, 2)
         cand = table.array
         manhattan = bool(oracle.closed_form)
@@ -322,16 +325,19 @@ class PlanningContext:
         return encode_genes(genes, counts, self.slot_lookup, self.cell_lookup, self.grid_size, len(self.team))
 
     def encode_population(self, population: Population, old: "PlanningContext"):
-        """Re-encode a population built on snapshot ``old`` for this one."""
+        """Re-encode a population built on snapshot ``old`` for this one (one compiled call,
+        :func:`.remap.reencode_population`; :meth:`encode_population_reference` is the plain form)."""
         if old is self:
             return population.routes, population.lens
-        g = self.grid_size
-        raw = np.full((len(population), len(self.team), max(1, population.routes.shape[2])), -1, np.int64)
-        lens = np.zeros((len(population), len(self.team)), np.int64)
-        cell_map = self.cell_lookup[[x * g + y for x, y in old.candidates]]
-        slot_map = np.asarray([self.slot.get(rid, -1) for rid in old.team], np.int64)
-        remap_population(population.routes, population.lens, cell_map, slot_map, raw, lens)
-        return raw, lens
+        return reencode_population(population.routes, population.lens, old.cell_keys, self.cell_lookup,
+                                   old.team_ids, self.slot_lookup, len(self.team))
+
+    def encode_population_reference(self, population: Population, old: "PlanningContext"):
+        """:meth:`encode_population` from ``old``'s cells and this snapshot's slot dict."""
+        if old is self:
+            return population.routes, population.lens
+        return reencode_population_reference(population.routes, population.lens, old.candidates, old.team,
+                                             self.grid_size, self.cell_lookup, self.slot, len(self.team))
 
     def team_plan(self, population: Population, i: int, source: int, solution_id: int) -> TeamPlan:
         candidates = self.candidates
