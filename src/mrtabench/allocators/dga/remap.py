@@ -1,7 +1,9 @@
 """Compiled glue of DGA's planning snapshots: re-encoding a population for a new snapshot.
 
 :meth:`.plans.PlanningContext.encode_population` keeps the readable NumPy form
-(:func:`reencode_population_reference`) beside this one call; the tests check them equal.
+(:func:`reencode_population_reference`, on :func:`.fast.remap_population`) beside this one
+call; the tests check them equal. The kernel calls nothing in :mod:`.fast`: Numba's disk
+cache of a function is not invalidated when a function it calls in another file changes.
 """
 
 from __future__ import annotations
@@ -33,7 +35,14 @@ def reencode_population(routes, lens, old_cells, cell_lookup, old_ids, slot_look
     for s in range(old_ids.shape[0]):
         rid = old_ids[s]
         slot_map[s] = slot_lookup[rid] if 0 <= rid < slot_lookup.shape[0] else -1
-    remap_population(routes, lens, cell_map, slot_map, raw, raw_lens)
+    for i in range(n_pop):  # fast.remap_population's loop
+        for s in range(routes.shape[1]):
+            t = slot_map[s]
+            if t < 0:
+                continue
+            for k in range(lens[i, s]):
+                raw[i, t, k] = cell_map[routes[i, s, k]]
+            raw_lens[i, t] = lens[i, s]
     return raw, raw_lens
 
 
