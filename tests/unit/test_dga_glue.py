@@ -128,3 +128,44 @@ def test_an_update_after_a_move_seeds_the_best_from_the_previous_population():
     allocator.best = allocator.best.without(TARGETS[2])  # no longer the population's best: encoded
     raw, lens = allocator._best_seed(ctx, previous)
     assert trimmed(raw, lens) == trimmed(*ctx.encode_plans([allocator.best]))
+
+
+
+def test_snapshots_that_only_moved_encode_alike_and_skip_the_re_encoding():
+    """A move keeps the encodings (what the pool cache and encode_population rely on); a
+    changed team or candidate set does not."""
+    from mrtabench.allocators.dga.plans import CandidateTable, TeamPlan
+    from mrtabench.maps.oracle import MANHATTAN
+    old, new, population = contexts_and_population(0)
+    moved_team = tuple((rid, (cell[1], cell[0])) for rid, cell in zip(old.team, [(1, 2), (3, 4), (5, 6), (7, 8)]))
+    moved = PlanningContext(old.candidates, moved_team, 0, 1, G, MANHATTAN, table=old.table)
+    assert old.encodes_as(moved) and moved.encodes_as(old) and old.encodes_as(old)
+    assert not new.encodes_as(old) and not old.encodes_as(new)
+    own_table = PlanningContext(old.candidates, moved_team, 0, 1, G, MANHATTAN)  # equal cells, another table
+    assert not own_table.encodes_as(old)
+    fewer = PlanningContext(old.candidates, moved_team[:3], 0, 1, G, MANHATTAN, table=old.table)
+    assert not fewer.encodes_as(old)
+    raw, lens = moved.encode_population(population, old)
+    assert raw is population.routes and lens is population.lens
+    ref_raw, ref_lens = moved.encode_population_reference(population, old)
+    assert np.array_equal(raw, ref_raw) and np.array_equal(lens, ref_lens)
+    plans = [old.team_plan(population, i, 0, 0) for i in range(3)]
+    plans.append(TeamPlan(((5, (old.candidates[0], (0, 0))), (9, (old.candidates[1],)))))  # stale cell, stranger
+    for a, b in zip(old.encode_plans(plans), moved.encode_plans(plans)):
+        assert np.array_equal(a, b)
+    assert isinstance(old.table, CandidateTable)
+
+
+def test_the_pool_encoding_is_reused_after_a_move_and_redone_when_the_pool_changes():
+    allocator = resolve_setting("dga", "minsum").build()
+    allocator.setup(1, 4, "minsum", np.random.default_rng(3))
+    view = view_of(1)
+    allocator.plan(view)
+    allocator._pool_add(0, 1, np.array([[0, 3, 3], [0, 7, 1], [2, 9, 4]], np.int64))
+    first = allocator._encoded_pool(allocator.context(view))
+    moved = allocator.context(view_of(1, cells={**STARTS, 2: (2, 12)}))
+    assert allocator._encoded_pool(moved) is first
+    assert all(np.array_equal(a, b) for a, b in zip(first, moved.encode_tables(list(allocator.pool.values()))))
+    allocator._pool_add(2, 1, np.array([[2, 5, 5]], np.int64))
+    again = allocator._encoded_pool(moved)
+    assert again is not first and again[0].shape[0] == 2

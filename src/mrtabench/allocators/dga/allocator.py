@@ -211,11 +211,12 @@ class DGA(Allocator):
         return BACKENDS[self.config.backend].repair(ctx.problem, raw, lens)
 
     def _encoded_pool(self, ctx: PlanningContext):
-        """The received-plan pool encoded for ``ctx`` (cached while neither changes)."""
-        key = (ctx, self.pool_version)
-        if self._pool_cache is None or self._pool_cache[0] != key:
-            self._pool_cache = (key, ctx.encode_tables(list(self.pool.values())))
-        return self._pool_cache[1]
+        """The received-plan pool encoded for ``ctx`` (cached while the pool is unchanged and
+        ``ctx`` encodes as the snapshot it was encoded for: :meth:`.PlanningContext.encodes_as`)."""
+        cached = self._pool_cache  # (snapshot, pool version, encoding)
+        if cached is None or cached[1] != self.pool_version or not cached[0].encodes_as(ctx):
+            cached = self._pool_cache = (ctx, self.pool_version, ctx.encode_tables(list(self.pool.values())))
+        return cached[2]
 
     # -- the protocol -------------------------------------------------------------------------
     def plan(self, view: RobotView) -> Cell | None:

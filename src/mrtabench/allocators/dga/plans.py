@@ -274,7 +274,7 @@ class PlanningContext:
     """One snapshot: candidates (sorted cells), the team (robot ids) and the GA problem."""
 
     __slots__ = ("candidates", "index", "team", "slot", "problem", "grid_size", "slot_lookup", "cell_lookup",
-                 "lookups", "team_ids", "cell_keys")
+                 "lookups", "team_ids", "cell_keys", "table")
 
     def __init__(self, candidates: tuple[Cell, ...], team: tuple[tuple[int, Cell], ...], own_id: int,
                  objective: int, grid_size: int, oracle, speed_of=None, may_serve=None,
@@ -289,6 +289,7 @@ class PlanningContext:
         if table is None or not table.serves(candidates, grid_size, oracle):
             table = CandidateTable(candidates, grid_size, oracle)
         self.candidates = candidates
+        self.table = table
         self.index = table.index
         self.team = tuple(rid for rid, _ in team)
         self.slot = {rid: i for i, rid in enumerate(self.team)}
@@ -324,10 +325,22 @@ class PlanningContext:
         counts = np.array([len(t) for t in tables], np.int64)
         return encode_genes(genes, counts, self.slot_lookup, self.cell_lookup, self.grid_size, len(self.team))
 
+    def encodes_as(self, other: "PlanningContext") -> bool:
+        """Whether plans index-encode the same in ``other``: the same candidates' table and
+        the same team in the same order (the positions, and so the distances, may differ).
+
+        The encodings (:meth:`encode_tables`, :meth:`encode_population`) read only the cell
+        and slot lookups, so a robot that only moved since its last update (most snapshot
+        changes at 4 robots x 10 targets) needs neither its pool nor its population encoded
+        again.
+        """
+        return other is self or (other.table is self.table and other.team == self.team)
+
     def encode_population(self, population: Population, old: "PlanningContext"):
         """Re-encode a population built on snapshot ``old`` for this one (one compiled call,
-        :func:`.remap.reencode_population`; :meth:`encode_population_reference` is the plain form)."""
-        if old is self:
+        :func:`.remap.reencode_population`; :meth:`encode_population_reference` is the plain
+        form); the population itself when the encodings agree (:meth:`encodes_as`)."""
+        if old.encodes_as(self):
             return population.routes, population.lens
         return reencode_population(population.routes, population.lens, old.cell_keys, self.cell_lookup,
                                    old.team_ids, self.slot_lookup, len(self.team))
