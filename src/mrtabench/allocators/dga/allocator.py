@@ -247,16 +247,18 @@ class DGA(Allocator):
         self.updates += 1
         self.best = self._population_best = ctx.team_plan(population, 0, self.robot_id, self.solution_id)
         self._best_eval = (ctx, self.best, population.take(slice(0, 1)))  # the best, repaired to ctx
-        self.committed = list(self.best.route_of(self.robot_id)[:self.config.commit_depth])
-        self._predict(view, ctx)
+        routes = dict(self.best.routes)  # one route per team robot (team_plan): route_of without the scans
+        self.committed = list(routes[self.robot_id][:self.config.commit_depth])
+        self._predict(view, ctx, routes)
         self._queue_deltas(ctx)
 
-    def _predict(self, view: RobotView, ctx: PlanningContext) -> None:
+    def _predict(self, view: RobotView, ctx: PlanningContext, routes: dict[int, tuple[Cell, ...]]) -> None:
         """Remember each peer's predicted first task (excluded peers: their nearest candidate
-        among those they may serve, none if they may serve none)."""
+        among those they may serve, none if they may serve none). ``routes``: the best's
+        route of each team robot."""
         for pid, cell in view.peer_positions.items():
             if pid in ctx.slot:
-                route = self.best.route_of(pid)
+                route = routes[pid]
                 self.tracker.predict(pid, route[0] if route else None)
             else:
                 servable = [c for c in ctx.candidates if view.may_serve(pid, c)]
@@ -264,9 +266,10 @@ class DGA(Allocator):
                 self.tracker.predict(pid, nearest)
 
     def _queue_deltas(self, ctx: PlanningContext) -> None:
+        """Queue the changed slots of each team robot's committed prefix (the best's routes
+        are the team's, in ``ctx.team`` order: :meth:`.PlanningContext.team_plan`)."""
         depth = self.config.commit_depth
-        new = {rid: self.best.route_of(rid)[:depth] for rid in ctx.team}
-        new = {rid: prefix for rid, prefix in new.items() if prefix}
+        new = {rid: route[:depth] for rid, route in self.best.routes if route}
         changes = prefix_deltas(self.last_sent, new)
         if not changes:
             return

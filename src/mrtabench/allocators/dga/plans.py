@@ -108,6 +108,8 @@ class DgaPrefixDelta(AllocatorMessage):
 
 def prefix_deltas(old: dict[int, tuple[Cell, ...]], new: dict[int, tuple[Cell, ...]]):
     """Changed prefix slots as ``(owner, order, cell, removed, prefix_size)``, owners in id order."""
+    if old == new:  # nothing changed (nearly 9 updates in 10 at 4 robots x 10 targets): no owner scan
+        return []
     out = []
     for owner in sorted(set(old) | set(new)):
         before, after = old.get(owner, ()), new.get(owner, ())
@@ -353,9 +355,10 @@ class PlanningContext:
                                              self.grid_size, self.cell_lookup, self.slot, len(self.team))
 
     def team_plan(self, population: Population, i: int, source: int, solution_id: int) -> TeamPlan:
-        candidates = self.candidates
+        """Plan ``i`` of ``population`` as a team plan: one route per team robot, in team order."""
+        cell = self.candidates.__getitem__
         rows, lens = population.routes[i].tolist(), population.lens[i].tolist()  # two conversions, not one per slot
-        routes = tuple((rid, tuple(candidates[c] for c in rows[s][:lens[s]])) for s, rid in enumerate(self.team))
+        routes = tuple(zip(self.team, [tuple(map(cell, row[:n])) for row, n in zip(rows, lens)]))
         return TeamPlan(routes, float(population.keys[i]) / KEY_SCALE, source, solution_id)
 
 
