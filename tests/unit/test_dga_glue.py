@@ -130,6 +130,26 @@ def test_an_update_after_a_move_seeds_the_best_from_the_previous_population():
     assert trimmed(raw, lens) == trimmed(*ctx.encode_plans([allocator.best]))
 
 
+@pytest.mark.parametrize("floors", [None, np.array([1, 2, 3, 4], np.int64)])
+def test_the_homogeneous_problem_is_the_generic_one_field_by_field(floors):
+    start = np.array([[3, 1, 4, 1], [5, 9, 2, 6], [5, 3, 5, 8]], np.int64)
+    dist = np.abs(np.subtract.outer(np.arange(4), np.arange(4))).astype(np.int64)
+    fast, plain = GaProblem.homogeneous(start, dist, 1, 2, floors), GaProblem(start, dist, 1, 2, floors=floors)
+    plain.kernel_args  # noqa: B018  (the cached property the fast form sets up front)
+    assert type(fast) is GaProblem and fast.__dict__.keys() == plain.__dict__.keys()
+    for name, value in plain.__dict__.items():
+        other = fast.__dict__[name]
+        if name == "kernel_args":
+            assert len(other) == len(value)
+            for x, y in zip(other, value):
+                assert type(x) is type(y) and (np.array_equal(x, y) if isinstance(x, np.ndarray) else x == y)
+        elif isinstance(value, np.ndarray):
+            assert other.dtype == value.dtype and np.array_equal(other, value), name
+        else:
+            assert type(other) is type(value) and other == value, name
+    assert_same_problem(fast, plain)
+    assert fast == fast and fast != plain  # eq=False: identity, as the generic one
+
 
 def test_snapshots_that_only_moved_encode_alike_and_skip_the_re_encoding():
     """A move keeps the encodings (what the pool cache and encode_population rely on); a

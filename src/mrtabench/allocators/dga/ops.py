@@ -97,6 +97,24 @@ class GaProblem:
         object.__setattr__(self, "speed", speed)
         object.__setattr__(self, "allowed", allowed)
 
+    @classmethod
+    def homogeneous(cls, start_dist: np.ndarray, cell_dist: np.ndarray, objective: int, own_slot: int,
+                    floors: np.ndarray | None = None) -> "GaProblem":
+        """``GaProblem(start_dist, cell_dist, objective, own_slot, floors=floors)``, built
+        without the generated frozen ``__init__`` and :meth:`__post_init__`: without speeds
+        and a mask there is nothing to check, so the fields are set as those would set them
+        (all-1 speeds, the open mask, not timed) and :attr:`kernel_args` with them. The
+        planning snapshot builds one at nearly every move of a receiver; the generic path
+        was ~2.3 us of a ~10 us snapshot here. Tested equal, field by field.
+        """
+        problem = object.__new__(cls)
+        n_slots, n_cand = start_dist.shape
+        speed, allowed = uniform_speeds(n_slots), open_mask(n_slots, n_cand)
+        problem.__dict__.update(start_dist=start_dist, cell_dist=cell_dist, objective=objective, own_slot=own_slot,
+                                speed=speed, allowed=allowed, timed=False, floors=floors,
+                                kernel_args=(start_dist, cell_dist, speed, allowed, False, objective))
+        return problem
+
     @property
     def n_slots(self) -> int:
         return int(self.start_dist.shape[0])

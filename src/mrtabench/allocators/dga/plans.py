@@ -309,8 +309,11 @@ class PlanningContext:
         allowed = None if may_serve is None else np.array(
             [[may_serve(rid, cell) for cell in candidates] for rid in self.team], np.bool_,
         ).reshape(len(self.team), len(candidates))
-        self.problem = GaProblem(start, dist, objective, self.slot[own_id], speed, allowed,
-                                 floors=append_floors(start, dist))
+        floors = append_floors(start, dist)
+        if speed is None and allowed is None:
+            self.problem = GaProblem.homogeneous(start, dist, objective, self.slot[own_id], floors)
+        else:
+            self.problem = GaProblem(start, dist, objective, self.slot[own_id], speed, allowed, floors=floors)
         self.lookups = (self.slot_lookup, self.cell_lookup, g)
 
     def encode_plans(self, plans) -> tuple[np.ndarray, np.ndarray]:
