@@ -189,3 +189,32 @@ def test_the_pool_encoding_is_reused_after_a_move_and_redone_when_the_pool_chang
     allocator._pool_add(2, 1, np.array([[2, 5, 5]], np.int64))
     again = allocator._encoded_pool(moved)
     assert again is not first and again[0].shape[0] == 2
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("shuffled", [False, True])
+def test_an_excluded_peers_nearest_candidate_is_the_plain_one(seed, shuffled):
+    """The NumPy nearest candidate (no tags, Manhattan) is the view's, ties to the lowest
+    cell included (a cell is often equidistant from several); tags take the plain path."""
+    from mrtabench.allocators.dga.allocator import _nearest_candidate, _nearest_candidate_reference
+    from mrtabench.maps.oracle import MANHATTAN
+    rng = np.random.default_rng(seed)
+    cells = sorted({(int(x), int(y)) for x, y in rng.integers(0, G, (30, 2))})
+    if shuffled:
+        cells = [cells[i] for i in rng.permutation(len(cells))]
+    cells = tuple(cells)
+    ctx = PlanningContext(cells, ((0, (0, 0)),), 0, 1, G, MANHATTAN)
+    tags = {cells[i]: "a" for i in range(0, len(cells), 3)}
+    ties = 0
+    for x in range(G):
+        for y in range(0, G, 2):
+            view = view_of(0, targets=tuple(sorted(cells)))
+            got, want = _nearest_candidate(view, ctx, 1, (x, y)), _nearest_candidate_reference(view, ctx, 1, (x, y))
+            assert got == want, (x, y)
+            d = [abs(x - a) + abs(y - b) for a, b in cells]
+            ties += d.count(min(d)) > 1
+            tagged = make_view(**{**view.__dict__, "peer_positions": dict(view.peer_positions), "target_tags": tags,
+                                  "team_tags": (frozenset(), frozenset("a"))})
+            assert _nearest_candidate(tagged, ctx, 0, (x, y)) == _nearest_candidate_reference(tagged, ctx, 0, (x, y))
+            assert _nearest_candidate(tagged, ctx, 0, (x, y)) not in tags
+    assert ties

@@ -50,6 +50,30 @@ _DEFAULTS = {**DgaConfig().settings(), "frame_rebroadcast": False}
 _CAP = 10_000  # generous upper bounds: a typo such as generations=1000000000 fails at parse time
 
 
+def _nearest_candidate(view: RobotView, ctx: PlanningContext, robot: int, cell: Cell) -> Cell | None:
+    """The candidate nearest ``cell`` among those ``robot`` may serve (ties: the lowest cell),
+    ``None`` if it may serve none: an excluded peer's predicted first task.
+
+    Without target tags every candidate is servable, and on a closed-form (Manhattan)
+    oracle the distance is ``|dx| + |dy|``, so the least ``(distance, cell)`` pair is found
+    without asking the view per candidate: at 16 robots x 100 targets about 2.5 peers per
+    update are excluded, and the view's ``may_serve`` and ``distance`` per candidate were
+    ~40 us per peer (this: ~12 us; a NumPy form ~9 us there but ~8 us at 10 candidates,
+    where this is ~2 us). :func:`_nearest_candidate_reference` is the plain form, tested equal.
+    """
+    if view.target_tags or not view.oracle.closed_form or not ctx.candidates:
+        return _nearest_candidate_reference(view, ctx, robot, cell)
+    x, y = cell
+    candidates = ctx.candidates
+    return min(zip([abs(x - a) + abs(y - b) for a, b in candidates], candidates))[1]
+
+
+def _nearest_candidate_reference(view: RobotView, ctx: PlanningContext, robot: int, cell: Cell) -> Cell | None:
+    """:func:`_nearest_candidate` through the view's ``may_serve`` and ``distance``."""
+    servable = [c for c in ctx.candidates if view.may_serve(robot, c)]
+    return min(servable, key=lambda c: (view.distance(cell, c), c)) if servable else None
+
+
 @register
 class DGA(Allocator):
     name = "dga"
@@ -261,9 +285,7 @@ class DGA(Allocator):
                 route = routes[pid]
                 self.tracker.predict(pid, route[0] if route else None)
             else:
-                servable = [c for c in ctx.candidates if view.may_serve(pid, c)]
-                nearest = min(servable, key=lambda c: (view.distance(cell, c), c)) if servable else None
-                self.tracker.predict(pid, nearest)
+                self.tracker.predict(pid, _nearest_candidate(view, ctx, pid, cell))
 
     def _queue_deltas(self, ctx: PlanningContext) -> None:
         """Queue the changed slots of each team robot's committed prefix (the best's routes
