@@ -360,7 +360,10 @@ class PlanningContext:
     def team_plan(self, population: Population, i: int, source: int, solution_id: int) -> TeamPlan:
         """Plan ``i`` of ``population`` as a team plan: one route per team robot, in team order."""
         cell = self.candidates.__getitem__
-        rows, lens = population.routes[i].tolist(), population.lens[i].tolist()  # two conversions, not one per slot
+        # two conversions, not one per slot, and only as wide as the longest route: at 16 x 100
+        # the padding was nine tenths of the 1,600 converted cells (~8 us here)
+        lens = population.lens[i].tolist()
+        rows = population.routes[i, :, :max(lens)].tolist()
         routes = tuple(zip(self.team, [tuple(map(cell, row[:n])) for row, n in zip(rows, lens)]))
         return TeamPlan(routes, float(population.keys[i]) / KEY_SCALE, source, solution_id)
 
