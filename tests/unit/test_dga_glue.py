@@ -218,3 +218,27 @@ def test_an_excluded_peers_nearest_candidate_is_the_plain_one(seed, shuffled):
             assert _nearest_candidate(tagged, ctx, 0, (x, y)) == _nearest_candidate_reference(tagged, ctx, 0, (x, y))
             assert _nearest_candidate(tagged, ctx, 0, (x, y)) not in tags
     assert ties
+
+
+@pytest.mark.parametrize("n_slots, n_cand", [(1, 1), (3, 1), (4, 10), (16, 100), (2, 7)])
+def test_a_snapshots_floors_from_its_tables_part_are_the_full_append_floors(n_slots, n_cand):
+    from mrtabench.allocators.dga.fast import append_floors
+    from mrtabench.allocators.dga.ops import append_floors as numpy_floors
+    from mrtabench.allocators.dga.snapshot import snapshot_floors
+    rng = np.random.default_rng(n_slots * 100 + n_cand)
+    for _ in range(5):
+        start = rng.integers(0, 40, (n_slots, n_cand)).astype(np.int64)
+        dist = rng.integers(0, 40, (n_cand, n_cand)).astype(np.int64)  # no metric assumed
+        np.fill_diagonal(dist, 0)
+        cell_floors = append_floors(np.empty((0, n_cand), np.int64), dist)
+        got = snapshot_floors(start, cell_floors)
+        assert got.dtype == np.int64 and np.array_equal(got, append_floors(start, dist))
+        assert np.array_equal(got, numpy_floors(start, dist))
+        assert np.array_equal(cell_floors, append_floors(np.empty((0, n_cand), np.int64), dist))  # not written
+
+
+def test_the_snapshots_problem_carries_the_full_append_floors():
+    from mrtabench.allocators.dga.ops import append_floors as numpy_floors
+    old, new, _ = contexts_and_population(1)
+    for ctx in (old, new):
+        assert np.array_equal(ctx.problem.append_floors, numpy_floors(ctx.problem.start_dist, ctx.problem.cell_dist))

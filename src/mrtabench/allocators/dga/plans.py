@@ -25,7 +25,7 @@ from ...geometry import Cell
 from ..base import AllocatorMessage
 from .ops import KEY_SCALE, GaProblem
 from .fast import append_floors, candidate_tables, encode_genes, stack_three, team_tables
-from .remap import reencode_population, reencode_population_reference
+from .snapshot import reencode_population, reencode_population_reference, snapshot_floors
 from .search import Population, empty_seeds
 
 
@@ -253,7 +253,7 @@ class CandidateTable:
     once built.
     """
 
-    __slots__ = ("cells", "grid_size", "oracle", "index", "array", "flat", "cell_lookup", "cell_dist")
+    __slots__ = ("cells", "grid_size", "oracle", "index", "array", "flat", "cell_lookup", "cell_dist", "cell_floors")
 
     def __init__(self, cells: tuple[Cell, ...], grid_size: int, oracle):
         self.cells = cells
@@ -266,6 +266,8 @@ class CandidateTable:
         self.cell_lookup, self.cell_dist = candidate_tables(self.array, g, manhattan)
         if not manhattan:
             self.cell_dist = oracle.matrix(self.array, self.array)
+        # the candidates' part of every snapshot's append floors (snapshot.snapshot_floors)
+        self.cell_floors = append_floors(np.empty((0, len(cells)), np.int64), self.cell_dist)
 
     def serves(self, cells: tuple[Cell, ...], grid_size: int, oracle) -> bool:
         """Whether this is the table of ``cells`` on this grid and oracle."""
@@ -309,7 +311,7 @@ class PlanningContext:
         allowed = None if may_serve is None else np.array(
             [[may_serve(rid, cell) for cell in candidates] for rid in self.team], np.bool_,
         ).reshape(len(self.team), len(candidates))
-        floors = append_floors(start, dist)
+        floors = snapshot_floors(start, table.cell_floors)
         if speed is None and allowed is None:
             self.problem = GaProblem.homogeneous(start, dist, objective, self.slot[own_id], floors)
         else:
@@ -343,7 +345,7 @@ class PlanningContext:
 
     def encode_population(self, population: Population, old: "PlanningContext"):
         """Re-encode a population built on snapshot ``old`` for this one (one compiled call,
-        :func:`.remap.reencode_population`; :meth:`encode_population_reference` is the plain
+        :func:`.snapshot.reencode_population`; :meth:`encode_population_reference` is the plain
         form); the population itself when the encodings agree (:meth:`encodes_as`)."""
         if old.encodes_as(self):
             return population.routes, population.lens

@@ -1,9 +1,11 @@
-"""Compiled glue of DGA's planning snapshots: re-encoding a population for a new snapshot.
+"""Compiled helpers of DGA's planning snapshots (:class:`.plans.PlanningContext`): the
+append floors of a snapshot from its candidates' part, and re-encoding a population for
+a new snapshot.
 
-:meth:`.plans.PlanningContext.encode_population` keeps the readable NumPy form
-(:func:`reencode_population_reference`, on :func:`.fast.remap_population`) beside this one
-call; the tests check them equal. The kernel calls nothing in :mod:`.fast`: Numba's disk
-cache of a function is not invalidated when a function it calls in another file changes.
+Each keeps a readable form beside it (:func:`snapshot_floors` is :func:`.fast.append_floors`
+split in two; :func:`reencode_population_reference`, on :func:`.fast.remap_population`);
+the tests check them equal. The kernels call nothing in :mod:`.fast`: Numba's disk cache
+of a function is not invalidated when a function it calls in another file changes.
 """
 
 from __future__ import annotations
@@ -12,6 +14,22 @@ import numpy as np
 from numba import njit
 
 from .fast import remap_population
+
+
+@njit(cache=True)
+def snapshot_floors(start, cell_floors):
+    """:func:`.fast.append_floors` of ``(start, dist)`` given ``cell_floors``, that of
+    ``dist`` alone (no slots): per candidate, the least of its floor and its start distances.
+
+    The least distance from another candidate depends on the candidates only, so the
+    candidate table computes it once (:class:`.plans.CandidateTable`) and a snapshot adds
+    its start rows: at 16 x 100 the full floors were ~15 us of a ~22 us snapshot here.
+    """
+    floors = cell_floors.copy()
+    for r in range(start.shape[0]):
+        for c in range(start.shape[1]):
+            floors[c] = min(floors[c], start[r, c])
+    return floors
 
 
 @njit(cache=True)
