@@ -329,7 +329,7 @@ class PlanningContext:
     def encode_tables(self, tables) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`encode_plans` of the plans' gene tables (:attr:`TeamPlan.genes`)."""
         genes = tables[0] if len(tables) == 1 else (np.concatenate(tables) if tables else np.zeros((0, 3), np.int64))
-        counts = np.array([len(t) for t in tables], np.int64)
+        counts = np.fromiter(map(len, tables), np.int64, len(tables))
         return encode_genes(genes, counts, self.slot_lookup, self.cell_lookup, self.grid_size, len(self.team))
 
     def encodes_as(self, other: "PlanningContext") -> bool:
