@@ -242,3 +242,31 @@ def test_the_snapshots_problem_carries_the_full_append_floors():
     old, new, _ = contexts_and_population(1)
     for ctx in (old, new):
         assert np.array_equal(ctx.problem.append_floors, numpy_floors(ctx.problem.start_dist, ctx.problem.cell_dist))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_tight_gene_encoding_is_fast_encode_genes_without_the_extra_padding(seed):
+    """Owners outside the team dropped, cells off the grid or not candidates -1, the same
+    rows; only the width differs (the longest encoded route)."""
+    from mrtabench.allocators.dga.fast import encode_genes
+    from mrtabench.allocators.dga.snapshot import encode_genes_tight
+    old, new, population = contexts_and_population(seed)
+    rng = np.random.default_rng(seed)
+    tables = [old.team_plan(population, i, 0, 0).genes for i in range(len(population))]
+    tables.append(np.array([[9, 1, 1], [9, 2, 2], [2, -1, 3], [2, 3, G], [-4, 0, 0], [40, 1, 1]], np.int64))
+    tables.append(np.zeros((0, 3), np.int64))
+    tables.append(rng.integers(-2, G + 2, (25, 3)).astype(np.int64))
+    genes = np.concatenate(tables)
+    counts = np.array([len(t) for t in tables], np.int64)
+    for ctx in (old, new):
+        args = (genes, counts, ctx.slot_lookup, ctx.cell_lookup, ctx.grid_size, len(ctx.team))
+        raw, lens = encode_genes_tight(*args)
+        ref_raw, ref_lens = encode_genes(*args)
+        assert np.array_equal(lens, ref_lens) and raw.dtype == np.int64
+        assert raw.shape[2] == max(1, lens.max()) <= ref_raw.shape[2]
+        assert np.array_equal(raw, ref_raw[:, :, :raw.shape[2]]) and (ref_raw[:, :, raw.shape[2]:] == -1).all()
+        got = ctx.encode_tables(tables)
+        assert np.array_equal(got[0], raw) and np.array_equal(got[1], lens)
+    empty = encode_genes_tight(np.zeros((0, 3), np.int64), np.zeros(0, np.int64), new.slot_lookup, new.cell_lookup,
+                               G, len(new.team))
+    assert empty[0].shape == (0, len(new.team), 1) and empty[1].shape == (0, len(new.team))

@@ -24,8 +24,8 @@ import numpy as np
 from ...geometry import Cell
 from ..base import AllocatorMessage
 from .ops import KEY_SCALE, GaProblem
-from .fast import append_floors, candidate_tables, encode_genes, stack_three, team_tables
-from .snapshot import reencode_population, reencode_population_reference, snapshot_floors
+from .fast import append_floors, candidate_tables, stack_three, team_tables
+from .snapshot import encode_genes_tight, reencode_population, reencode_population_reference, snapshot_floors
 from .search import Population, empty_seeds
 
 
@@ -327,10 +327,11 @@ class PlanningContext:
         return self.encode_tables([plan.genes for plan in plans])
 
     def encode_tables(self, tables) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`encode_plans` of the plans' gene tables (:attr:`TeamPlan.genes`)."""
+        """:meth:`encode_plans` of the plans' gene tables (:attr:`TeamPlan.genes`), ``W`` the
+        longest encoded route (:func:`.snapshot.encode_genes_tight`)."""
         genes = tables[0] if len(tables) == 1 else (np.concatenate(tables) if tables else np.zeros((0, 3), np.int64))
         counts = np.fromiter(map(len, tables), np.int64, len(tables))
-        return encode_genes(genes, counts, self.slot_lookup, self.cell_lookup, self.grid_size, len(self.team))
+        return encode_genes_tight(genes, counts, self.slot_lookup, self.cell_lookup, self.grid_size, len(self.team))
 
     def encodes_as(self, other: "PlanningContext") -> bool:
         """Whether plans index-encode the same in ``other``: the same candidates' table and

@@ -1,10 +1,11 @@
 """Compiled helpers of DGA's planning snapshots (:class:`.plans.PlanningContext`): the
-append floors of a snapshot from its candidates' part, and re-encoding a population for
-a new snapshot.
+append floors of a snapshot from its candidates' part, encoding gene tables, and
+re-encoding a population for a new snapshot.
 
-Each keeps a readable form beside it (:func:`snapshot_floors` is :func:`.fast.append_floors`
-split in two; :func:`reencode_population_reference`, on :func:`.fast.remap_population`);
-the tests check them equal. The kernels call nothing in :mod:`.fast`: Numba's disk cache
+Each has a reference it is tested equal to: :func:`snapshot_floors` is
+:func:`.fast.append_floors` split in two, :func:`encode_genes_tight` is
+:func:`.fast.encode_genes` with less padding, and :func:`reencode_population` is
+:func:`reencode_population_reference` (on :func:`.fast.remap_population`). The kernels call nothing in :mod:`.fast`: Numba's disk cache
 of a function is not invalidated when a function it calls in another file changes.
 """
 
@@ -30,6 +31,47 @@ def snapshot_floors(start, cell_floors):
         for c in range(start.shape[1]):
             floors[c] = min(floors[c], start[r, c])
     return floors
+
+
+@njit(cache=True)
+def encode_genes_tight(genes, counts, slot_lookup, cell_lookup, grid_size, n_slots):
+    """:func:`.fast.encode_genes` with ``raw`` only as wide as the longest encoded route
+    (at least 1) rather than the largest plan: ``(raw[n, R, W], raw_lens[n, R])``.
+
+    Repair reads a raw route up to its length only, so the width changes nothing but the
+    allocation. Received plans are prefix plans (at most ``commit_depth`` cells per owner),
+    so at 16 x 100 the received pool's 30 plans of ~45 rows were encoded into ~170 kB of
+    -1 padding per update, rather than ~12 kB: the two passes here cost less than that.
+    """
+    n_plans = counts.shape[0]
+    raw_lens = np.zeros((n_plans, n_slots), np.int64)
+    row = 0
+    for i in range(n_plans):  # pass 1: the route lengths
+        for _ in range(counts[i]):
+            owner = genes[row, 0]
+            slot = slot_lookup[owner] if 0 <= owner < slot_lookup.shape[0] else -1
+            if slot >= 0:
+                raw_lens[i, slot] += 1
+            row += 1
+    width = 1
+    for i in range(n_plans):
+        for s in range(n_slots):
+            width = max(width, raw_lens[i, s])
+    raw = np.full((n_plans, n_slots, width), -1, np.int64)
+    filled = np.zeros(n_slots, np.int64)
+    row = 0
+    for i in range(n_plans):  # pass 2: the cells, as fast.encode_genes writes them
+        filled[:] = 0
+        for _ in range(counts[i]):
+            owner = genes[row, 0]
+            slot = slot_lookup[owner] if 0 <= owner < slot_lookup.shape[0] else -1
+            if slot >= 0:
+                x, y = genes[row, 1], genes[row, 2]
+                cell = cell_lookup[x * grid_size + y] if 0 <= x < grid_size and 0 <= y < grid_size else -1
+                raw[i, slot, filled[slot]] = cell
+                filled[slot] += 1
+            row += 1
+    return raw, raw_lens
 
 
 @njit(cache=True)
