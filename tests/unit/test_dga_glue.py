@@ -218,6 +218,10 @@ def test_an_excluded_peers_nearest_candidate_is_the_plain_one(seed, shuffled):
             assert _nearest_candidate(tagged, ctx, 0, (x, y)) == _nearest_candidate_reference(tagged, ctx, 0, (x, y))
             assert _nearest_candidate(tagged, ctx, 0, (x, y)) not in tags
     assert ties
+    assert len(ctx.table.nearest) == G * len(range(0, G, 2))  # the untagged answers, kept per cell
+    view = view_of(0, targets=tuple(sorted(cells)))
+    for cell, nearest in ctx.table.nearest.items():  # a second asking answers from the memo, the same
+        assert _nearest_candidate(view, ctx, 2, cell) == nearest == _nearest_candidate_reference(view, ctx, 2, cell)
 
 
 @pytest.mark.parametrize("n_slots, n_cand", [(1, 1), (3, 1), (4, 10), (16, 100), (2, 7)])

@@ -59,13 +59,19 @@ def _nearest_candidate(view: RobotView, ctx: PlanningContext, robot: int, cell: 
     without asking the view per candidate: at 16 robots x 100 targets about 2.5 peers per
     update are excluded, and the view's ``may_serve`` and ``distance`` per candidate were
     ~40 us per peer (this: ~12 us; a NumPy form ~9 us there but ~8 us at 10 candidates,
-    where this is ~2 us). :func:`_nearest_candidate_reference` is the plain form, tested equal.
+    where this is ~2 us), and the answer is kept per cell in the candidate table (peers are
+    heard from far less often than updates run). :func:`_nearest_candidate_reference` is
+    the plain form, tested equal.
     """
     if view.target_tags or not view.oracle.closed_form or not ctx.candidates:
         return _nearest_candidate_reference(view, ctx, robot, cell)
-    x, y = cell
-    candidates = ctx.candidates
-    return min(zip([abs(x - a) + abs(y - b) for a, b in candidates], candidates))[1]
+    memo = ctx.table.nearest  # the same for every robot while the candidates last
+    nearest = memo.get(cell)
+    if nearest is None:
+        x, y = cell
+        candidates = ctx.candidates
+        nearest = memo[cell] = min(zip([abs(x - a) + abs(y - b) for a, b in candidates], candidates))[1]
+    return nearest
 
 
 def _nearest_candidate_reference(view: RobotView, ctx: PlanningContext, robot: int, cell: Cell) -> Cell | None:

@@ -250,10 +250,11 @@ class CandidateTable:
     index, their lookup and the candidate-to-candidate distances depend on the candidates
     alone (and the trial's oracle), so the allocator keeps one table while the
     candidates last (:meth:`serves`) rather than rebuilding them per snapshot. Read-only
-    once built.
+    once built, but for the :attr:`nearest` memo.
     """
 
-    __slots__ = ("cells", "grid_size", "oracle", "index", "array", "flat", "cell_lookup", "cell_dist", "cell_floors")
+    __slots__ = ("cells", "grid_size", "oracle", "index", "array", "flat", "cell_lookup", "cell_dist", "cell_floors",
+                 "nearest")
 
     def __init__(self, cells: tuple[Cell, ...], grid_size: int, oracle):
         self.cells = cells
@@ -268,6 +269,9 @@ class CandidateTable:
             self.cell_dist = oracle.matrix(self.array, self.array)
         # the candidates' part of every snapshot's append floors (snapshot.snapshot_floors)
         self.cell_floors = append_floors(np.empty((0, len(cells)), np.int64), self.cell_dist)
+        #: cell -> the nearest candidate on the Manhattan metric (ties: the lowest), filled on
+        #: demand by the allocator's prediction of excluded peers (the one mutable part)
+        self.nearest: dict[Cell, Cell] = {}
 
     def serves(self, cells: tuple[Cell, ...], grid_size: int, oracle) -> bool:
         """Whether this is the table of ``cells`` on this grid and oracle."""
