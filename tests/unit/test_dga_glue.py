@@ -135,7 +135,10 @@ def test_the_homogeneous_problem_is_the_generic_one_field_by_field(floors):
     start = np.array([[3, 1, 4, 1], [5, 9, 2, 6], [5, 3, 5, 8]], np.int64)
     dist = np.abs(np.subtract.outer(np.arange(4), np.arange(4))).astype(np.int64)
     fast, plain = GaProblem.homogeneous(start, dist, 1, 2, floors), GaProblem(start, dist, 1, 2, floors=floors)
-    plain.kernel_args  # noqa: B018  (the cached property the fast form sets up front)
+    plain.kernel_args  # noqa: B018  (the cached properties the fast form sets up front)
+    if floors is not None:
+        plain.append_floors  # noqa: B018
+        assert fast.__dict__["append_floors"] is floors
     assert type(fast) is GaProblem and fast.__dict__.keys() == plain.__dict__.keys()
     for name, value in plain.__dict__.items():
         other = fast.__dict__[name]

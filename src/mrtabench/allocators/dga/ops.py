@@ -103,9 +103,10 @@ class GaProblem:
         """``GaProblem(start_dist, cell_dist, objective, own_slot, floors=floors)``, built
         without the generated frozen ``__init__`` and :meth:`__post_init__`: without speeds
         and a mask there is nothing to check, so the fields are set as those would set them
-        (all-1 speeds, the open mask, not timed) and :attr:`kernel_args` with them. The
-        planning snapshot builds one at nearly every move of a receiver; the generic path
-        was ~2.3 us of a ~10 us snapshot here. Tested equal, field by field.
+        (all-1 speeds, the open mask, not timed) and :attr:`kernel_args` with them, and
+        :attr:`append_floors` when ``floors`` are given. The planning snapshot builds one at
+        nearly every move of a receiver; the generic path was ~2.3 us of a ~10 us snapshot
+        here. Tested equal, field by field.
         """
         problem = object.__new__(cls)
         n_slots, n_cand = start_dist.shape
@@ -113,6 +114,8 @@ class GaProblem:
         problem.__dict__.update(start_dist=start_dist, cell_dist=cell_dist, objective=objective, own_slot=own_slot,
                                 speed=speed, allowed=allowed, timed=False, floors=floors,
                                 kernel_args=(start_dist, cell_dist, speed, allowed, False, objective))
+        if floors is not None:  # what the cached property would return, without its first lookup
+            problem.__dict__["append_floors"] = floors
         return problem
 
     @property

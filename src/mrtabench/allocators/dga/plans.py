@@ -299,12 +299,12 @@ class PlanningContext:
         self.candidates = candidates
         self.table = table
         self.index = table.index
-        self.team = tuple(rid for rid, _ in team)
+        self.team, cells = zip(*team) if team else ((), ())  # the ids and the positions, in one pass
         self.slot = {rid: i for i, rid in enumerate(self.team)}
         self.grid_size = g = table.grid_size
         self.team_ids = ids = np.fromiter(self.team, np.int64, len(self.team))
         self.cell_keys = table.flat
-        pos = np.fromiter(chain.from_iterable(cell for _, cell in team), np.int64, 2 * len(team)).reshape(-1, 2)
+        pos = np.fromiter(chain.from_iterable(cells), np.int64, 2 * len(team)).reshape(-1, 2)
         cand = table.array
         manhattan = bool(oracle.closed_form)
         self.slot_lookup, start = team_tables(ids, pos, cand, manhattan)
