@@ -5,8 +5,9 @@ re-encoding a population for a new snapshot.
 Each has a reference it is tested equal to: :func:`snapshot_floors` is
 :func:`.fast.append_floors` split in two, :func:`encode_genes_tight` is
 :func:`.fast.encode_genes` with less padding, and :func:`reencode_population` is
-:func:`reencode_population_reference` (on :func:`.fast.remap_population`). The kernels call nothing in :mod:`.fast`: Numba's disk cache
-of a function is not invalidated when a function it calls in another file changes.
+:func:`reencode_population_reference` (on :func:`.fast.remap_population`). The kernels
+call nothing in :mod:`.fast`: Numba's disk cache of a function is not invalidated when a
+function it calls in another file changes.
 """
 
 from __future__ import annotations
