@@ -147,7 +147,7 @@ def main(argv=None) -> int:
     try:
         for label in ("before", "now"):  # warm-up: imports, compiled kernels
             run(label, specs[0])
-        ratios = {"mission": [], "update": [], "glue": []}
+        ratios = {"mission": [], "update": [], "glue": [], "kernel calls": []}
         per_update = {"now": [], "before": []}
         mismatches = 0
         for r in range(args.rounds):
@@ -160,6 +160,7 @@ def main(argv=None) -> int:
                 if n0 and n1:
                     ratios["update"].append((i1 / n1) / (i0 / n0))
                     ratios["glue"].append((g1 / n1) / (g0 / n0))
+                    ratios["kernel calls"].append(((i1 - g1) / n1) / ((i0 - g0) / n0))
                     per_update["before"].append((i0 / n0, g0 / n0))
                     per_update["now"].append((i1 / n1, g1 / n1))
     finally:
@@ -170,7 +171,9 @@ def main(argv=None) -> int:
     for label in ("before", "now"):
         update = statistics.median(u for u, _ in per_update[label]) * 1e6
         glue = statistics.median(g for _, g in per_update[label]) * 1e6
-        print(f"  {label:6s}: median per mission {update:7.1f} us per update, of it glue {glue:6.1f} us")
+        kernels = statistics.median(u - g for u, g in per_update[label]) * 1e6
+        print(f"  {label:6s}: median per mission {update:7.1f} us per update: glue {glue:6.1f} us, "
+              f"kernel calls {kernels:6.1f} us")
     print("  median ratio now/before: " + ", ".join(f"{k} {statistics.median(v):.3f}" for k, v in ratios.items()))
     print(f"  records differing: {mismatches} of {len(ratios['mission'])}")
     return 1 if mismatches else 0
