@@ -50,6 +50,36 @@ _DEFAULTS = {**DgaConfig().settings(), "frame_rebroadcast": False}
 _CAP = 10_000  # generous upper bounds: a typo such as generations=1000000000 fails at parse time
 
 
+def _nearest_candidate(view: RobotView, ctx: PlanningContext, robot: int, cell: Cell) -> Cell | None:
+    """The candidate nearest ``cell`` among those ``robot`` may serve (ties: the lowest cell),
+    ``None`` if it may serve none: an excluded peer's predicted first task.
+
+    Without target tags every candidate is servable, and on a closed-form (Manhattan)
+    oracle the distance is ``|dx| + |dy|``, so the least ``(distance, cell)`` pair is found
+    without asking the view per candidate: at 16 robots x 100 targets about 2.5 peers per
+    update are excluded, and the view's ``may_serve`` and ``distance`` per candidate were
+    ~40 us per peer (this: ~12 us; a NumPy form ~9 us there but ~8 us at 10 candidates,
+    where this is ~2 us), and the answer is kept per cell in the candidate table (peers are
+    heard from far less often than updates run). :func:`_nearest_candidate_reference` is
+    the plain form, tested equal.
+    """
+    if view.target_tags or not view.oracle.closed_form or not ctx.candidates:
+        return _nearest_candidate_reference(view, ctx, robot, cell)
+    memo = ctx.table.nearest  # the same for every robot while the candidates last
+    nearest = memo.get(cell)
+    if nearest is None:
+        x, y = cell
+        candidates = ctx.candidates
+        nearest = memo[cell] = min(zip([abs(x - a) + abs(y - b) for a, b in candidates], candidates))[1]
+    return nearest
+
+
+def _nearest_candidate_reference(view: RobotView, ctx: PlanningContext, robot: int, cell: Cell) -> Cell | None:
+    """:func:`_nearest_candidate` through the view's ``may_serve`` and ``distance``."""
+    servable = [c for c in ctx.candidates if view.may_serve(robot, c)]
+    return min(servable, key=lambda c: (view.distance(cell, c), c)) if servable else None
+
+
 @register
 class DGA(Allocator):
     name = "dga"
@@ -131,6 +161,8 @@ class DGA(Allocator):
         self._candidate_table: CandidateTable | None = None  # the current candidates' tables (PlanningContext)
         self._team_cache = None
         self._best_eval = None
+        self._population_best: TeamPlan | None = None  # the team plan of the population's first plan
+        self._speeds_cache = None  # (team speeds tuple, whether one differs from 1)
 
     def __getstate__(self):
         """The state without the last view and position snapshot objects: they serve only the
@@ -184,11 +216,24 @@ class DGA(Allocator):
                 table = self._candidate_table = CandidateTable(view.valid_targets, view.grid_size, view.oracle)
             self._context = PlanningContext(view.valid_targets, team, self.robot_id, self.objective_code,
                                             view.grid_size, view.oracle,
-                                            view.speed_of if view.team_speeds else None,
+                                            view.speed_of if self._timed_team(view.team_speeds) else None,
                                             view.may_serve if view.target_tags else None, table)
             self._context_key = key
         self._context_view = view
         return self._context
+
+    def _timed_team(self, team_speeds: tuple[float, ...]) -> bool:
+        """Whether some robot's speed factor differs from 1 (cached per speeds tuple).
+
+        The shell gives every view its team's speeds, all 1 in a homogeneous team. A
+        snapshot of all-1 speeds builds the same problem with or without them (speeds 1,
+        not timed: :class:`~.ops.GaProblem`), so it is built without: the speed array and
+        its two checks were ~10 us of a ~15 us snapshot here (4 robots x 10 targets).
+        """
+        cached = self._speeds_cache
+        if cached is None or cached[0] is not team_speeds:
+            cached = self._speeds_cache = (team_speeds, any(s != 1.0 for s in team_speeds))
+        return cached[1]
 
     def _evaluate(self, plans, ctx: PlanningContext) -> Population:
         """Repair plans to the snapshot (drop stale cells and non-team owners, add missing)."""
@@ -196,11 +241,12 @@ class DGA(Allocator):
         return BACKENDS[self.config.backend].repair(ctx.problem, raw, lens)
 
     def _encoded_pool(self, ctx: PlanningContext):
-        """The received-plan pool encoded for ``ctx`` (cached while neither changes)."""
-        key = (ctx, self.pool_version)
-        if self._pool_cache is None or self._pool_cache[0] != key:
-            self._pool_cache = (key, ctx.encode_tables(list(self.pool.values())))
-        return self._pool_cache[1]
+        """The received-plan pool encoded for ``ctx`` (cached while the pool is unchanged and
+        ``ctx`` encodes as the snapshot it was encoded for: :meth:`.PlanningContext.encodes_as`)."""
+        cached = self._pool_cache  # (snapshot, pool version, encoding)
+        if cached is None or cached[1] != self.pool_version or not cached[0].encodes_as(ctx):
+            cached = self._pool_cache = (ctx, self.pool_version, ctx.encode_tables(list(self.pool.values())))
+        return cached[2]
 
     # -- the protocol -------------------------------------------------------------------------
     def plan(self, view: RobotView) -> Cell | None:
@@ -217,37 +263,41 @@ class DGA(Allocator):
             self.best, self.committed = TeamPlan((), 0.0, self.robot_id, self.solution_id), []
             return
         parts = [self._encoded_pool(ctx)]
-        if self.best is not None:
-            parts.append(self._best_seed(ctx))
+        previous = None
         if self.population is not None:
-            parts.append(ctx.encode_population(self.population, self.population_context))
+            previous = ctx.encode_population(self.population, self.population_context)
+        if self.best is not None:
+            parts.append(self._best_seed(ctx, previous))
+        if previous is not None:
+            parts.append(previous)
         forced = [ctx.index[cell] for cell in self.committed if cell in ctx.index]
         population = search(ctx.problem, self.config, self.rng, forced, draws=self._draws, seed_batches=parts)
         self.population, self.population_context = population, ctx
         self.generation += self.config.generations
         self.updates += 1
-        self.best = ctx.team_plan(population, 0, self.robot_id, self.solution_id)
+        self.best = self._population_best = ctx.team_plan(population, 0, self.robot_id, self.solution_id)
         self._best_eval = (ctx, self.best, population.take(slice(0, 1)))  # the best, repaired to ctx
-        self.committed = list(self.best.route_of(self.robot_id)[:self.config.commit_depth])
-        self._predict(view, ctx)
+        routes = dict(self.best.routes)  # one route per team robot (team_plan): route_of without the scans
+        self.committed = list(routes[self.robot_id][:self.config.commit_depth])
+        self._predict(view, ctx, routes)
         self._queue_deltas(ctx)
 
-    def _predict(self, view: RobotView, ctx: PlanningContext) -> None:
+    def _predict(self, view: RobotView, ctx: PlanningContext, routes: dict[int, tuple[Cell, ...]]) -> None:
         """Remember each peer's predicted first task (excluded peers: their nearest candidate
-        among those they may serve, none if they may serve none)."""
+        among those they may serve, none if they may serve none). ``routes``: the best's
+        route of each team robot."""
         for pid, cell in view.peer_positions.items():
             if pid in ctx.slot:
-                route = self.best.route_of(pid)
+                route = routes[pid]
                 self.tracker.predict(pid, route[0] if route else None)
             else:
-                servable = [c for c in ctx.candidates if view.may_serve(pid, c)]
-                nearest = min(servable, key=lambda c: (view.distance(cell, c), c)) if servable else None
-                self.tracker.predict(pid, nearest)
+                self.tracker.predict(pid, _nearest_candidate(view, ctx, pid, cell))
 
     def _queue_deltas(self, ctx: PlanningContext) -> None:
+        """Queue the changed slots of each team robot's committed prefix (the best's routes
+        are the team's, in ``ctx.team`` order: :meth:`.PlanningContext.team_plan`)."""
         depth = self.config.commit_depth
-        new = {rid: self.best.route_of(rid)[:depth] for rid in ctx.team}
-        new = {rid: prefix for rid, prefix in new.items() if prefix}
+        new = {rid: route[:depth] for rid, route in self.best.routes if route}
         changes = prefix_deltas(self.last_sent, new)
         if not changes:
             return
@@ -335,11 +385,20 @@ class DGA(Allocator):
         self.rerun = True
         return True
 
-    def _best_seed(self, ctx: PlanningContext) -> tuple[np.ndarray, np.ndarray]:
+    def _best_seed(self, ctx: PlanningContext, previous=None) -> tuple[np.ndarray, np.ndarray]:
         """The local best as a raw seed for ``ctx``: its evaluation when one is cached for
         ``ctx`` (the population's first plan after an update, an adopted plan), else its
         encoding. Both give the same plan in the search: repair of a plan already repaired
-        to ``ctx`` returns it unchanged, with the same key."""
+        to ``ctx`` returns it unchanged, with the same key.
+
+        ``previous``: the previous population encoded for ``ctx``. While the best is that
+        population's first plan (:attr:`_population_best`), its first row is the best's
+        encoding: the same cells in the same slots and order, -1 where a cell is no longer a
+        candidate, only padded wider, which repair ignores. A quarter of the updates here
+        (4 x 10) come after a move, and encoding the plan's cells again cost ~20 us of them.
+        """
+        if previous is not None and self.best is self._population_best:
+            return previous[0][:1], previous[1][:1]
         cached = self._best_eval
         if cached is not None and cached[0] is ctx and cached[1] is self.best:
             return cached[2].routes, cached[2].lens

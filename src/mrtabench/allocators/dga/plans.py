@@ -24,7 +24,8 @@ import numpy as np
 from ...geometry import Cell
 from ..base import AllocatorMessage
 from .ops import KEY_SCALE, GaProblem
-from .fast import append_floors, candidate_tables, encode_genes, remap_population, stack_three, team_tables
+from .fast import append_floors, candidate_tables, stack_three, team_tables
+from .snapshot import encode_genes_tight, reencode_population, reencode_population_reference, snapshot_floors
 from .search import Population, empty_seeds
 
 
@@ -107,6 +108,8 @@ class DgaPrefixDelta(AllocatorMessage):
 
 def prefix_deltas(old: dict[int, tuple[Cell, ...]], new: dict[int, tuple[Cell, ...]]):
     """Changed prefix slots as ``(owner, order, cell, removed, prefix_size)``, owners in id order."""
+    if old == new:  # nothing changed (nearly 9 updates in 10 at 4 robots x 10 targets): no owner scan
+        return []
     out = []
     for owner in sorted(set(old) | set(new)):
         before, after = old.get(owner, ()), new.get(owner, ())
@@ -247,10 +250,11 @@ class CandidateTable:
     index, their lookup and the candidate-to-candidate distances depend on the candidates
     alone (and the trial's oracle), so the allocator keeps one table while the
     candidates last (:meth:`serves`) rather than rebuilding them per snapshot. Read-only
-    once built.
+    once built, but for the :attr:`nearest` memo.
     """
 
-    __slots__ = ("cells", "grid_size", "oracle", "index", "array", "cell_lookup", "cell_dist")
+    __slots__ = ("cells", "grid_size", "oracle", "index", "array", "flat", "cell_lookup", "cell_dist", "cell_floors",
+                 "nearest")
 
     def __init__(self, cells: tuple[Cell, ...], grid_size: int, oracle):
         self.cells = cells
@@ -258,10 +262,16 @@ class CandidateTable:
         self.oracle = oracle
         self.index = {cell: i for i, cell in enumerate(cells)}
         self.array = np.fromiter(chain.from_iterable(cells), np.int64, 2 * len(cells)).reshape(-1, 2)
+        self.flat = self.array[:, 0] * g + self.array[:, 1]  # each cell as x * g + y (cell_lookup's index)
         manhattan = bool(oracle.closed_form)
         self.cell_lookup, self.cell_dist = candidate_tables(self.array, g, manhattan)
         if not manhattan:
             self.cell_dist = oracle.matrix(self.array, self.array)
+        # the candidates' part of every snapshot's append floors (snapshot.snapshot_floors)
+        self.cell_floors = append_floors(np.empty((0, len(cells)), np.int64), self.cell_dist)
+        #: cell -> the nearest candidate on the Manhattan metric (ties: the lowest), filled on
+        #: demand by the allocator's prediction of excluded peers (the one mutable part)
+        self.nearest: dict[Cell, Cell] = {}
 
     def serves(self, cells: tuple[Cell, ...], grid_size: int, oracle) -> bool:
         """Whether this is the table of ``cells`` on this grid and oracle."""
@@ -272,7 +282,7 @@ class PlanningContext:
     """One snapshot: candidates (sorted cells), the team (robot ids) and the GA problem."""
 
     __slots__ = ("candidates", "index", "team", "slot", "problem", "grid_size", "slot_lookup", "cell_lookup",
-                 "lookups")
+                 "lookups", "team_ids", "cell_keys", "table")
 
     def __init__(self, candidates: tuple[Cell, ...], team: tuple[tuple[int, Cell], ...], own_id: int,
                  objective: int, grid_size: int, oracle, speed_of=None, may_serve=None,
@@ -287,12 +297,14 @@ class PlanningContext:
         if table is None or not table.serves(candidates, grid_size, oracle):
             table = CandidateTable(candidates, grid_size, oracle)
         self.candidates = candidates
+        self.table = table
         self.index = table.index
-        self.team = tuple(rid for rid, _ in team)
+        self.team, cells = zip(*team) if team else ((), ())  # the ids and the positions, in one pass
         self.slot = {rid: i for i, rid in enumerate(self.team)}
         self.grid_size = g = table.grid_size
-        ids = np.fromiter(self.team, np.int64, len(self.team))
-        pos = np.fromiter(chain.from_iterable(cell for _, cell in team), np.int64, 2 * len(team)).reshape(-1, 2)
+        self.team_ids = ids = np.fromiter(self.team, np.int64, len(self.team))
+        self.cell_keys = table.flat
+        pos = np.fromiter(chain.from_iterable(cells), np.int64, 2 * len(team)).reshape(-1, 2)
         cand = table.array
         manhattan = bool(oracle.closed_form)
         self.slot_lookup, start = team_tables(ids, pos, cand, manhattan)
@@ -303,8 +315,11 @@ class PlanningContext:
         allowed = None if may_serve is None else np.array(
             [[may_serve(rid, cell) for cell in candidates] for rid in self.team], np.bool_,
         ).reshape(len(self.team), len(candidates))
-        self.problem = GaProblem(start, dist, objective, self.slot[own_id], speed, allowed,
-                                 floors=append_floors(start, dist))
+        floors = snapshot_floors(start, table.cell_floors)
+        if speed is None and allowed is None:
+            self.problem = GaProblem.homogeneous(start, dist, objective, self.slot[own_id], floors)
+        else:
+            self.problem = GaProblem(start, dist, objective, self.slot[own_id], speed, allowed, floors=floors)
         self.lookups = (self.slot_lookup, self.cell_lookup, g)
 
     def encode_plans(self, plans) -> tuple[np.ndarray, np.ndarray]:
@@ -316,27 +331,47 @@ class PlanningContext:
         return self.encode_tables([plan.genes for plan in plans])
 
     def encode_tables(self, tables) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`encode_plans` of the plans' gene tables (:attr:`TeamPlan.genes`)."""
+        """:meth:`encode_plans` of the plans' gene tables (:attr:`TeamPlan.genes`), ``W`` the
+        longest encoded route (:func:`.snapshot.encode_genes_tight`)."""
         genes = tables[0] if len(tables) == 1 else (np.concatenate(tables) if tables else np.zeros((0, 3), np.int64))
-        counts = np.array([len(t) for t in tables], np.int64)
-        return encode_genes(genes, counts, self.slot_lookup, self.cell_lookup, self.grid_size, len(self.team))
+        counts = np.fromiter(map(len, tables), np.int64, len(tables))
+        return encode_genes_tight(genes, counts, self.slot_lookup, self.cell_lookup, self.grid_size, len(self.team))
+
+    def encodes_as(self, other: "PlanningContext") -> bool:
+        """Whether plans index-encode the same in ``other``: the same candidates' table and
+        the same team in the same order (the positions, and so the distances, may differ).
+
+        The encodings (:meth:`encode_tables`, :meth:`encode_population`) read only the cell
+        and slot lookups, so a robot that only moved since its last update (most snapshot
+        changes at 4 robots x 10 targets) needs neither its pool nor its population encoded
+        again.
+        """
+        return other is self or (other.table is self.table and other.team == self.team)
 
     def encode_population(self, population: Population, old: "PlanningContext"):
-        """Re-encode a population built on snapshot ``old`` for this one."""
+        """Re-encode a population built on snapshot ``old`` for this one (one compiled call,
+        :func:`.snapshot.reencode_population`; :meth:`encode_population_reference` is the plain
+        form); the population itself when the encodings agree (:meth:`encodes_as`)."""
+        if old.encodes_as(self):
+            return population.routes, population.lens
+        return reencode_population(population.routes, population.lens, old.cell_keys, self.cell_lookup,
+                                   old.team_ids, self.slot_lookup, len(self.team))
+
+    def encode_population_reference(self, population: Population, old: "PlanningContext"):
+        """:meth:`encode_population` from ``old``'s cells and this snapshot's slot dict."""
         if old is self:
             return population.routes, population.lens
-        g = self.grid_size
-        raw = np.full((len(population), len(self.team), max(1, population.routes.shape[2])), -1, np.int64)
-        lens = np.zeros((len(population), len(self.team)), np.int64)
-        cell_map = self.cell_lookup[[x * g + y for x, y in old.candidates]]
-        slot_map = np.asarray([self.slot.get(rid, -1) for rid in old.team], np.int64)
-        remap_population(population.routes, population.lens, cell_map, slot_map, raw, lens)
-        return raw, lens
+        return reencode_population_reference(population.routes, population.lens, old.candidates, old.team,
+                                             self.grid_size, self.cell_lookup, self.slot, len(self.team))
 
     def team_plan(self, population: Population, i: int, source: int, solution_id: int) -> TeamPlan:
-        candidates = self.candidates
-        rows, lens = population.routes[i].tolist(), population.lens[i].tolist()  # two conversions, not one per slot
-        routes = tuple((rid, tuple(candidates[c] for c in rows[s][:lens[s]])) for s, rid in enumerate(self.team))
+        """Plan ``i`` of ``population`` as a team plan: one route per team robot, in team order."""
+        cell = self.candidates.__getitem__
+        # two conversions, not one per slot, and only as wide as the longest route: at 16 x 100
+        # the padding was nine tenths of the 1,600 converted cells (~8 us here)
+        lens = population.lens[i].tolist()
+        rows = population.routes[i, :, :max(lens)].tolist()
+        routes = tuple(zip(self.team, [tuple(map(cell, row[:n])) for row, n in zip(rows, lens)]))
         return TeamPlan(routes, float(population.keys[i]) / KEY_SCALE, source, solution_id)
 
 
