@@ -39,9 +39,13 @@ def test_bytes_columns_equal_the_sum_of_encoded_messages(name, monkeypatch):
         seen.append(message)
         return encoded_size(message)
 
+    compiled = run_trial(spec(name)).record  # a silent allocator's trial runs in the compiled loop
     monkeypatch.setattr(bus_module, "encoded_size", counting)
-    record = run_trial(spec(name)).record
+    # the Python shell, whose bus sizes every publication (the compiled loop sizes its state
+    # and intent reports once): the same columns
+    record = run_trial(spec(name), compiled=False).record
     assert record["termination"] == "all_visited", record["error"]
+    assert all(compiled[k] == record[k] for k in ("m_sum", "m_alloc", "bytes_sent", "bytes_alloc", "bytes_per_step"))
     assert len(seen) == record["m_sum"]
     assert record["bytes_sent"] == sum(len(encode(m)) for m in seen)
     alloc = [m for m in seen if isinstance(m, AllocatorMessage)]
