@@ -1,4 +1,4 @@
-"""The robot shell's event loop in compiled code, for trials whose allocators send no messages.
+"""The robot shell's event loop in compiled code, for trials of quiet, silent or CBAA teams.
 
 Between two decisions of a learned policy (:mod:`mrtabench.envs`) nothing but the shell
 runs: robots turn, announce, move, publish their state reports and intents through the
@@ -10,7 +10,7 @@ loop over arrays with Numba and returns to Python only when a robot must decide.
 It is an exact re-implementation of :class:`~mrtabench.sim.shell.Simulation` for the
 trials it accepts (:func:`supports`): a static, homogeneous mission on the empty grid,
 no tracer, compute-aware timing off, the compiled planner, one of the four built-in loss
-models, and allocators that send no protocol messages: quiet ones, whose only hooks
+models, and allocators that send no protocol messages (or CBAA, below): quiet ones, whose only hooks
 with an effect are ``plan`` and ``on_target_removed`` (:attr:`Allocator.quiet`:
 ``PolicyAllocator`` without learned messages or a companion), or silent ones, whose
 ``on_collision_event`` and ``recover`` change their own state too and whose collision
@@ -18,6 +18,19 @@ answer is declared (:attr:`Allocator.silent`: DMCHBA). The learning environments
 ``run_trial`` (so campaigns of such allocators) use it. The Python shell stays the
 reference: ``tests/integration/test_compiled_core.py`` runs both on the same trials and
 checks the records, the robot and target tables and every decision's observation equal.
+
+A team of :class:`~mrtabench.allocators.cbaa.CBAA` robots runs here whole: its tables
+(winners, bids, outbox, last entries sent, learned releases) are arrays of the loop and its
+``plan``, ``flush``, ``receive``, ``on_target_removed`` and ``recover`` are compiled
+statement for statement, so its messages travel the compiled bus and the trial never
+returns to Python (a nominal CBAA trial delivers ~1,100 copies and flushes ~150 times;
+returning to Python for each would cost what the loop saves). The Python class stays the
+reference (``tests/integration/test_compiled_cbaa.py``). Allocator work is timed by the
+loop with the monotonic clock ``time.perf_counter`` reads, around the same calls the Python
+shell times, so ``alloc_time_s`` measures the compiled code; the Python CBAA objects are
+not moved on (as the generators are not). The kernels live in this file because Numba's
+disk cache checks only a cached function's own source file: a loop compiled against
+kernels in another module could keep running their old code after an edit there.
 
 How it stays exact:
 
@@ -47,10 +60,14 @@ from functools import lru_cache
 from types import MappingProxyType
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
-from ..allocators.base import RobotView
-from ..comms.bus import INTENT, STATE, IntentMessage, StateMessage
+from ..allocators.base import EPS, REWARD, RobotView
+from ..allocators.cbaa import CBAA, CbaaDelta
+from ..comms.bus import ALLOC, INTENT, STATE, IntentMessage, StateMessage
 from ..comms.encoding import encoded_size
 from ..comms.models import Bernoulli, GilbertElliott, Ideal, Rayleigh
 from .planner_fast import BLOCKED, STATIC, TARGETS, VISITED, astar_masks, path_offset
@@ -69,28 +86,33 @@ ROB_COLS = TEMP + N_TEMP
 PSEQ, PLIVE, ISEEN, ILOC, INEXT, SEEN, PLOC, PNEXT = range(8)
 #: Fields of the per-(robot, target) table ``rt``.
 ACTIVE, QLEVEL, GBLOCKS = range(3)
-#: Columns of the bus heap's integer table.
-B_SEQ, B_RECV, B_CAT, B_SEND, B_LOC, B_INT, B_MSEQ = range(7)
+#: Columns of the bus heap's integer table. ``B_VAL`` holds a float (a CBAA bid), written and
+#: read through the table's float64 view (``K_BUS_F``): the heap moves it with the rest of the row.
+B_SEQ, B_RECV, B_CAT, B_SEND, B_LOC, B_INT, B_MSEQ, B_VAL = range(8)
+BUS_COLS = 8
 #: Scalars of ``state`` (int64).
 (S_WANT, S_REMAIN, S_DUPV, S_EVENTS, S_STAG, S_COUNTED, S_WSIZE, S_WSEQ, S_BSIZE, S_BSEQ, S_PUB_ST,
- S_PUB_IN, S_DELIV, S_DROP, S_PENDING, S_LOGN, S_TERM) = range(17)
+ S_PUB_IN, S_DELIV, S_DROP, S_PENDING, S_LOGN, S_TERM, S_PUB_AL, S_STAMP) = range(19)
 #: Scalars of ``fstate`` (float64).
 F_NOW, F_LASTC = range(2)
 #: Configuration floats ``cfg``.
 (C_TURN, C_SETTLE, C_MMEAN, C_MJIT, C_MMIN, C_MMAX, C_BACKOFF, C_IDLE, C_DELAY, C_DJIT, C_QJIT, C_STALL,
  C_PDROP, C_PGG, C_PBB) = range(15)
 #: Configuration integers ``icfg``.
-I_BLOCKS, I_MAXEV, I_MAXSTAG, I_SENSE_REST, I_MODEL, I_G, I_HOOKS, I_CLEARS = range(8)
+(I_BLOCKS, I_MAXEV, I_MAXSTAG, I_SENSE_REST, I_MODEL, I_G, I_HOOKS, I_CLEARS, I_ALLOC, I_RELEASES, I_CANCELS,
+ I_TIMED, I_NEED, I_COPIES) = range(14)
+#: Who decides (``icfg[I_ALLOC]``): the Python allocators (quiet or silent ones), or CBAA's tables here.
+A_PYTHON, A_CBAA = range(2)
 #: Loss model kinds.
 M_IDEAL, M_BERNOULLI, M_GE, M_RAYLEIGH = range(4)
 #: Stream rows of the random buffer: the shell's, the bus delays', the loss model's, then one per robot.
 R_SHELL, R_BUS, R_CHAN, R_ROBOT = range(4)
 #: Return codes of :func:`run`.
-DONE, DECIDE, REFILL, FLUSH_LOG = range(4)
+DONE, DECIDE, REFILL, FLUSH_LOG, GROW = range(5)
 #: Termination codes.
 T_NONE, T_ALL, T_CAP, T_STAG = range(4)
 TERMINATIONS = {T_ALL: "all_visited", T_CAP: "event_cap", T_STAG: "stagnation"}
-CAT_STATE, CAT_INTENT = 0, 1
+CAT_STATE, CAT_INTENT, CAT_ALLOC = 0, 1, 2
 
 RANDOM_BLOCK = 256
 #: Columns of the hook log: robot, target (-1 for the other hooks), kind (below), cell, heading, goal,
@@ -99,12 +121,23 @@ LOG_PEERS = 7
 #: Kinds of hook-log rows: a removal by a peer or by the robot itself (``by_self``), a
 #: collision-prevention event, a stall recovery. Only trials of silent allocators log the last two.
 LOG_REMOVED_BY_PEER, LOG_REMOVED_BY_SELF, LOG_COLLISION, LOG_RECOVER = range(4)
+#: CBAA's tables (``K_CB_I``, ``K_CB_F``: per robot and target; ``K_CB_R``: per robot). Each of the
+#: Python allocator's dicts keyed by cell is a presence field, its values and an insertion stamp
+#: (``state[S_STAMP]`` counts them), because the order of a dict's items decides the order of
+#: the messages: the winner table (``CB_WIN`` -1 when absent, the bid ``CB_BID``), the outbox
+#: (``CB_O*``), the last entry sent per cell (``CB_S*``, no order) and the learned releases (``CB_L*``).
+(CB_WIN, CB_WSTAMP, CB_OHAS, CB_OWIN, CB_OREL, CB_OSTAMP, CB_SHAS, CB_SWIN, CB_SREL, CB_LHAS, CB_LWIN, CB_LREL,
+ CB_LSTAMP) = range(13)
+CB_BID, CB_OBID, CB_SBID, CB_LBID = range(4)
+CBR_TASK, CBR_CALLS = range(2)
+#: Allocator time per robot (``K_ATIME``): all work (SPEC 9's ``alloc_time_s``), the entry point alone.
+AT_ALL, AT_ENTRY = range(2)
 
 
 def supports(sim, spec) -> bool:
     """Whether :func:`run` reproduces ``sim`` exactly (see the module docstring): its
-    allocators quiet (:attr:`~mrtabench.allocators.base.Allocator.quiet`) and the trial
-    one the loop implements."""
+    allocators quiet (:attr:`~mrtabench.allocators.base.Allocator.quiet`), silent or all
+    :class:`CBAA` with one release rule, and the trial one the loop implements."""
     if sim.schedule is not None or sim.announcer is not None or sim.tracer is not None or sim.masks is None:
         return False
     if sim.world is not None and not sim.world.is_empty:
@@ -115,7 +148,16 @@ def supports(sim, spec) -> bool:
         return False
     if sim.bus.observer is not None:
         return False
-    return _hook_mode(sim.allocators) is not None
+    return _hook_mode(sim.allocators) is not None or _cbaa_team(sim.allocators) is not None
+
+
+def _cbaa_team(allocators) -> bool | None:
+    """The team's ``completion_releases`` if every robot runs :class:`CBAA` itself (a
+    subclass may change its rules) with one value of it, else ``None``."""
+    if not all(type(a) is CBAA for a in allocators):
+        return None
+    releases = {bool(a.completion_releases) for a in allocators}
+    return releases.pop() if len(releases) == 1 else None
 
 
 def _hook_mode(allocators) -> tuple[bool, bool] | None:
@@ -133,8 +175,9 @@ def _hook_mode(allocators) -> tuple[bool, bool] | None:
 
 def run_quiet(sim) -> str:
     """Run a built, not yet started simulation to its end in the compiled loop; return the
-    termination (``Simulation.run``'s protocol). Allocator calls are timed with the
-    simulation's clock, as the Python shell times them."""
+    termination (``Simulation.run``'s protocol). A quiet or silent team's calls are timed
+    with the simulation's clock, as the Python shell times them; a CBAA team never returns
+    here before the end (the loop times its work itself)."""
     shell = CompiledShell(sim, start=True)
     clock, allocators = sim.clock, sim.allocators
     termination = shell.advance()
@@ -211,19 +254,24 @@ def _draw(rand, rpos, stream):
 #: Positions of the arrays in the table tuple every compiled step takes (see :class:`CompiledShell`).
 (K_ROB, K_NONE, K_PEER, K_RT, K_QUNTIL, K_CELLS, K_COSTS, K_FWORK, K_IWORK, K_WAKE_T, K_WAKE_I, K_BUS_T,
  K_BUS_I, K_RAND, K_RPOS, K_RLEN, K_STATE, K_FSTATE, K_CFG, K_ICFG, K_QS, K_LINKS, K_THRESH, K_TCELL,
- K_TARGET_AT, K_FIRST_T, K_FIRST_R, K_DUPS, K_LAST_POS, K_LOG_I, K_LOG_F, K_SCRATCH) = range(32)
+ K_TARGET_AT, K_FIRST_T, K_FIRST_R, K_DUPS, K_LAST_POS, K_LOG_I, K_LOG_F, K_SCRATCH,
+ K_CB_I, K_CB_F, K_CB_R, K_ATIME, K_CLK, K_ORDER, K_BUS_F, K_SORT) = range(40)
 
 
 @njit(cache=True, _nrt=False)
-def _publish(tb, now, sender, cat, loc, intent, mseq):
-    """:meth:`Bus.publish`: the loss model per receiver in id order, then the delays of the kept copies."""
+def _publish(tb, now, sender, cat, loc, intent, mseq, value):
+    """:meth:`Bus.publish`: the loss model per receiver in id order, then the delays of the kept copies.
+    A CBAA entry travels as ``loc`` = the target's index, ``intent`` = the winner, ``mseq`` = the
+    release flag and ``value`` = the bid."""
     state, cfg, icfg, rand, rpos = tb[K_STATE], tb[K_CFG], tb[K_ICFG], tb[K_RAND], tb[K_RPOS]
     bus_t, bus_i, links, thresholds, rob = tb[K_BUS_T], tb[K_BUS_I], tb[K_LINKS], tb[K_THRESH], tb[K_ROB]
     n, g = rob.shape[0], icfg[I_G]
     if cat == CAT_STATE:
         state[S_PUB_ST] += 1
-    else:
+    elif cat == CAT_INTENT:
         state[S_PUB_IN] += 1
+    else:
+        state[S_PUB_AL] += 1
     model = icfg[I_MODEL]
     kept = tb[K_SCRATCH]
     n_kept = 0
@@ -265,8 +313,270 @@ def _publish(tb, now, sender, cat, loc, intent, mseq):
         bus_i[size, B_LOC] = loc
         bus_i[size, B_INT] = intent
         bus_i[size, B_MSEQ] = mseq
+        tb[K_BUS_F][size, B_VAL] = value
         state[S_BSIZE] = size + 1
         _heap_up(bus_t, bus_i, size)
+
+
+# -- the allocator clock --------------------------------------------------------------------------
+CLOCK_MONOTONIC = 1  # Linux's id; time.perf_counter reads this clock too
+
+
+@intrinsic
+def _clock_gettime(typingctx, clock_id, buf):
+    """``clock_gettime(clock_id, buf)`` of the C library into an int64 pair ``(s, ns)``.
+
+    Declared by symbol (not through ``ctypes``) so that the functions calling it stay in
+    Numba's disk cache: a ctypes function pointer is a run-time address, which a cached
+    function may not hold. ~40 ns a call here (vDSO), as ``time.perf_counter``.
+    """
+    sig = types.int32(types.int64, buf)
+
+    def codegen(context, builder, signature, args):
+        fnty = ir.FunctionType(ir.IntType(32), [ir.IntType(32), ir.IntType(8).as_pointer()])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "clock_gettime")
+        array = context.make_array(signature.args[1])(context, builder, args[1])
+        return builder.call(fn, [builder.trunc(args[0], ir.IntType(32)),
+                                 builder.bitcast(array.data, ir.IntType(8).as_pointer())])
+    return sig, codegen
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _clock_ns(tb):
+    """Nanoseconds of the monotonic clock in a timed trial (0 in an untimed one, which reads no clock)."""
+    if tb[K_ICFG][I_TIMED] == 0:
+        return 0
+    buf = tb[K_CLK]
+    _clock_gettime(CLOCK_MONOTONIC, buf)
+    return buf[0] * 1_000_000_000 + buf[1]
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _book(tb, r, started_ns, entry):
+    """Book the allocator work since ``started_ns`` to robot ``r`` (``entry``: the entry point)."""
+    if tb[K_ICFG][I_TIMED] == 0:
+        return
+    elapsed = (_clock_ns(tb) - started_ns) * 1e-9
+    atime = tb[K_ATIME]
+    atime[r, AT_ALL] += elapsed
+    if entry:
+        atime[r, AT_ENTRY] += elapsed
+
+
+# -- CBAA in the loop (Choi, Brunet & How 2009; SPEC 5.1) --------------------------------------------
+# :class:`~mrtabench.allocators.cbaa.CBAA` over arrays, statement for statement (it stays the
+# reference: tests/integration/test_compiled_cbaa.py). A cell is its target's index; the Python
+# dicts' insertion order is kept by stamps (see CB_WIN). The view's valid targets are
+# ``_is_valid`` in the order of the cells (``K_ORDER``), its distance Manhattan's (the empty
+# grid) and its speed 1 (a homogeneous team), so a bid is ``REWARD - d`` exactly.
+@njit(cache=True, _nrt=False, inline="always")
+def _outbids(bid, robot, other_bid, other):
+    """:func:`mrtabench.allocators.bidding.outbids`."""
+    return bid > other_bid + EPS or (abs(bid - other_bid) <= EPS and robot < other)
+
+
+@njit(cache=True, _nrt=False)
+def _stamp(tb):
+    state = tb[K_STATE]
+    state[S_STAMP] += 1
+    return state[S_STAMP]
+
+
+@njit(cache=True, _nrt=False)
+def _cb_queue(tb, r, k, winner, bid, release):
+    """``outbox[cell] = (winner, bid, release)``: a new key goes last, an existing one keeps its place."""
+    ci, cf = tb[K_CB_I], tb[K_CB_F]
+    if ci[r, k, CB_OHAS] == 0:
+        ci[r, k, CB_OHAS] = 1
+        ci[r, k, CB_OSTAMP] = _stamp(tb)
+    ci[r, k, CB_OWIN], ci[r, k, CB_OREL] = winner, release
+    cf[r, k, CB_OBID] = bid
+
+
+@njit(cache=True, _nrt=False)
+def _cb_set(tb, r, k, winner, bid):
+    """``CBAA._set``: the table entry, queued."""
+    ci = tb[K_CB_I]
+    if ci[r, k, CB_WIN] < 0:
+        ci[r, k, CB_WSTAMP] = _stamp(tb)
+    ci[r, k, CB_WIN] = winner
+    tb[K_CB_F][r, k, CB_BID] = bid
+    _cb_queue(tb, r, k, winner, bid, 0)
+
+
+@njit(cache=True, _nrt=False)
+def _cb_clear(tb, r, k):
+    """``CBAA._clear``: drop the entry, queue its release."""
+    ci = tb[K_CB_I]
+    winner = ci[r, k, CB_WIN]
+    ci[r, k, CB_WIN] = -1
+    _cb_queue(tb, r, k, winner, tb[K_CB_F][r, k, CB_BID], 1)
+
+
+@njit(cache=True, _nrt=False)
+def _cb_sorted(tb, r, has_field, value_field, value, skip, stamp_field):
+    """Into ``tb[K_SORT]``, in insertion order (the stamps), the cells whose ``has_field`` is
+    set (``value_field`` < 0) or whose ``value_field`` equals ``value``, but ``skip``; their count."""
+    ci, out = tb[K_CB_I], tb[K_SORT]
+    count = 0
+    for k in range(ci.shape[1]):
+        if k == skip:
+            continue
+        if value_field >= 0:
+            if ci[r, k, value_field] != value:
+                continue
+        elif ci[r, k, has_field] == 0:
+            continue
+        stamp = ci[r, k, stamp_field]
+        j = count
+        while j > 0 and ci[r, out[j - 1], stamp_field] > stamp:
+            out[j] = out[j - 1]
+            j -= 1
+        out[j] = k
+        count += 1
+    return count
+
+
+@njit(cache=True, _nrt=False)
+def _cb_clear_held(tb, r, winner, skip):
+    """``for cell in [c for c, w in winner.items() if w == winner and c != skip]: _clear(cell)``."""
+    out = tb[K_SORT]
+    for j in range(_cb_sorted(tb, r, 0, CB_WIN, winner, skip, CB_WSTAMP)):
+        _cb_clear(tb, r, out[j])
+
+
+@njit(cache=True, _nrt=False)
+def _cb_plan(tb, r, now):
+    """``CBAA.plan``: keep the task while valid and won, else the best claimable valid cell (-1: none)."""
+    ci, cf, cr, out = tb[K_CB_I], tb[K_CB_F], tb[K_CB_R], tb[K_SORT]
+    for j in range(_cb_sorted(tb, r, CB_LHAS, -1, 0, -1, CB_LSTAMP)):  # outbox.update(learned)
+        k = out[j]
+        _cb_queue(tb, r, k, ci[r, k, CB_LWIN], cf[r, k, CB_LBID], ci[r, k, CB_LREL])
+        ci[r, k, CB_LHAS] = 0
+    task = cr[r, CBR_TASK]
+    if task >= 0:
+        if _is_valid(tb, r, task, now) and ci[r, task, CB_WIN] == r:
+            return task
+        if ci[r, task, CB_WIN] == r:
+            _cb_clear(tb, r, task)
+        cr[r, CBR_TASK] = -1
+    order, tcell, g = tb[K_ORDER], tb[K_TCELL], tb[K_ICFG][I_G]
+    cell = tb[K_ROB][r, CELL]
+    best, best_bid = -1, 0.0
+    for j in range(order.shape[0]):  # the valid targets by cell: ties go to the smaller cell
+        k = order[j]
+        if not _is_valid(tb, r, k, now):
+            continue
+        bid = REWARD - float(_manhattan(cell, tcell[k], g))
+        owner = ci[r, k, CB_WIN]
+        claimable = owner < 0 or owner == r or _outbids(bid, r, cf[r, k, CB_BID], owner)
+        if claimable and (best < 0 or bid > best_bid + EPS):
+            best, best_bid = k, bid
+    _cb_clear_held(tb, r, r, best)
+    if best >= 0:
+        _cb_set(tb, r, best, r, best_bid)
+        cr[r, CBR_TASK] = best
+    return best
+
+
+@njit(cache=True, _nrt=False)
+def _cb_flush(tb, r, now):
+    """``CBAA.flush`` and the shell's publication of its messages, in the outbox's order."""
+    started = _clock_ns(tb)
+    ci, cf, out = tb[K_CB_I], tb[K_CB_F], tb[K_SORT]
+    task = tb[K_CB_R][r, CBR_TASK]
+    if task >= 0 and ci[r, task, CB_WIN] == r:
+        bid = REWARD - float(_manhattan(tb[K_ROB][r, CELL], tb[K_TCELL][task], tb[K_ICFG][I_G]))
+        if abs(bid - cf[r, task, CB_BID]) > EPS:
+            _cb_set(tb, r, task, r, bid)
+    count = _cb_sorted(tb, r, CB_OHAS, -1, 0, -1, CB_OSTAMP)
+    sent = 0
+    for j in range(count):
+        k = out[j]
+        winner, bid, release = ci[r, k, CB_OWIN], cf[r, k, CB_OBID], ci[r, k, CB_OREL]
+        ci[r, k, CB_OHAS] = 0
+        if (ci[r, k, CB_SHAS] != 0 and ci[r, k, CB_SWIN] == winner and cf[r, k, CB_SBID] == bid
+                and ci[r, k, CB_SREL] == release):
+            continue  # the entry last sent for the cell
+        ci[r, k, CB_SHAS], ci[r, k, CB_SWIN], ci[r, k, CB_SREL] = 1, winner, release
+        cf[r, k, CB_SBID] = bid
+        out[sent] = k  # the messages, in order (sent <= j: the list is read ahead of the writes)
+        sent += 1
+    _book(tb, r, started, False)
+    for j in range(sent):  # the shell publishes the returned messages (not allocator time)
+        k = out[j]
+        _publish(tb, now, r, CAT_ALLOC, k, ci[r, k, CB_SWIN], ci[r, k, CB_SREL], cf[r, k, CB_SBID])
+
+
+@njit(cache=True, _nrt=False)
+def _cb_receive(tb, r, k, sender_winner, bid, release):
+    """``CBAA.receive`` of the entry ``(cell k, sender_winner, bid, release)``: whether the task was lost."""
+    ci, cf, cr = tb[K_CB_I], tb[K_CB_F], tb[K_CB_R]
+    if sender_winner == r or sender_winner < 0:
+        return False  # this robot is the authority on its own claims
+    if release != 0:
+        if ci[r, k, CB_WIN] == sender_winner and cf[r, k, CB_BID] <= bid + EPS:
+            _cb_clear(tb, r, k)
+        return False
+    _cb_clear_held(tb, r, sender_winner, k)
+    owner = ci[r, k, CB_WIN]
+    if owner == sender_winner:
+        if abs(cf[r, k, CB_BID] - bid) > EPS:
+            _cb_set(tb, r, k, sender_winner, bid)
+        return False
+    if owner >= 0 and not _outbids(bid, sender_winner, cf[r, k, CB_BID], owner):
+        return False
+    lost = owner == r and k == cr[r, CBR_TASK]
+    _cb_set(tb, r, k, sender_winner, bid)
+    if lost:
+        cr[r, CBR_TASK] = -1
+    return lost
+
+
+@njit(cache=True, _nrt=False)
+def _cb_removed(tb, r, k, by_self):
+    """``CBAA.on_target_removed``: drop the entry; with completion releases, release it (now
+    or after the next call) and keep a queued release queued (it moves to the end)."""
+    ci, cf, cr = tb[K_CB_I], tb[K_CB_F], tb[K_CB_R]
+    winner, bid = ci[r, k, CB_WIN], cf[r, k, CB_BID]
+    ci[r, k, CB_WIN] = -1
+    queued, queued_release = ci[r, k, CB_OHAS] != 0, ci[r, k, CB_OREL] != 0
+    ci[r, k, CB_OHAS] = 0
+    releases = tb[K_ICFG][I_RELEASES] != 0
+    if releases and queued and queued_release:
+        _cb_queue(tb, r, k, ci[r, k, CB_OWIN], cf[r, k, CB_OBID], 1)
+    if releases and winner >= 0:
+        if by_self:
+            _cb_queue(tb, r, k, winner, bid, 1)
+        else:
+            if ci[r, k, CB_LHAS] == 0:
+                ci[r, k, CB_LHAS] = 1
+                ci[r, k, CB_LSTAMP] = _stamp(tb)
+            ci[r, k, CB_LWIN], ci[r, k, CB_LREL] = winner, 1
+            cf[r, k, CB_LBID] = bid
+    if cr[r, CBR_TASK] == k:
+        cr[r, CBR_TASK] = -1
+
+
+@njit(cache=True, _nrt=False)
+def _cb_recover(tb, r):
+    """``CBAA.recover``: release the own claims, forget the table and the task."""
+    _cb_clear_held(tb, r, r, -1)
+    ci = tb[K_CB_I]
+    for k in range(ci.shape[1]):
+        ci[r, k, CB_WIN] = -1
+    tb[K_CB_R][r, CBR_TASK] = -1
+
+
+@njit(cache=True, _nrt=False)
+def _cb_call(tb, r, now):
+    """The shell's ``call_allocator`` for a CBAA robot: the timed call, then the flush."""
+    started = _clock_ns(tb)
+    goal = _cb_plan(tb, r, now)
+    _book(tb, r, started, True)
+    tb[K_CB_R][r, CBR_CALLS] += 1
+    _cb_flush(tb, r, now)
+    return goal
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -299,7 +609,12 @@ def _remove_target(tb, r, k, by_self, now):
     cells[r, TARGETS, tcell[k]] = 0
     quntil[r, k] = np.nan
     rt[r, k, QLEVEL] = 0
-    _log_hook(tb, r, k, LOG_REMOVED_BY_SELF if by_self else LOG_REMOVED_BY_PEER, now)
+    if tb[K_ICFG][I_ALLOC] == A_CBAA:
+        started = _clock_ns(tb)
+        _cb_removed(tb, r, k, by_self)
+        _book(tb, r, started, False)
+    else:
+        _log_hook(tb, r, k, LOG_REMOVED_BY_SELF if by_self else LOG_REMOVED_BY_PEER, now)
     _clear_goal(rob, r)
 
 
@@ -398,14 +713,14 @@ def _publish_intent(tb, r, intent, now):
         return
     rob[r, ANNSET], rob[r, ANNCELL], rob[r, ANNINT] = 1, cell, intent
     rob[r, ISEQ] += 1
-    _publish(tb, now, r, CAT_INTENT, cell, intent, rob[r, ISEQ])
+    _publish(tb, now, r, CAT_INTENT, cell, intent, rob[r, ISEQ], 0.0)
 
 
 @njit(cache=True, _nrt=False)
 def _publish_state(tb, r, now):
     rob = tb[K_ROB]
     rob[r, SSEQ] += 1
-    _publish(tb, now, r, CAT_STATE, rob[r, CELL], -1, rob[r, SSEQ])
+    _publish(tb, now, r, CAT_STATE, rob[r, CELL], -1, rob[r, SSEQ], 0.0)
 
 
 @njit(cache=True, _nrt=False)
@@ -457,6 +772,10 @@ def _idle(tb, r, now):
         elif now - none_since[r] >= cfg[C_STALL]:
             if tb[K_ICFG][I_HOOKS] != 0:  # a silent allocator's recover() (a quiet one's does nothing)
                 _log_hook(tb, r, -1, LOG_RECOVER, now)
+            elif tb[K_ICFG][I_ALLOC] == A_CBAA:
+                started = _clock_ns(tb)
+                _cb_recover(tb, r)
+                _book(tb, r, started, False)
             rob[r, STALL] += 1
             none_since[r] = now
     return cfg[C_IDLE]
@@ -514,6 +833,8 @@ def _plan(tb, r, now):
     if goal >= 0 and not _is_valid(tb, r, goal, now):
         rob[r, GOAL] = -1
     if rob[r, GOAL] < 0:
+        if icfg[I_ALLOC] == A_CBAA:
+            return _decided(tb, r, _cb_call(tb, r, now), now)
         return -1.0
     return _plan_with_goal(tb, r, now)
 
@@ -566,7 +887,7 @@ def _move(tb, r, now):
     for k in range(rt.shape[1]):
         rt[r, k, GBLOCKS] = 0
     _record_entry(tb, r, nxt, now)
-    # arrive(): state report, goal progress, local completion (flush: a quiet allocator sends nothing)
+    # arrive(): state report, goal progress, local completion, flush (a quiet allocator sends nothing)
     _publish_state(tb, r, now)
     goal = rob[r, GOAL]
     tcell = tb[K_TCELL]
@@ -578,6 +899,8 @@ def _move(tb, r, now):
     k = tb[K_TARGET_AT][nxt]
     if k >= 0 and rt[r, k, ACTIVE] != 0:
         _remove_target(tb, r, k, True, now)
+    if tb[K_ICFG][I_ALLOC] == A_CBAA:
+        _cb_flush(tb, r, now)
     motion = cfg[C_MMEAN] + cfg[C_MJIT] * (2.0 * _draw(tb[K_RAND], tb[K_RPOS], R_SHELL) - 1.0)
     return min(max(motion, cfg[C_MMIN]), cfg[C_MMAX])  # the shell divides by the speed, 1 here
 
@@ -602,11 +925,12 @@ def _act(tb, r, now):
 
 @njit(cache=True, _nrt=False)
 def _deliver_due(tb, now):
-    """:meth:`Bus.deliver_due` into :meth:`Simulation.deliver` (state reports and intents)."""
+    """:meth:`Bus.deliver_due` into :meth:`Simulation.deliver`: state reports, intents, CBAA entries."""
     state, bus_t, bus_i, peer, rt, target_at = tb[K_STATE], tb[K_BUS_T], tb[K_BUS_I], tb[K_PEER], tb[K_RT], tb[K_TARGET_AT]
     while state[S_BSIZE] > 0 and bus_t[0] <= now:
         recv, cat, sender = bus_i[0, B_RECV], bus_i[0, B_CAT], bus_i[0, B_SEND]
         loc, intent, mseq = bus_i[0, B_LOC], bus_i[0, B_INT], bus_i[0, B_MSEQ]
+        value = tb[K_BUS_F][0, B_VAL]
         state[S_BSIZE] -= 1
         _heap_pop_root(bus_t, bus_i, state[S_BSIZE])
         if cat == CAT_STATE:
@@ -617,6 +941,19 @@ def _deliver_due(tb, now):
             k = target_at[loc]
             if k >= 0 and rt[recv, k, ACTIVE] != 0:
                 _remove_target(tb, recv, k, False, now)
+        elif cat == CAT_ALLOC:  # loc: the cell's target index, intent: the winner, mseq: a release
+            state[S_DELIV] += 1
+            if rt[recv, loc, ACTIVE] == 0 and mseq == 0:
+                continue  # a record about a cell no longer active, not a release (SPEC 3.4)
+            started = _clock_ns(tb)
+            lost = _cb_receive(tb, recv, loc, intent, value, mseq)
+            _book(tb, recv, started, False)
+            if lost:  # clear_goal(robot, cancel=cfg.message_cancels_cycle)
+                rob = tb[K_ROB]
+                rob[recv, GOAL] = -1
+                rob[recv, GDIST] = -1
+                if tb[K_ICFG][I_CANCELS] != 0:
+                    _cancel_pending(rob, recv)
         else:
             if mseq > peer[recv, sender, ISEEN]:
                 peer[recv, sender, ISEEN] = mseq
@@ -706,9 +1043,11 @@ def run(tb, goal):
     """
     state, fstate, rand_len, rpos = tb[K_STATE], tb[K_FSTATE], tb[K_RLEN], tb[K_RPOS]
     wake_t, wake_i, rob = tb[K_WAKE_T], tb[K_WAKE_I], tb[K_ROB]
-    n = rob.shape[0]
-    need = draws_per_event(n)
+    n, icfg = rob.shape[0], tb[K_ICFG]
+    need = icfg[I_NEED]
+    logs = icfg[I_ALLOC] == A_PYTHON
     log_room = tb[K_LOG_I].shape[0] - n - 2
+    room = tb[K_BUS_T].shape[0] - icfg[I_COPIES]
     while True:
         r = state[S_PENDING]
         if r >= 0:
@@ -725,8 +1064,10 @@ def run(tb, goal):
             if _robot_stream_short(tb, wake_i[0, 1]):
                 state[S_WANT] = wake_i[0, 1]
                 return REFILL
-            if state[S_LOGN] + state[S_BSIZE] > log_room:
+            if logs and state[S_LOGN] + state[S_BSIZE] > log_room:
                 return FLUSH_LOG
+            if state[S_BSIZE] > room:  # one event's publications might not fit the bus queue
+                return GROW
             now = wake_t[0]
             r = wake_i[0, 1]
             state[S_WSIZE] -= 1
@@ -754,9 +1095,10 @@ def _grid_cells(g: int) -> tuple:
 
 
 @lru_cache(maxsize=1)
-def _message_sizes() -> tuple[int, int]:
-    """Wire bytes of a state report and of an intent (both fixed-size)."""
-    return encoded_size(StateMessage(0, (0, 0), 1)), encoded_size(IntentMessage(0, (0, 0), None, 1))
+def _message_sizes() -> tuple[int, int, int]:
+    """Wire bytes of a state report, an intent and a CBAA entry (all fixed-size)."""
+    return (encoded_size(StateMessage(0, (0, 0), 1)), encoded_size(IntentMessage(0, (0, 0), None, 1)),
+            encoded_size(CbaaDelta(0, (0, 0))))
 
 
 def _rayleigh_thresholds(model: Rayleigh, g: int) -> np.ndarray:
@@ -848,25 +1190,41 @@ class CompiledShell:
         wake_i = np.zeros((n + 1, 2), np.int64)
         for j, (time_s, seq, rid) in enumerate(wake):
             wake_t[j], wake_i[j] = time_s, (seq, rid)
-        capacity = 16 * n * n + 256
+        releases = _cbaa_team(sim.allocators)
+        mode = None if releases is not None else _hook_mode(sim.allocators)
+        if releases is None and mode is None:
+            raise ValueError("the compiled shell runs quiet or silent allocators or CBAA only (see supports)")
+        cbaa = releases is not None
+        if cbaa and any(a.winner or a.outbox or a.learned or a.last_sent or a.task is not None
+                        for a in sim.allocators):
+            raise ValueError("the compiled shell takes CBAA teams over before their first call only")
+        #: Publications one event can make: a state report, an intent and a CBAA robot's flush
+        #: (one entry per target at most); each sends a copy to every peer.
+        publications = 2 + (m if cbaa else 0)
+        copies = publications * (n - 1)
+        self._need = max(draws_per_event(n), copies + 8)  # draws a shared stream must hold per event
+        capacity = 16 * n * n + 256 + 2 * copies
         bus_t = np.empty(capacity)
-        bus_i = np.empty((capacity, 7), np.int64)
+        bus_i = np.empty((capacity, BUS_COLS), np.int64)
         queued = bus._queue
+        if any(category == ALLOC for _, _, _, category, _ in queued):
+            raise ValueError("the compiled shell cannot take over allocator messages in flight")
         if queued:
             bus_t[:len(queued)] = [copy[0] for copy in queued]
             bus_i[:len(queued)] = [
                 (seq, receiver, CAT_STATE if category == STATE else CAT_INTENT, message.sender,
-                 _flat(message.loc, g), _flat(message.intent, g) if category == INTENT else -1, message.seq)
+                 _flat(message.loc, g), _flat(message.intent, g) if category == INTENT else -1, message.seq, 0)
                 for _, seq, receiver, category, message in queued]
-        log_capacity = capacity + n + 8  # run() flushes the log while it could not hold every queued copy
-        state = np.zeros(17, np.int64)
+        # run() flushes the log while it could not hold every queued copy; a CBAA trial logs nothing
+        log_capacity = 1 if cbaa else capacity + n + 8
+        state = np.zeros(19, np.int64)
         state[S_WANT] = -1
         state[S_REMAIN], state[S_DUPV], state[S_EVENTS] = rec.remaining, rec.duplicate_visits, rec.events
         stagnant, last_key, counted = (0, (rec.remaining, tuple(sim.positions)), 0) if start else sim._stagnation
         state[S_STAG], state[S_COUNTED] = stagnant, counted
         state[S_WSIZE], state[S_WSEQ] = len(wake), sim.queue._seq
         state[S_BSIZE], state[S_BSEQ] = len(bus._queue), bus._seq
-        state[S_PUB_ST], state[S_PUB_IN] = bus.published[STATE], bus.published[INTENT]
+        state[S_PUB_ST], state[S_PUB_IN], state[S_PUB_AL] = bus.published[STATE], bus.published[INTENT], 0
         state[S_DELIV], state[S_DROP], state[S_PENDING] = bus.delivered, bus.dropped, -1
         last_pos = np.array([last_key[0]] + [_flat(c, g) for c in last_key[1]], np.int64)
         fstate = np.array([sim.now, rec.last_completion_s])
@@ -885,14 +1243,14 @@ class CompiledShell:
             links[:] = np.array(loss._bad, np.int64)
         elif model == M_RAYLEIGH:
             thresholds = _rayleigh_thresholds(loss, g)
-        icfg = np.zeros(8, np.int64)
-        mode = _hook_mode(sim.allocators)
-        if mode is None:
-            raise ValueError("the compiled shell runs quiet or silent allocators only (see supports)")
-        hooks, clears = mode
-        icfg[[I_BLOCKS, I_MAXEV, I_MAXSTAG, I_SENSE_REST, I_MODEL, I_G, I_HOOKS, I_CLEARS]] = (
+        hooks, clears = mode if mode is not None else (False, False)
+        icfg = np.zeros(14, np.int64)
+        icfg[[I_BLOCKS, I_MAXEV, I_MAXSTAG, I_SENSE_REST, I_MODEL, I_G, I_HOOKS, I_CLEARS, I_ALLOC, I_RELEASES,
+              I_CANCELS, I_TIMED, I_NEED, I_COPIES]] = (
             cfg.blocks_to_quarantine, cfg.max_events, cfg.max_stagnant_events, int(cfg.sense_at_rest), model, g,
-            int(hooks), int(clears))
+            int(hooks), int(clears), A_CBAA if cbaa else A_PYTHON, int(bool(releases)),
+            int(cfg.message_cancels_cycle), int(sim.timed), self._need, copies)
+        self.cbaa = cbaa
         self._sizes = _message_sizes()
         first_time = np.array([np.nan if t is None else t for t in rec.first_time])
         first_robot = np.array([-1 if r is None else r for r in rec.first_robot], np.int64)
@@ -905,6 +1263,11 @@ class CompiledShell:
                          self._buffer_source(getattr(loss, "uniform", None))]
         self._sources += [(lambda k, rid=rid: sim.robot_rng(rid).random(k)) for rid in range(n)]
         n_streams = len(self._sources)
+        cb_m = m if cbaa else 0  # CBAA's tables (empty for the other teams)
+        cb_i = np.zeros((n, cb_m, 13), np.int64)
+        cb_i[:, :, CB_WIN] = -1
+        self._calls0 = list(rec.alloc_calls)
+        self._times0 = (list(rec.alloc_time_s), list(rec.alloc_entry_time_s))
         self.tables = (
             rob, none_since, peer, rt, quntil, cells,
             np.array([costs.move, costs.turn, costs.revisit, costs.target_floor], np.float64),
@@ -914,7 +1277,11 @@ class CompiledShell:
             target_at, first_time, first_robot, np.array(rec.duplicates_per_target, np.int64), last_pos,
             np.empty((log_capacity, LOG_PEERS + n), np.int64), np.empty((log_capacity, 1 + m)),
             np.zeros(n, np.int64),
+            cb_i, np.zeros((n, cb_m, 4)), np.full((n, 2), -1, np.int64), np.zeros((n, 2)), np.zeros(2, np.int64),
+            np.argsort(tcell, kind="stable").astype(np.int64) if cbaa else np.zeros(0, np.int64),
+            bus_i.view(np.float64), np.zeros(max(cb_m, 1), np.int64),
         )
+        self.tables[K_CB_R][:, CBR_CALLS] = 0
         self._active = [r.active_sorted for r in sim.robots]  # replayed removals keep these in step
         self._peer_views = [None] * n
         self._index = t_index
@@ -937,10 +1304,9 @@ class CompiledShell:
             sim.paused = None
             self._sync()
 
-    @staticmethod
-    def _block(n: int) -> int:
+    def _block(self, n: int) -> int:
         """Width of a random buffer: a block, and at least four events' worth of draws."""
-        return max(RANDOM_BLOCK, 4 * draws_per_event(n))
+        return max(RANDOM_BLOCK, 4 * self._need)
 
     @staticmethod
     def _buffer_source(buffer):
@@ -964,7 +1330,7 @@ class CompiledShell:
         """Top up the shared streams that hold less than one event's draws, and the stream of
         the robot run() asked for (``state[S_WANT]``) if it holds less than two."""
         rand, rpos, rlen = self.tables[K_RAND], self.tables[K_RPOS], self.tables[K_RLEN]
-        need = draws_per_event(self.n)  # what run() asks the shared streams to hold before each event
+        need = self._need  # what run() asks the shared streams to hold before each event
         state = self.tables[K_STATE]
         want, state[S_WANT] = int(state[S_WANT]), -1
         lefts = (rlen - rpos).tolist()
@@ -1056,8 +1422,8 @@ class CompiledShell:
     # -- the loop ---------------------------------------------------------------------------------
     def advance(self, goal: int = -1) -> str | None:
         """Run to the next decision (``None``) or the end (the termination)."""
-        tables = self.tables
         while True:
+            tables = self.tables  # (a grown bus queue is a new tuple)
             code = run(tables, goal)  # the goal is used once, by the pending robot (kept over refills)
             if self.removals is None:
                 self._replay_removals()
@@ -1068,6 +1434,9 @@ class CompiledShell:
                 continue
             if code == FLUSH_LOG:
                 continue
+            if code == GROW:
+                self._grow_bus()
+                continue
             break
         self._sync(full=code == DONE)
         if code == DECIDE:
@@ -1076,6 +1445,16 @@ class CompiledShell:
             return None
         self.paused = None
         return self.sim.termination
+
+    def _grow_bus(self) -> None:
+        """Double the bus queue's arrays (run() asks before an event whose copies might not fit)."""
+        tables = list(self.tables)
+        size = int(tables[K_STATE][S_BSIZE])
+        old_t, old_i = tables[K_BUS_T], tables[K_BUS_I]
+        bus_t, bus_i = np.empty(2 * old_t.shape[0]), np.empty((2 * old_t.shape[0], BUS_COLS), np.int64)
+        bus_t[:size], bus_i[:size] = old_t[:size], old_i[:size]
+        tables[K_BUS_T], tables[K_BUS_I], tables[K_BUS_F] = bus_t, bus_i, bus_i.view(np.float64)
+        self.tables = tuple(tables)
 
     def decide(self, goal, elapsed_s: float = 0.0) -> str | None:
         """Answer the paused robot's decision with ``goal`` (a valid target cell or ``None``),
@@ -1118,6 +1497,14 @@ class CompiledShell:
         bus.published[STATE], bus.published[INTENT] = int(state[S_PUB_ST]), int(state[S_PUB_IN])
         bus.bytes_published[STATE] = bus.published[STATE] * self._sizes[0]
         bus.bytes_published[INTENT] = bus.published[INTENT] * self._sizes[1]
+        if self.cbaa:  # the allocators' traffic, calls and time were the loop's too
+            bus.published[ALLOC] = int(state[S_PUB_AL])
+            bus.bytes_published[ALLOC] = bus.published[ALLOC] * self._sizes[2]
+            calls, atime = t[K_CB_R][:, CBR_CALLS].tolist(), t[K_ATIME].tolist()
+            for i in range(self.n):
+                rec.alloc_calls[i] = self._calls0[i] + calls[i]
+                rec.alloc_time_s[i] = self._times0[0][i] + atime[i][AT_ALL]
+                rec.alloc_entry_time_s[i] = self._times0[1][i] + atime[i][AT_ENTRY]
         bus.delivered, bus.dropped = int(state[S_DELIV]), int(state[S_DROP])
         cells = self._cells
         sim.positions[:] = [cells[c] for c in rob[:, CELL].tolist()]
