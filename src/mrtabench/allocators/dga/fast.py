@@ -913,6 +913,33 @@ def remap_population(routes, lens, cell_map, slot_map, raw, raw_lens):
 
 
 @njit(cache=True)
+def reencode_population(routes, lens, old_cells, cell_lookup, old_ids, slot_lookup, n_slots):
+    """A population of an old snapshot, index-encoded for a new one: ``(raw, raw_lens)``.
+
+    ``old_cells[c]`` is old candidate ``c`` as ``x * g + y`` and ``cell_lookup`` the new
+    snapshot's cell index (-1: not a candidate); ``old_ids[s]`` is old slot ``s``'s robot
+    and ``slot_lookup`` the new snapshot's slot of a robot (-1, or beyond its end: not in
+    the team). The rows are :func:`remap_population`'s, ``raw`` as wide as the old
+    routes (at least 1). One call instead of the two allocations, the two maps built in
+    Python and the remap (~8 us here at 4 robots x 10 targets). It lives beside
+    :func:`remap_population` because Numba's disk cache of a function is not invalidated
+    when a function it calls in another file changes.
+    """
+    n_pop = routes.shape[0]
+    raw = np.full((n_pop, n_slots, max(1, routes.shape[2])), -1, np.int64)
+    raw_lens = np.zeros((n_pop, n_slots), np.int64)
+    cell_map = np.empty(old_cells.shape[0], np.int64)
+    for c in range(old_cells.shape[0]):
+        cell_map[c] = cell_lookup[old_cells[c]]
+    slot_map = np.empty(old_ids.shape[0], np.int64)
+    for s in range(old_ids.shape[0]):
+        rid = old_ids[s]
+        slot_map[s] = slot_lookup[rid] if 0 <= rid < slot_lookup.shape[0] else -1
+    remap_population(routes, lens, cell_map, slot_map, raw, raw_lens)
+    return raw, raw_lens
+
+
+@njit(cache=True)
 def _same_plan(i, j, routes, lens, keys):
     if keys[i] != keys[j]:
         return False

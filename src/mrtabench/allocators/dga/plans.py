@@ -350,7 +350,7 @@ class PlanningContext:
 
     def encode_population(self, population: Population, old: "PlanningContext"):
         """Re-encode a population built on snapshot ``old`` for this one (one compiled call,
-        :func:`.snapshot.reencode_population`; :meth:`encode_population_reference` is the plain
+        :func:`.fast.reencode_population`; :meth:`encode_population_reference` is the plain
         form); the population itself when the encodings agree (:meth:`encodes_as`)."""
         if old.encodes_as(self):
             return population.routes, population.lens

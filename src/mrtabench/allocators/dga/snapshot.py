@@ -5,9 +5,10 @@ re-encoding a population for a new snapshot.
 Each has a reference it is tested equal to: :func:`snapshot_floors` is
 :func:`.fast.append_floors` split in two, :func:`encode_genes_tight` is
 :func:`.fast.encode_genes` with less padding, and :func:`reencode_population` is
-:func:`reencode_population_reference` (on :func:`.fast.remap_population`). The kernels
-call nothing in :mod:`.fast`: Numba's disk cache of a function is not invalidated when a
-function it calls in another file changes.
+:func:`reencode_population_reference` (both on :func:`.fast.remap_population`). The kernels
+here call nothing in :mod:`.fast`: Numba's disk cache of a function is not invalidated when
+a function it calls in another file changes. So :func:`reencode_population`, which calls
+:func:`.fast.remap_population`, is defined in :mod:`.fast` and imported here.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .fast import remap_population
+from .fast import reencode_population, remap_population
 
 
 @njit(cache=True)
@@ -72,38 +73,6 @@ def encode_genes_tight(genes, counts, slot_lookup, cell_lookup, grid_size, n_slo
                 raw[i, slot, filled[slot]] = cell
                 filled[slot] += 1
             row += 1
-    return raw, raw_lens
-
-
-@njit(cache=True)
-def reencode_population(routes, lens, old_cells, cell_lookup, old_ids, slot_lookup, n_slots):
-    """A population of an old snapshot, index-encoded for a new one: ``(raw, raw_lens)``.
-
-    ``old_cells[c]`` is old candidate ``c`` as ``x * g + y`` and ``cell_lookup`` the new
-    snapshot's cell index (-1: not a candidate); ``old_ids[s]`` is old slot ``s``'s robot
-    and ``slot_lookup`` the new snapshot's slot of a robot (-1, or beyond its end: not in
-    the team). The rows are :func:`.fast.remap_population`'s, ``raw`` as wide as the old
-    routes (at least 1). One call instead of the two allocations, the two maps built in
-    Python and the remap (~8 us here at 4 robots x 10 targets).
-    """
-    n_pop = routes.shape[0]
-    raw = np.full((n_pop, n_slots, max(1, routes.shape[2])), -1, np.int64)
-    raw_lens = np.zeros((n_pop, n_slots), np.int64)
-    cell_map = np.empty(old_cells.shape[0], np.int64)
-    for c in range(old_cells.shape[0]):
-        cell_map[c] = cell_lookup[old_cells[c]]
-    slot_map = np.empty(old_ids.shape[0], np.int64)
-    for s in range(old_ids.shape[0]):
-        rid = old_ids[s]
-        slot_map[s] = slot_lookup[rid] if 0 <= rid < slot_lookup.shape[0] else -1
-    for i in range(n_pop):  # fast.remap_population's loop
-        for s in range(routes.shape[1]):
-            t = slot_map[s]
-            if t < 0:
-                continue
-            for k in range(lens[i, s]):
-                raw[i, t, k] = cell_map[routes[i, s, k]]
-            raw_lens[i, t] = lens[i, s]
     return raw, raw_lens
 
 
