@@ -114,7 +114,10 @@ T_NONE, T_ALL, T_CAP, T_STAG = range(4)
 TERMINATIONS = {T_ALL: "all_visited", T_CAP: "event_cap", T_STAG: "stagnation"}
 CAT_STATE, CAT_INTENT, CAT_ALLOC = 0, 1, 2
 
-RANDOM_BLOCK = 256
+#: Width of a random buffer. Every return to Python for a refill unboxes the table tuple again
+#: (~40 us with its 40 arrays): 256 -> 1024 cut a nominal CBAA trial's returns from ~11.5 to ~3.8
+#: and its CPU time from 2.2 to 1.2 ms (values unused at the end are never read).
+RANDOM_BLOCK = 1024
 #: Columns of the hook log: robot, target (-1 for the other hooks), kind (below), cell, heading, goal,
 #: quarantine flag, then the perceived peer cells.
 LOG_PEERS = 7
