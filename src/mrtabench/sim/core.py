@@ -66,6 +66,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from ..allocators.base import EPS, REWARD, RobotView
+from ..allocators.acbba import ACBBA, AcbbaRecord
 from ..allocators.cbaa import CBAA, CbaaDelta
 from ..comms.bus import ALLOC, INTENT, STATE, IntentMessage, StateMessage
 from ..comms.encoding import encoded_size
@@ -86,13 +87,14 @@ ROB_COLS = TEMP + N_TEMP
 PSEQ, PLIVE, ISEEN, ILOC, INEXT, SEEN, PLOC, PNEXT = range(8)
 #: Fields of the per-(robot, target) table ``rt``.
 ACTIVE, QLEVEL, GBLOCKS = range(3)
-#: Columns of the bus heap's integer table. ``B_VAL`` holds a float (a CBAA bid), written and
-#: read through the table's float64 view (``K_BUS_F``): the heap moves it with the rest of the row.
-B_SEQ, B_RECV, B_CAT, B_SEND, B_LOC, B_INT, B_MSEQ, B_VAL = range(8)
-BUS_COLS = 8
+#: Columns of the bus heap's integer table. ``B_VAL`` holds a float (a bid), written and read
+#: through the table's float64 view (``K_BUS_F``): the heap moves it with the rest of the row.
+#: An allocator message also carries a stamp and a list of target indices (an ACBBA bundle;
+#: ``B_LEN`` -1: none) in the row itself, ``B_LIST`` onwards (the row is as wide as the list can be).
+B_SEQ, B_RECV, B_CAT, B_SEND, B_LOC, B_INT, B_MSEQ, B_VAL, B_STAMP, B_LEN, B_LIST = range(11)
 #: Scalars of ``state`` (int64).
 (S_WANT, S_REMAIN, S_DUPV, S_EVENTS, S_STAG, S_COUNTED, S_WSIZE, S_WSEQ, S_BSIZE, S_BSEQ, S_PUB_ST,
- S_PUB_IN, S_DELIV, S_DROP, S_PENDING, S_LOGN, S_TERM, S_PUB_AL, S_STAMP) = range(19)
+ S_PUB_IN, S_DELIV, S_DROP, S_PENDING, S_LOGN, S_TERM, S_PUB_AL, S_STAMP, S_BYTES_AL) = range(20)
 #: Scalars of ``fstate`` (float64).
 F_NOW, F_LASTC = range(2)
 #: Configuration floats ``cfg``.
@@ -100,9 +102,10 @@ F_NOW, F_LASTC = range(2)
  C_PDROP, C_PGG, C_PBB) = range(15)
 #: Configuration integers ``icfg``.
 (I_BLOCKS, I_MAXEV, I_MAXSTAG, I_SENSE_REST, I_MODEL, I_G, I_HOOKS, I_CLEARS, I_ALLOC, I_RELEASES, I_CANCELS,
- I_TIMED, I_NEED, I_COPIES) = range(14)
-#: Who decides (``icfg[I_ALLOC]``): the Python allocators (quiet or silent ones), or CBAA's tables here.
-A_PYTHON, A_CBAA = range(2)
+ I_TIMED, I_NEED, I_COPIES, I_DEPTH, I_LAMPORT, I_IDENTICAL, I_RESETREL) = range(18)
+#: Who decides (``icfg[I_ALLOC]``): the Python allocators (quiet or silent ones), or the tables
+#: here of CBAA or ACBBA.
+A_PYTHON, A_CBAA, A_ACBBA = range(3)
 #: Loss model kinds.
 M_IDEAL, M_BERNOULLI, M_GE, M_RAYLEIGH = range(4)
 #: Stream rows of the random buffer: the shell's, the bus delays', the loss model's, then one per robot.
@@ -124,7 +127,13 @@ LOG_PEERS = 7
 #: Kinds of hook-log rows: a removal by a peer or by the robot itself (``by_self``), a
 #: collision-prevention event, a stall recovery. Only trials of silent allocators log the last two.
 LOG_REMOVED_BY_PEER, LOG_REMOVED_BY_SELF, LOG_COLLISION, LOG_RECOVER = range(4)
-#: CBAA's tables (``K_CB_I``, ``K_CB_F``: per robot and target; ``K_CB_R``: per robot). Each of the
+#: A compiled allocator's tables: ``K_AL_I``, ``K_AL_F`` per robot and target (int, float fields),
+#: ``K_AL_L`` per robot and target a list, ``K_AL_R`` per robot (``AR_CALLS`` and the allocator's
+#: own), ``K_PATH`` per robot a route of target indices. ``K_MSG`` is the stamp, list length and
+#: list of the message being published, ``K_SIZES`` the wire bytes of an allocator message by list
+#: length + 1 (0: no list), ``K_RX`` the bus row of the allocator message being delivered.
+#:
+#: CBAA's tables (``K_AL_I``, ``K_AL_F``, ``K_AL_R``). Each of the
 #: Python allocator's dicts keyed by cell is a presence field, its values and an insertion stamp
 #: (``state[S_STAMP]`` counts them), because the order of a dict's items decides the order of
 #: the messages: the winner table (``CB_WIN`` -1 when absent, the bid ``CB_BID``), the outbox
@@ -132,7 +141,14 @@ LOG_REMOVED_BY_PEER, LOG_REMOVED_BY_SELF, LOG_COLLISION, LOG_RECOVER = range(4)
 (CB_WIN, CB_WSTAMP, CB_OHAS, CB_OWIN, CB_OREL, CB_OSTAMP, CB_SHAS, CB_SWIN, CB_SREL, CB_LHAS, CB_LWIN, CB_LREL,
  CB_LSTAMP) = range(13)
 CB_BID, CB_OBID, CB_SBID, CB_LBID = range(4)
-CBR_TASK, CBR_CALLS = range(2)
+AR_CALLS, CBR_TASK = range(2)
+#: ACBBA's tables (the published rules): claim table, outbox, resend, last record sent, removed cells.
+(AC_PRES, AC_WIN, AC_STAMP, AC_OHAS, AC_OSTAMP, AC_RHAS, AC_RWIN, AC_RSTAMP, AC_SHAS, AC_SWIN, AC_SSTAMP, AC_SORDER,
+ AC_SLEN, AC_REMOVED) = range(14)
+AC_BID, AC_RBID, AC_SBID = range(3)
+_, AC_CLOCK, AC_PLEN = range(3)  # K_AL_R after AR_CALLS
+#: ACBBA's decision-table actions (Johnson et al. 2010, Table 1).
+AC_UPDATE, AC_LEAVE, AC_RESET, AC_REFRESH = range(4)
 #: Allocator time per robot (``K_ATIME``): all work (SPEC 9's ``alloc_time_s``), the entry point alone.
 AT_ALL, AT_ENTRY = range(2)
 
@@ -151,16 +167,40 @@ def supports(sim, spec) -> bool:
         return False
     if sim.bus.observer is not None:
         return False
-    return _hook_mode(sim.allocators) is not None or _cbaa_team(sim.allocators) is not None
+    return _hook_mode(sim.allocators) is not None or _compiled_team(sim.allocators) is not None
 
 
-def _cbaa_team(allocators) -> bool | None:
-    """The team's ``completion_releases`` if every robot runs :class:`CBAA` itself (a
-    subclass may change its rules) with one value of it, else ``None``."""
-    if not all(type(a) is CBAA for a in allocators):
+#: The longest list (an ACBBA bundle: its depth) an allocator message carries in the loop.
+MAX_LIST = 32
+
+
+def _compiled_team(allocators) -> tuple[int, dict] | None:
+    """``(kind, options)`` of a team whose allocator the loop runs itself: every robot a
+    :class:`CBAA` or every one an :class:`ACBBA` with the published ``ended_claims=False``
+    and a depth up to :data:`MAX_LIST`, exactly those classes (a subclass may change the
+    rules) and one set of parameters; else ``None``."""
+    kinds = {type(a) for a in allocators}
+    if len(kinds) != 1:
         return None
-    releases = {bool(a.completion_releases) for a in allocators}
-    return releases.pop() if len(releases) == 1 else None
+    kind = kinds.pop()
+    options = {tuple(sorted(a.params.items())) for a in allocators}
+    if len(options) != 1:
+        return None
+    options = dict(options.pop())
+    if kind is CBAA:
+        return A_CBAA, options
+    if kind is ACBBA and not options["ended_claims"] and options["depth"] <= MAX_LIST:
+        return A_ACBBA, options
+    return None
+
+
+def _fresh(kind: int, allocator) -> bool:
+    """Whether a compiled allocator has not been called yet (the loop starts from empty tables)."""
+    if kind == A_CBAA:
+        a = allocator
+        return not (a.winner or a.outbox or a.learned or a.last_sent or a.task is not None)
+    a = allocator
+    return not (a.table.entries or a.path or a.outbox or a.resend or a.last_sent or a.removed or a.clock)
 
 
 def _hook_mode(allocators) -> tuple[bool, bool] | None:
@@ -258,7 +298,8 @@ def _draw(rand, rpos, stream):
 (K_ROB, K_NONE, K_PEER, K_RT, K_QUNTIL, K_CELLS, K_COSTS, K_FWORK, K_IWORK, K_WAKE_T, K_WAKE_I, K_BUS_T,
  K_BUS_I, K_RAND, K_RPOS, K_RLEN, K_STATE, K_FSTATE, K_CFG, K_ICFG, K_QS, K_LINKS, K_THRESH, K_TCELL,
  K_TARGET_AT, K_FIRST_T, K_FIRST_R, K_DUPS, K_LAST_POS, K_LOG_I, K_LOG_F, K_SCRATCH,
- K_CB_I, K_CB_F, K_CB_R, K_ATIME, K_CLK, K_ORDER, K_BUS_F, K_SORT) = range(40)
+ K_AL_I, K_AL_F, K_AL_R, K_ATIME, K_CLK, K_ORDER, K_BUS_F, K_SORT, K_AL_L, K_PATH, K_MSG, K_SIZES, K_RX,
+ K_RX_F) = range(46)
 
 
 @njit(cache=True, _nrt=False)
@@ -275,6 +316,7 @@ def _publish(tb, now, sender, cat, loc, intent, mseq, value):
         state[S_PUB_IN] += 1
     else:
         state[S_PUB_AL] += 1
+        state[S_BYTES_AL] += tb[K_SIZES][tb[K_MSG][1] + 1]
     model = icfg[I_MODEL]
     kept = tb[K_SCRATCH]
     n_kept = 0
@@ -317,6 +359,11 @@ def _publish(tb, now, sender, cat, loc, intent, mseq, value):
         bus_i[size, B_INT] = intent
         bus_i[size, B_MSEQ] = mseq
         tb[K_BUS_F][size, B_VAL] = value
+        if cat == CAT_ALLOC:  # the stamp and the list (K_MSG)
+            msg = tb[K_MSG]
+            bus_i[size, B_STAMP], bus_i[size, B_LEN] = msg[0], msg[1]
+            for j in range(max(msg[1], 0)):
+                bus_i[size, B_LIST + j] = msg[2 + j]
         state[S_BSIZE] = size + 1
         _heap_up(bus_t, bus_i, size)
 
@@ -388,7 +435,7 @@ def _stamp(tb):
 @njit(cache=True, _nrt=False)
 def _cb_queue(tb, r, k, winner, bid, release):
     """``outbox[cell] = (winner, bid, release)``: a new key goes last, an existing one keeps its place."""
-    ci, cf = tb[K_CB_I], tb[K_CB_F]
+    ci, cf = tb[K_AL_I], tb[K_AL_F]
     if ci[r, k, CB_OHAS] == 0:
         ci[r, k, CB_OHAS] = 1
         ci[r, k, CB_OSTAMP] = _stamp(tb)
@@ -399,28 +446,28 @@ def _cb_queue(tb, r, k, winner, bid, release):
 @njit(cache=True, _nrt=False)
 def _cb_set(tb, r, k, winner, bid):
     """``CBAA._set``: the table entry, queued."""
-    ci = tb[K_CB_I]
+    ci = tb[K_AL_I]
     if ci[r, k, CB_WIN] < 0:
         ci[r, k, CB_WSTAMP] = _stamp(tb)
     ci[r, k, CB_WIN] = winner
-    tb[K_CB_F][r, k, CB_BID] = bid
+    tb[K_AL_F][r, k, CB_BID] = bid
     _cb_queue(tb, r, k, winner, bid, 0)
 
 
 @njit(cache=True, _nrt=False)
 def _cb_clear(tb, r, k):
     """``CBAA._clear``: drop the entry, queue its release."""
-    ci = tb[K_CB_I]
+    ci = tb[K_AL_I]
     winner = ci[r, k, CB_WIN]
     ci[r, k, CB_WIN] = -1
-    _cb_queue(tb, r, k, winner, tb[K_CB_F][r, k, CB_BID], 1)
+    _cb_queue(tb, r, k, winner, tb[K_AL_F][r, k, CB_BID], 1)
 
 
 @njit(cache=True, _nrt=False)
 def _cb_sorted(tb, r, has_field, value_field, value, skip, stamp_field):
     """Into ``tb[K_SORT]``, in insertion order (the stamps), the cells whose ``has_field`` is
     set (``value_field`` < 0) or whose ``value_field`` equals ``value``, but ``skip``; their count."""
-    ci, out = tb[K_CB_I], tb[K_SORT]
+    ci, out = tb[K_AL_I], tb[K_SORT]
     count = 0
     for k in range(ci.shape[1]):
         if k == skip:
@@ -451,7 +498,7 @@ def _cb_clear_held(tb, r, winner, skip):
 @njit(cache=True, _nrt=False)
 def _cb_plan(tb, r, now):
     """``CBAA.plan``: keep the task while valid and won, else the best claimable valid cell (-1: none)."""
-    ci, cf, cr, out = tb[K_CB_I], tb[K_CB_F], tb[K_CB_R], tb[K_SORT]
+    ci, cf, cr, out = tb[K_AL_I], tb[K_AL_F], tb[K_AL_R], tb[K_SORT]
     for j in range(_cb_sorted(tb, r, CB_LHAS, -1, 0, -1, CB_LSTAMP)):  # outbox.update(learned)
         k = out[j]
         _cb_queue(tb, r, k, ci[r, k, CB_LWIN], cf[r, k, CB_LBID], ci[r, k, CB_LREL])
@@ -486,8 +533,8 @@ def _cb_plan(tb, r, now):
 def _cb_flush(tb, r, now):
     """``CBAA.flush`` and the shell's publication of its messages, in the outbox's order."""
     started = _clock_ns(tb)
-    ci, cf, out = tb[K_CB_I], tb[K_CB_F], tb[K_SORT]
-    task = tb[K_CB_R][r, CBR_TASK]
+    ci, cf, out = tb[K_AL_I], tb[K_AL_F], tb[K_SORT]
+    task = tb[K_AL_R][r, CBR_TASK]
     if task >= 0 and ci[r, task, CB_WIN] == r:
         bid = REWARD - float(_manhattan(tb[K_ROB][r, CELL], tb[K_TCELL][task], tb[K_ICFG][I_G]))
         if abs(bid - cf[r, task, CB_BID]) > EPS:
@@ -506,6 +553,8 @@ def _cb_flush(tb, r, now):
         out[sent] = k  # the messages, in order (sent <= j: the list is read ahead of the writes)
         sent += 1
     _book(tb, r, started, False)
+    msg = tb[K_MSG]
+    msg[0], msg[1] = 0, -1  # no stamp, no list
     for j in range(sent):  # the shell publishes the returned messages (not allocator time)
         k = out[j]
         _publish(tb, now, r, CAT_ALLOC, k, ci[r, k, CB_SWIN], ci[r, k, CB_SREL], cf[r, k, CB_SBID])
@@ -514,7 +563,7 @@ def _cb_flush(tb, r, now):
 @njit(cache=True, _nrt=False)
 def _cb_receive(tb, r, k, sender_winner, bid, release):
     """``CBAA.receive`` of the entry ``(cell k, sender_winner, bid, release)``: whether the task was lost."""
-    ci, cf, cr = tb[K_CB_I], tb[K_CB_F], tb[K_CB_R]
+    ci, cf, cr = tb[K_AL_I], tb[K_AL_F], tb[K_AL_R]
     if sender_winner == r or sender_winner < 0:
         return False  # this robot is the authority on its own claims
     if release != 0:
@@ -540,7 +589,7 @@ def _cb_receive(tb, r, k, sender_winner, bid, release):
 def _cb_removed(tb, r, k, by_self):
     """``CBAA.on_target_removed``: drop the entry; with completion releases, release it (now
     or after the next call) and keep a queued release queued (it moves to the end)."""
-    ci, cf, cr = tb[K_CB_I], tb[K_CB_F], tb[K_CB_R]
+    ci, cf, cr = tb[K_AL_I], tb[K_AL_F], tb[K_AL_R]
     winner, bid = ci[r, k, CB_WIN], cf[r, k, CB_BID]
     ci[r, k, CB_WIN] = -1
     queued, queued_release = ci[r, k, CB_OHAS] != 0, ci[r, k, CB_OREL] != 0
@@ -565,10 +614,10 @@ def _cb_removed(tb, r, k, by_self):
 def _cb_recover(tb, r):
     """``CBAA.recover``: release the own claims, forget the table and the task."""
     _cb_clear_held(tb, r, r, -1)
-    ci = tb[K_CB_I]
+    ci = tb[K_AL_I]
     for k in range(ci.shape[1]):
         ci[r, k, CB_WIN] = -1
-    tb[K_CB_R][r, CBR_TASK] = -1
+    tb[K_AL_R][r, CBR_TASK] = -1
 
 
 @njit(cache=True, _nrt=False)
@@ -577,9 +626,366 @@ def _cb_call(tb, r, now):
     started = _clock_ns(tb)
     goal = _cb_plan(tb, r, now)
     _book(tb, r, started, True)
-    tb[K_CB_R][r, CBR_CALLS] += 1
+    tb[K_AL_R][r, AR_CALLS] += 1
     _cb_flush(tb, r, now)
     return goal
+
+
+# -- ACBBA in the loop (Johnson et al. 2010; SPEC 5.2) ----------------------------------------------
+# :class:`~mrtabench.allocators.acbba.ACBBA` with its published rules (``ended_claims`` off; the
+# other three options are read from ``icfg``) over arrays, statement for statement; the Python
+# class stays the reference (tests/integration/test_compiled_acbba.py). The claim table's
+# entries are present or not (``AC_PRES``: an unowned entry is present with winner -1), the
+# outbox keeps its insertion order by stamps, the bundle is ``K_PATH[r, :AC_PLEN]`` and the
+# last record sent per cell is its fields plus its bundle (``K_AL_L``).
+@njit(cache=True, _nrt=False)
+def _ac_set(tb, r, k, winner, bid, stamp):
+    """``ClaimTable.set``."""
+    ai = tb[K_AL_I]
+    ai[r, k, AC_PRES], ai[r, k, AC_WIN], ai[r, k, AC_STAMP] = 1, winner, stamp
+    tb[K_AL_F][r, k, AC_BID] = bid
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _ac_tick(tb, r):
+    ar = tb[K_AL_R]
+    ar[r, AC_CLOCK] += 1
+    return ar[r, AC_CLOCK]
+
+
+@njit(cache=True, _nrt=False)
+def _ac_queue(tb, r, k):
+    """``outbox[cell] = None``: a new key goes last, an existing one keeps its place."""
+    ai = tb[K_AL_I]
+    if ai[r, k, AC_OHAS] == 0:
+        ai[r, k, AC_OHAS] = 1
+        ai[r, k, AC_OSTAMP] = _stamp(tb)
+
+
+@njit(cache=True, _nrt=False)
+def _ac_release_suffix(tb, r, index):
+    """``BundleAllocator.release_suffix`` with ACBBA's ``_release`` (published: the entry
+    becomes unowned with stamp 0 after a tick, the resend is dropped, the cell queued)."""
+    ai, ar, path = tb[K_AL_I], tb[K_AL_R], tb[K_PATH]
+    for j in range(index, ar[r, AC_PLEN]):
+        k = path[r, j]
+        if ai[r, k, AC_PRES] != 0 and ai[r, k, AC_WIN] == r:
+            _ac_tick(tb, r)
+            _ac_set(tb, r, k, -1, 0.0, 0)
+            ai[r, k, AC_RHAS] = 0
+            _ac_queue(tb, r, k)
+    if index < ar[r, AC_PLEN]:
+        ar[r, AC_PLEN] = index
+
+
+@njit(cache=True, _nrt=False)
+def _ac_plan(tb, r, now):
+    """``ACBBA.plan``: release the bundle from its first broken entry, rebuild it by greedy
+    marginal insertion (bids ``REWARD - max(0, increase)`` fixed at insertion); the first task."""
+    ai, af, ar, path = tb[K_AL_I], tb[K_AL_F], tb[K_AL_R], tb[K_PATH]
+    broken = ar[r, AC_PLEN]
+    for j in range(ar[r, AC_PLEN]):  # first_broken: not valid, or not held
+        k = path[r, j]
+        if not (_is_valid(tb, r, k, now) and ai[r, k, AC_PRES] != 0 and ai[r, k, AC_WIN] == r):
+            broken = j
+            break
+    _ac_release_suffix(tb, r, broken)
+    order, tcell, g, depth = tb[K_ORDER], tb[K_TCELL], tb[K_ICFG][I_G], tb[K_ICFG][I_DEPTH]
+    start = tb[K_ROB][r, CELL]
+    sx, sy = start // g, start % g
+    while ar[r, AC_PLEN] < depth:
+        plen = ar[r, AC_PLEN]
+        best, best_bid, best_index = -1, 0.0, 0
+        for jj in range(order.shape[0]):  # the valid targets not in the path, by cell
+            k = order[jj]
+            if not _is_valid(tb, r, k, now):
+                continue
+            held = False
+            for j in range(plen):
+                if path[r, j] == k:
+                    held = True
+                    break
+            if held:
+                continue
+            cx, cy = tcell[k] // g, tcell[k] % g
+            px, py = sx, sy  # insertion_cost's closed form: the cheapest position, ties to the earlier
+            increase, index = -1, 0
+            for j in range(plen):
+                nc = tcell[path[r, j]]
+                nx, ny = nc // g, nc % g
+                step = abs(px - cx) + abs(py - cy) + abs(cx - nx) + abs(cy - ny) - abs(px - nx) - abs(py - ny)
+                if increase < 0 or step < increase:
+                    increase, index = step, j
+                px, py = nx, ny
+            append = abs(px - cx) + abs(py - cy)
+            if increase < 0 or append < increase:
+                increase, index = append, plen
+            bid = REWARD - float(max(0, increase))
+            winner = ai[r, k, AC_WIN] if ai[r, k, AC_PRES] != 0 else -1
+            if winner >= 0 and winner != r and not _outbids(bid, r, af[r, k, AC_BID], winner):
+                continue
+            if best < 0 or bid > best_bid + EPS:
+                best, best_bid, best_index = k, bid, index
+        if best < 0:
+            break
+        for j in range(plen, best_index, -1):
+            path[r, j] = path[r, j - 1]
+        path[r, best_index] = best
+        ar[r, AC_PLEN] = plen + 1
+        _ac_set(tb, r, best, r, best_bid, _ac_tick(tb, r))  # _claim
+        ai[r, best, AC_RHAS] = 0
+        _ac_queue(tb, r, best)
+    return path[r, 0] if ar[r, AC_PLEN] > 0 else -1
+
+
+@njit(cache=True, _nrt=False)
+def _ac_decide(me, sender, rw, rb, rs, lw, lb, ls):
+    """:func:`mrtabench.allocators.acbba.decide` with ``ended_claims=False`` (the published
+    table): ``2 * action + rebroadcast``."""
+    newer = rs > ls
+    if rw == sender:
+        if lw == me:
+            return 2 * AC_UPDATE + 1 if _outbids(rb, sender, lb, me) else 2 * AC_REFRESH + 1
+        if lw == sender:
+            return 2 * AC_UPDATE + 1 if newer else 2 * AC_LEAVE
+        if lw == -1:
+            return 2 * AC_UPDATE + 1
+        if _outbids(rb, sender, lb, lw) or newer:
+            return 2 * AC_UPDATE + 1
+        return 2 * AC_LEAVE + 1
+    if rw == me:
+        if lw == me:
+            return 2 * AC_LEAVE
+        if lw == sender:
+            return 2 * AC_RESET + 1
+        return 2 * AC_LEAVE + 1
+    if rw == -1:
+        if lw == me:
+            return 2 * AC_LEAVE + 1
+        if lw == sender:
+            return 2 * AC_UPDATE + 1
+        if lw == -1:
+            return 2 * AC_LEAVE
+        return 2 * AC_UPDATE + 1 if newer else 2 * AC_LEAVE
+    if lw == me:
+        return 2 * AC_UPDATE + 1 if _outbids(rb, rw, lb, me) else 2 * AC_REFRESH + 1
+    if lw == sender:
+        return 2 * AC_UPDATE + 1
+    if lw == rw:
+        return 2 * AC_UPDATE + 1 if newer else 2 * AC_LEAVE
+    if lw == -1:
+        return 2 * AC_UPDATE + 1
+    if _outbids(rb, rw, lb, lw) or newer:
+        return 2 * AC_UPDATE + 1
+    return 2 * AC_LEAVE + 1
+
+
+@njit(cache=True, _nrt=False)
+def _ac_receive(tb, r, rb):
+    """``ACBBA._receive_published`` of the delivered row (``K_RX``; ``rb`` its bid): whether the bundle emptied."""
+    rx, ai, af, ar, icfg = tb[K_RX], tb[K_AL_I], tb[K_AL_F], tb[K_AL_R], tb[K_ICFG]
+    k, sender, rw, rs, blen = rx[B_LOC], rx[B_SEND], rx[B_INT], rx[B_STAMP], rx[B_LEN]
+    if ai[r, k, AC_REMOVED] != 0 or sender == r:
+        return False
+    if icfg[I_LAMPORT] != 0 and rs > ar[r, AC_CLOCK]:
+        ar[r, AC_CLOCK] = rs
+    if blen >= 0:  # drop_stale: the sender's claims not in its bundle become unowned (stamp kept)
+        for c in range(ai.shape[1]):
+            if ai[r, c, AC_PRES] == 0 or ai[r, c, AC_WIN] != sender:
+                continue
+            listed = False
+            for j in range(blen):
+                if rx[B_LIST + j] == c:
+                    listed = True
+                    break
+            if not listed:
+                ai[r, c, AC_WIN] = -1
+                af[r, c, AC_BID] = 0.0
+    present = ai[r, k, AC_PRES] != 0
+    lw = ai[r, k, AC_WIN] if present else -1
+    lb = af[r, k, AC_BID] if present else 0.0
+    ls = ai[r, k, AC_STAMP] if present else 0
+    decision = _ac_decide(r, sender, rw, rb, rs, lw, lb, ls)
+    action = decision // 2
+    if action == AC_UPDATE:
+        if rw >= 0:
+            _ac_set(tb, r, k, rw, rb, rs)
+        elif lw >= 0:
+            _ac_set(tb, r, k, -1, 0.0, 0)
+        ai[r, k, AC_RHAS] = 0
+    elif action == AC_RESET:
+        _ac_set(tb, r, k, -1, 0.0, 0)
+        if icfg[I_RESETREL] == 0:  # published: re-send the incoming entry
+            ai[r, k, AC_RHAS], ai[r, k, AC_RWIN], ai[r, k, AC_RSTAMP] = 1, rw, rs
+            af[r, k, AC_RBID] = rb
+    elif action == AC_REFRESH:
+        _ac_set(tb, r, k, r, lb, _ac_tick(tb, r))
+        ai[r, k, AC_RHAS] = 0
+    if decision % 2 != 0:
+        _ac_queue(tb, r, k)
+    if lw != r or action != AC_UPDATE:
+        return False
+    plen, path = ar[r, AC_PLEN], tb[K_PATH]
+    index = plen
+    for j in range(plen):
+        if path[r, j] == k:
+            index = j
+            break
+    _ac_release_suffix(tb, r, index)
+    return ar[r, AC_PLEN] == 0
+
+
+@njit(cache=True, _nrt=False)
+def _ac_flush(tb, r, now):
+    """``ACBBA.flush`` and the shell's publication of its records, in the outbox's order."""
+    started = _clock_ns(tb)
+    ai, af, ar, al, path, out = tb[K_AL_I], tb[K_AL_F], tb[K_AL_R], tb[K_AL_L], tb[K_PATH], tb[K_SORT]
+    count = _cb_sorted(tb, r, AC_OHAS, -1, 0, -1, AC_OSTAMP)
+    plen, identical = ar[r, AC_PLEN], tb[K_ICFG][I_IDENTICAL] != 0
+    msg = tb[K_MSG]
+    for j in range(count):  # each record is built, compared, published before the next
+        k = out[j]
+        ai[r, k, AC_OHAS] = 0
+        if ai[r, k, AC_PRES] == 0:
+            continue
+        order = -1
+        for i in range(plen):
+            if path[r, i] == k:
+                order = i
+                break
+        blen = -1
+        if ai[r, k, AC_WIN] == r and order >= 0:
+            winner, bid, stamp, blen = r, af[r, k, AC_BID], ai[r, k, AC_STAMP], plen
+        elif ai[r, k, AC_RHAS] != 0:
+            winner, bid, stamp, order = ai[r, k, AC_RWIN], af[r, k, AC_RBID], ai[r, k, AC_RSTAMP], -1
+            ai[r, k, AC_RHAS] = 0
+        elif ai[r, k, AC_WIN] == -1:
+            winner, bid, stamp, order = -1, 0.0, 0, -1  # a release carries no winner and no time
+        else:
+            winner, bid, stamp, order = ai[r, k, AC_WIN], af[r, k, AC_BID], ai[r, k, AC_STAMP], -1
+        if not identical:
+            same = (ai[r, k, AC_SHAS] != 0 and ai[r, k, AC_SWIN] == winner and af[r, k, AC_SBID] == bid
+                    and ai[r, k, AC_SSTAMP] == stamp and ai[r, k, AC_SORDER] == order and ai[r, k, AC_SLEN] == blen)
+            if same:
+                for i in range(max(blen, 0)):
+                    if al[r, k, i] != path[r, i]:
+                        same = False
+                        break
+            if same:
+                continue
+            ai[r, k, AC_SHAS], ai[r, k, AC_SWIN], ai[r, k, AC_SSTAMP] = 1, winner, stamp
+            ai[r, k, AC_SORDER], ai[r, k, AC_SLEN] = order, blen
+            af[r, k, AC_SBID] = bid
+            for i in range(max(blen, 0)):
+                al[r, k, i] = path[r, i]
+        _book(tb, r, started, False)  # the shell publishes the returned records (not allocator time)
+        msg[0], msg[1] = stamp, blen
+        for i in range(max(blen, 0)):
+            msg[2 + i] = path[r, i]
+        _publish(tb, now, r, CAT_ALLOC, k, winner, order, bid)
+        started = _clock_ns(tb)
+    _book(tb, r, started, False)
+
+
+@njit(cache=True, _nrt=False)
+def _ac_removed(tb, r, k):
+    """``ACBBA.on_target_removed``: the cell leaves every table."""
+    ai = tb[K_AL_I]
+    ai[r, k, AC_REMOVED] = 1
+    ai[r, k, AC_PRES] = 0
+    ai[r, k, AC_OHAS] = 0
+    ai[r, k, AC_RHAS] = 0
+    ai[r, k, AC_SHAS] = 0
+
+
+@njit(cache=True, _nrt=False)
+def _ac_recover(tb, r):
+    """``ACBBA.recover``: release the bundle, forget every other entry."""
+    ai, ar, path = tb[K_AL_I], tb[K_AL_R], tb[K_PATH]
+    plen = ar[r, AC_PLEN]
+    _ac_release_suffix(tb, r, 0)
+    for k in range(ai.shape[1]):
+        if ai[r, k, AC_PRES] == 0:
+            continue
+        released = False
+        for j in range(plen):  # the released suffix (path[r, :plen] still holds it)
+            if path[r, j] == k:
+                released = True
+                break
+        if not released:
+            ai[r, k, AC_PRES] = 0
+
+
+@njit(cache=True, _nrt=False)
+def _ac_call(tb, r, now):
+    """The shell's ``call_allocator`` for an ACBBA robot: the timed call, then the flush."""
+    started = _clock_ns(tb)
+    goal = _ac_plan(tb, r, now)
+    _book(tb, r, started, True)
+    tb[K_AL_R][r, AR_CALLS] += 1
+    _ac_flush(tb, r, now)
+    return goal
+
+
+# -- the compiled allocators' hooks, by kind -------------------------------------------------------
+@njit(cache=True, _nrt=False)
+def _alloc_call(tb, r, now):
+    """The timed entry point and the flush after it; the goal (-1: none)."""
+    if tb[K_ICFG][I_ALLOC] == A_CBAA:
+        return _cb_call(tb, r, now)
+    return _ac_call(tb, r, now)
+
+
+@njit(cache=True, _nrt=False)
+def _alloc_flush(tb, r, now):
+    if tb[K_ICFG][I_ALLOC] == A_CBAA:
+        _cb_flush(tb, r, now)
+    else:
+        _ac_flush(tb, r, now)
+
+
+@njit(cache=True, _nrt=False)
+def _alloc_removed(tb, r, k, by_self):
+    started = _clock_ns(tb)
+    if tb[K_ICFG][I_ALLOC] == A_CBAA:
+        _cb_removed(tb, r, k, by_self)
+    else:
+        _ac_removed(tb, r, k)
+    _book(tb, r, started, False)
+
+
+@njit(cache=True, _nrt=False)
+def _alloc_recover(tb, r):
+    started = _clock_ns(tb)
+    if tb[K_ICFG][I_ALLOC] == A_CBAA:
+        _cb_recover(tb, r)
+    else:
+        _ac_recover(tb, r)
+    _book(tb, r, started, False)
+
+
+@njit(cache=True, _nrt=False)
+def _alloc_collision(tb, r):
+    """``on_collision_event``: whether the goal is cleared (CBAA: no; ACBBA releases its bundle)."""
+    if tb[K_ICFG][I_ALLOC] == A_CBAA:
+        return False
+    started = _clock_ns(tb)
+    _ac_release_suffix(tb, r, 0)
+    _book(tb, r, started, False)
+    return True
+
+
+@njit(cache=True, _nrt=False)
+def _alloc_receive(tb, r):
+    """``receive`` of the delivered row (``K_RX``): whether the robot's goal must go."""
+    rx = tb[K_RX]
+    started = _clock_ns(tb)
+    if tb[K_ICFG][I_ALLOC] == A_CBAA:  # loc: the cell's target index, intent: the winner, mseq: a release
+        lost = _cb_receive(tb, r, rx[B_LOC], rx[B_INT], tb[K_RX_F][B_VAL], rx[B_MSEQ])
+    else:
+        lost = _ac_receive(tb, r, tb[K_RX_F][B_VAL])
+    _book(tb, r, started, False)
+    return lost
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -612,10 +1018,8 @@ def _remove_target(tb, r, k, by_self, now):
     cells[r, TARGETS, tcell[k]] = 0
     quntil[r, k] = np.nan
     rt[r, k, QLEVEL] = 0
-    if tb[K_ICFG][I_ALLOC] == A_CBAA:
-        started = _clock_ns(tb)
-        _cb_removed(tb, r, k, by_self)
-        _book(tb, r, started, False)
+    if tb[K_ICFG][I_ALLOC] != A_PYTHON:
+        _alloc_removed(tb, r, k, by_self)
     else:
         _log_hook(tb, r, k, LOG_REMOVED_BY_SELF if by_self else LOG_REMOVED_BY_PEER, now)
     _clear_goal(rob, r)
@@ -705,6 +1109,8 @@ def _block(tb, r, cell, now):
         _log_hook(tb, r, -1, LOG_COLLISION, now)
         if icfg[I_CLEARS] != 0:
             _clear_goal(rob, r)
+    elif icfg[I_ALLOC] != A_PYTHON and _alloc_collision(tb, r):
+        _clear_goal(rob, r)
     return cfg[C_BACKOFF]  # (on_collision_event of a quiet allocator returns False)
 
 
@@ -775,10 +1181,8 @@ def _idle(tb, r, now):
         elif now - none_since[r] >= cfg[C_STALL]:
             if tb[K_ICFG][I_HOOKS] != 0:  # a silent allocator's recover() (a quiet one's does nothing)
                 _log_hook(tb, r, -1, LOG_RECOVER, now)
-            elif tb[K_ICFG][I_ALLOC] == A_CBAA:
-                started = _clock_ns(tb)
-                _cb_recover(tb, r)
-                _book(tb, r, started, False)
+            elif tb[K_ICFG][I_ALLOC] != A_PYTHON:
+                _alloc_recover(tb, r)
             rob[r, STALL] += 1
             none_since[r] = now
     return cfg[C_IDLE]
@@ -836,8 +1240,8 @@ def _plan(tb, r, now):
     if goal >= 0 and not _is_valid(tb, r, goal, now):
         rob[r, GOAL] = -1
     if rob[r, GOAL] < 0:
-        if icfg[I_ALLOC] == A_CBAA:
-            return _decided(tb, r, _cb_call(tb, r, now), now)
+        if icfg[I_ALLOC] != A_PYTHON:
+            return _decided(tb, r, _alloc_call(tb, r, now), now)
         return -1.0
     return _plan_with_goal(tb, r, now)
 
@@ -902,8 +1306,8 @@ def _move(tb, r, now):
     k = tb[K_TARGET_AT][nxt]
     if k >= 0 and rt[r, k, ACTIVE] != 0:
         _remove_target(tb, r, k, True, now)
-    if tb[K_ICFG][I_ALLOC] == A_CBAA:
-        _cb_flush(tb, r, now)
+    if tb[K_ICFG][I_ALLOC] != A_PYTHON:
+        _alloc_flush(tb, r, now)
     motion = cfg[C_MMEAN] + cfg[C_MJIT] * (2.0 * _draw(tb[K_RAND], tb[K_RPOS], R_SHELL) - 1.0)
     return min(max(motion, cfg[C_MMIN]), cfg[C_MMAX])  # the shell divides by the speed, 1 here
 
@@ -933,7 +1337,10 @@ def _deliver_due(tb, now):
     while state[S_BSIZE] > 0 and bus_t[0] <= now:
         recv, cat, sender = bus_i[0, B_RECV], bus_i[0, B_CAT], bus_i[0, B_SEND]
         loc, intent, mseq = bus_i[0, B_LOC], bus_i[0, B_INT], bus_i[0, B_MSEQ]
-        value = tb[K_BUS_F][0, B_VAL]
+        if cat == CAT_ALLOC:  # the row goes to K_RX before the heap reuses its slot
+            rx = tb[K_RX]
+            for c in range(rx.shape[0]):
+                rx[c] = bus_i[0, c]
         state[S_BSIZE] -= 1
         _heap_pop_root(bus_t, bus_i, state[S_BSIZE])
         if cat == CAT_STATE:
@@ -944,14 +1351,12 @@ def _deliver_due(tb, now):
             k = target_at[loc]
             if k >= 0 and rt[recv, k, ACTIVE] != 0:
                 _remove_target(tb, recv, k, False, now)
-        elif cat == CAT_ALLOC:  # loc: the cell's target index, intent: the winner, mseq: a release
+        elif cat == CAT_ALLOC:  # loc: the cell's target index
             state[S_DELIV] += 1
-            if rt[recv, loc, ACTIVE] == 0 and mseq == 0:
+            release = mseq != 0 if tb[K_ICFG][I_ALLOC] == A_CBAA else intent < 0
+            if rt[recv, loc, ACTIVE] == 0 and not release:
                 continue  # a record about a cell no longer active, not a release (SPEC 3.4)
-            started = _clock_ns(tb)
-            lost = _cb_receive(tb, recv, loc, intent, value, mseq)
-            _book(tb, recv, started, False)
-            if lost:  # clear_goal(robot, cancel=cfg.message_cancels_cycle)
+            if _alloc_receive(tb, recv):  # clear_goal(robot, cancel=cfg.message_cancels_cycle)
                 rob = tb[K_ROB]
                 rob[recv, GOAL] = -1
                 rob[recv, GDIST] = -1
@@ -1098,10 +1503,9 @@ def _grid_cells(g: int) -> tuple:
 
 
 @lru_cache(maxsize=1)
-def _message_sizes() -> tuple[int, int, int]:
-    """Wire bytes of a state report, an intent and a CBAA entry (all fixed-size)."""
-    return (encoded_size(StateMessage(0, (0, 0), 1)), encoded_size(IntentMessage(0, (0, 0), None, 1)),
-            encoded_size(CbaaDelta(0, (0, 0))))
+def _message_sizes() -> tuple[int, int]:
+    """Wire bytes of a state report and of an intent (both fixed-size)."""
+    return encoded_size(StateMessage(0, (0, 0), 1)), encoded_size(IntentMessage(0, (0, 0), None, 1))
 
 
 def _rayleigh_thresholds(model: Rayleigh, g: int) -> np.ndarray:
@@ -1193,34 +1597,35 @@ class CompiledShell:
         wake_i = np.zeros((n + 1, 2), np.int64)
         for j, (time_s, seq, rid) in enumerate(wake):
             wake_t[j], wake_i[j] = time_s, (seq, rid)
-        releases = _cbaa_team(sim.allocators)
-        mode = None if releases is not None else _hook_mode(sim.allocators)
-        if releases is None and mode is None:
-            raise ValueError("the compiled shell runs quiet or silent allocators or CBAA only (see supports)")
-        cbaa = releases is not None
-        if cbaa and any(a.winner or a.outbox or a.learned or a.last_sent or a.task is not None
-                        for a in sim.allocators):
-            raise ValueError("the compiled shell takes CBAA teams over before their first call only")
-        #: Publications one event can make: a state report, an intent and a CBAA robot's flush
-        #: (one entry per target at most); each sends a copy to every peer.
-        publications = 2 + (m if cbaa else 0)
+        team = _compiled_team(sim.allocators)
+        mode = None if team is not None else _hook_mode(sim.allocators)
+        if team is None and mode is None:
+            raise ValueError("the compiled shell runs quiet or silent allocators, CBAA or ACBBA only (see supports)")
+        kind, options = team if team is not None else (A_PYTHON, {})
+        if kind != A_PYTHON and not all(_fresh(kind, a) for a in sim.allocators):
+            raise ValueError("the compiled shell takes CBAA and ACBBA teams over before their first call only")
+        #: Publications one event can make: a state report, an intent and a compiled allocator's
+        #: flush (one record per target at most); each sends a copy to every peer.
+        publications = 2 + (m if kind != A_PYTHON else 0)
         copies = publications * (n - 1)
         self._need = max(draws_per_event(n), copies + 8)  # draws a shared stream must hold per event
         capacity = 16 * n * n + 256 + 2 * copies
+        width = min(options.get("depth", 0), m)  # the longest list a message carries
         bus_t = np.empty(capacity)
-        bus_i = np.empty((capacity, BUS_COLS), np.int64)
+        bus_i = np.empty((capacity, B_LIST + width), np.int64)
         queued = bus._queue
         if any(category == ALLOC for _, _, _, category, _ in queued):
             raise ValueError("the compiled shell cannot take over allocator messages in flight")
         if queued:
             bus_t[:len(queued)] = [copy[0] for copy in queued]
-            bus_i[:len(queued)] = [
+            bus_i[:len(queued), B_VAL:] = 0
+            bus_i[:len(queued), :B_VAL] = [
                 (seq, receiver, CAT_STATE if category == STATE else CAT_INTENT, message.sender,
-                 _flat(message.loc, g), _flat(message.intent, g) if category == INTENT else -1, message.seq, 0)
+                 _flat(message.loc, g), _flat(message.intent, g) if category == INTENT else -1, message.seq)
                 for _, seq, receiver, category, message in queued]
         # run() flushes the log while it could not hold every queued copy; a CBAA trial logs nothing
-        log_capacity = 1 if cbaa else capacity + n + 8
-        state = np.zeros(19, np.int64)
+        log_capacity = 1 if kind != A_PYTHON else capacity + n + 8
+        state = np.zeros(20, np.int64)
         state[S_WANT] = -1
         state[S_REMAIN], state[S_DUPV], state[S_EVENTS] = rec.remaining, rec.duplicate_visits, rec.events
         stagnant, last_key, counted = (0, (rec.remaining, tuple(sim.positions)), 0) if start else sim._stagnation
@@ -1247,13 +1652,15 @@ class CompiledShell:
         elif model == M_RAYLEIGH:
             thresholds = _rayleigh_thresholds(loss, g)
         hooks, clears = mode if mode is not None else (False, False)
-        icfg = np.zeros(14, np.int64)
+        icfg = np.zeros(18, np.int64)
         icfg[[I_BLOCKS, I_MAXEV, I_MAXSTAG, I_SENSE_REST, I_MODEL, I_G, I_HOOKS, I_CLEARS, I_ALLOC, I_RELEASES,
-              I_CANCELS, I_TIMED, I_NEED, I_COPIES]] = (
+              I_CANCELS, I_TIMED, I_NEED, I_COPIES, I_DEPTH, I_LAMPORT, I_IDENTICAL, I_RESETREL]] = (
             cfg.blocks_to_quarantine, cfg.max_events, cfg.max_stagnant_events, int(cfg.sense_at_rest), model, g,
-            int(hooks), int(clears), A_CBAA if cbaa else A_PYTHON, int(bool(releases)),
-            int(cfg.message_cancels_cycle), int(sim.timed), self._need, copies)
-        self.cbaa = cbaa
+            int(hooks), int(clears), kind, int(options.get("completion_releases", False)),
+            int(cfg.message_cancels_cycle), int(sim.timed), self._need, copies, options.get("depth", 0),
+            int(options.get("lamport_clock", False)), int(options.get("resend_identical", False)),
+            int(options.get("reset_releases", False)))
+        self.kind = kind
         self._sizes = _message_sizes()
         first_time = np.array([np.nan if t is None else t for t in rec.first_time])
         first_robot = np.array([-1 if r is None else r for r in rec.first_robot], np.int64)
@@ -1266,9 +1673,13 @@ class CompiledShell:
                          self._buffer_source(getattr(loss, "uniform", None))]
         self._sources += [(lambda k, rid=rid: sim.robot_rng(rid).random(k)) for rid in range(n)]
         n_streams = len(self._sources)
-        cb_m = m if cbaa else 0  # CBAA's tables (empty for the other teams)
-        cb_i = np.zeros((n, cb_m, 13), np.int64)
-        cb_i[:, :, CB_WIN] = -1
+        al_m = m if kind != A_PYTHON else 0  # the compiled allocator's tables (empty for the other teams)
+        al_i = np.zeros((n, al_m, 14), np.int64)
+        if kind == A_CBAA:
+            al_i[:, :, CB_WIN] = -1
+        al_r = np.zeros((n, 3), np.int64)
+        al_r[:, CBR_TASK] = -1 if kind == A_CBAA else 0
+        rx = np.zeros(B_LIST + width, np.int64)
         self._calls0 = list(rec.alloc_calls)
         self._times0 = (list(rec.alloc_time_s), list(rec.alloc_entry_time_s))
         self.tables = (
@@ -1280,11 +1691,12 @@ class CompiledShell:
             target_at, first_time, first_robot, np.array(rec.duplicates_per_target, np.int64), last_pos,
             np.empty((log_capacity, LOG_PEERS + n), np.int64), np.empty((log_capacity, 1 + m)),
             np.zeros(n, np.int64),
-            cb_i, np.zeros((n, cb_m, 4)), np.full((n, 2), -1, np.int64), np.zeros((n, 2)), np.zeros(2, np.int64),
-            np.argsort(tcell, kind="stable").astype(np.int64) if cbaa else np.zeros(0, np.int64),
-            bus_i.view(np.float64), np.zeros(max(cb_m, 1), np.int64),
+            al_i, np.zeros((n, al_m, 4)), al_r, np.zeros((n, 2)), np.zeros(2, np.int64),
+            np.argsort(tcell, kind="stable").astype(np.int64) if kind != A_PYTHON else np.zeros(0, np.int64),
+            bus_i.view(np.float64), np.zeros(max(al_m, 1), np.int64), np.zeros((n, al_m, max(width, 1)), np.int64),
+            np.zeros((n, max(width, 1) + 1), np.int64), np.zeros(2 + max(width, 1), np.int64),
+            self._alloc_sizes(kind, width), rx, rx.view(np.float64),
         )
-        self.tables[K_CB_R][:, CBR_CALLS] = 0
         self._active = [r.active_sorted for r in sim.robots]  # replayed removals keep these in step
         self._peer_views = [None] * n
         self._index = t_index
@@ -1306,6 +1718,18 @@ class CompiledShell:
             start_wakes(tables, cfg.first_wake_max_s)
             sim.paused = None
             self._sync()
+
+    @staticmethod
+    def _alloc_sizes(kind: int, width: int) -> np.ndarray:
+        """Wire bytes of the compiled allocator's message by its list's length + 1 (0: none),
+        from the encoder itself."""
+        if kind == A_CBAA:
+            return np.array([encoded_size(CbaaDelta(0, (0, 0)))], np.int64)
+        if kind == A_ACBBA:
+            return np.array([encoded_size(AcbbaRecord(0, (0, 0)))] +
+                            [encoded_size(AcbbaRecord(0, (0, 0), bundle=((0, 0),) * length))
+                             for length in range(width + 1)], np.int64)
+        return np.zeros(1, np.int64)
 
     def _block(self, n: int) -> int:
         """Width of a random buffer: a block, and at least four events' worth of draws."""
@@ -1454,7 +1878,7 @@ class CompiledShell:
         tables = list(self.tables)
         size = int(tables[K_STATE][S_BSIZE])
         old_t, old_i = tables[K_BUS_T], tables[K_BUS_I]
-        bus_t, bus_i = np.empty(2 * old_t.shape[0]), np.empty((2 * old_t.shape[0], BUS_COLS), np.int64)
+        bus_t, bus_i = np.empty(2 * old_t.shape[0]), np.empty((2 * old_t.shape[0], old_i.shape[1]), np.int64)
         bus_t[:size], bus_i[:size] = old_t[:size], old_i[:size]
         tables[K_BUS_T], tables[K_BUS_I], tables[K_BUS_F] = bus_t, bus_i, bus_i.view(np.float64)
         self.tables = tuple(tables)
@@ -1500,10 +1924,10 @@ class CompiledShell:
         bus.published[STATE], bus.published[INTENT] = int(state[S_PUB_ST]), int(state[S_PUB_IN])
         bus.bytes_published[STATE] = bus.published[STATE] * self._sizes[0]
         bus.bytes_published[INTENT] = bus.published[INTENT] * self._sizes[1]
-        if self.cbaa:  # the allocators' traffic, calls and time were the loop's too
+        if self.kind != A_PYTHON:  # the allocators' traffic, calls and time were the loop's too
             bus.published[ALLOC] = int(state[S_PUB_AL])
-            bus.bytes_published[ALLOC] = bus.published[ALLOC] * self._sizes[2]
-            calls, atime = t[K_CB_R][:, CBR_CALLS].tolist(), t[K_ATIME].tolist()
+            bus.bytes_published[ALLOC] = int(state[S_BYTES_AL])
+            calls, atime = t[K_AL_R][:, AR_CALLS].tolist(), t[K_ATIME].tolist()
             for i in range(self.n):
                 rec.alloc_calls[i] = self._calls0[i] + calls[i]
                 rec.alloc_time_s[i] = self._times0[0][i] + atime[i][AT_ALL]
