@@ -68,6 +68,7 @@ from numba.extending import intrinsic
 from ..allocators.base import EPS, REWARD, RobotView
 from ..allocators.acbba import ACBBA, AcbbaRecord
 from ..allocators.cbaa import CBAA, CbaaDelta
+from ..allocators.pi import PI, PiRecord
 from ..comms.bus import ALLOC, INTENT, STATE, IntentMessage, StateMessage
 from ..comms.encoding import encoded_size
 from ..comms.models import Bernoulli, GilbertElliott, Ideal, Rayleigh
@@ -104,8 +105,8 @@ F_NOW, F_LASTC = range(2)
 (I_BLOCKS, I_MAXEV, I_MAXSTAG, I_SENSE_REST, I_MODEL, I_G, I_HOOKS, I_CLEARS, I_ALLOC, I_RELEASES, I_CANCELS,
  I_TIMED, I_NEED, I_COPIES, I_DEPTH, I_LAMPORT, I_IDENTICAL, I_RESETREL) = range(18)
 #: Who decides (``icfg[I_ALLOC]``): the Python allocators (quiet or silent ones), or the tables
-#: here of CBAA or ACBBA.
-A_PYTHON, A_CBAA, A_ACBBA = range(3)
+#: here of CBAA, ACBBA or PI.
+A_PYTHON, A_CBAA, A_ACBBA, A_PI = range(4)
 #: Loss model kinds.
 M_IDEAL, M_BERNOULLI, M_GE, M_RAYLEIGH = range(4)
 #: Stream rows of the random buffer: the shell's, the bus delays', the loss model's, then one per robot.
@@ -146,7 +147,9 @@ AR_CALLS, CBR_TASK = range(2)
 (AC_PRES, AC_WIN, AC_STAMP, AC_OHAS, AC_OSTAMP, AC_RHAS, AC_RWIN, AC_RSTAMP, AC_SHAS, AC_SWIN, AC_SSTAMP, AC_SORDER,
  AC_SLEN, AC_REMOVED) = range(14)
 AC_BID, AC_RBID, AC_SBID = range(3)
-_, AC_CLOCK, AC_PLEN = range(3)  # K_AL_R after AR_CALLS
+_, AC_CLOCK, AC_PLEN, PR_SIGLEN = range(4)  # K_AL_R after AR_CALLS (the last: PI's)
+#: PI's last signature sent, entry j in row j of the robot's per-target fields (see _pi_rescore).
+PI_SIGCELL, PI_SIGBID = AC_REMOVED + 1, AC_BID + 1
 #: ACBBA's decision-table actions (Johnson et al. 2010, Table 1).
 AC_UPDATE, AC_LEAVE, AC_RESET, AC_REFRESH = range(4)
 #: Allocator time per robot (``K_ATIME``): all work (SPEC 9's ``alloc_time_s``), the entry point alone.
@@ -176,9 +179,10 @@ MAX_LIST = 32
 
 def _compiled_team(allocators) -> tuple[int, dict] | None:
     """``(kind, options)`` of a team whose allocator the loop runs itself: every robot a
-    :class:`CBAA` or every one an :class:`ACBBA` with the published ``ended_claims=False``
-    and a depth up to :data:`MAX_LIST`, exactly those classes (a subclass may change the
-    rules) and one set of parameters; else ``None``."""
+    :class:`CBAA`, every one an :class:`ACBBA` with the published ``ended_claims=False`` or
+    every one a :class:`PI` with both of our options off, the last two with a depth up to
+    :data:`MAX_LIST`; exactly those classes (a subclass may change the rules) and one set of
+    parameters; else ``None``."""
     kinds = {type(a) for a in allocators}
     if len(kinds) != 1:
         return None
@@ -191,6 +195,9 @@ def _compiled_team(allocators) -> tuple[int, dict] | None:
         return A_CBAA, options
     if kind is ACBBA and not options["ended_claims"] and options["depth"] <= MAX_LIST:
         return A_ACBBA, options
+    if (kind is PI and not options["deferred_rescoring"] and not options["answer_rejected"]
+            and options["depth"] <= MAX_LIST):
+        return A_PI, options
     return None
 
 
@@ -200,6 +207,8 @@ def _fresh(kind: int, allocator) -> bool:
         a = allocator
         return not (a.winner or a.outbox or a.learned or a.last_sent or a.task is not None)
     a = allocator
+    if kind == A_PI:
+        return not (a.table.entries or a.path or a.removed or a.clock or a.last_signature or a.reassert)
     return not (a.table.entries or a.path or a.outbox or a.resend or a.last_sent or a.removed or a.clock)
 
 
@@ -916,61 +925,300 @@ def _ac_recover(tb, r):
             ai[r, k, AC_PRES] = 0
 
 
+# -- PI in the loop (Zhao, Wang & Wang 2016; SPEC 5.3) ----------------------------------------------
+# :class:`~mrtabench.allocators.pi.PI` with its published rules (both options off) over arrays,
+# statement for statement; the Python class stays the reference
+# (tests/integration/test_compiled_pi.py). The claim table is ACBBA's layout (``AC_PRES``,
+# ``AC_WIN``, ``AC_STAMP``, ``AC_BID``: the owner's significance), the path ``K_PATH``; the last
+# signature sent is its length (``PR_SIGLEN``) and, row ``j`` of the robot's per-target fields,
+# its ``j``-th cell and significance (``PI_SIGCELL``, ``PI_SIGBID``; a path is never longer than
+# the targets).
+@njit(cache=True, _nrt=False, inline="always")
+def _undercuts(value, robot, other_value, other):
+    """:func:`mrtabench.allocators.bidding.undercuts`."""
+    return value < other_value - EPS or (abs(value - other_value) <= EPS and robot < other)
+
+
 @njit(cache=True, _nrt=False)
-def _ac_call(tb, r, now):
-    """The shell's ``call_allocator`` for an ACBBA robot: the timed call, then the flush."""
+def _pi_rescore(tb, r):
+    """``PI.rescore``: every own task's removal significance; a changed one is re-stamped."""
+    ai, af, ar, path, tcell, g = tb[K_AL_I], tb[K_AL_F], tb[K_AL_R], tb[K_PATH], tb[K_TCELL], tb[K_ICFG][I_G]
+    plen = ar[r, AC_PLEN]
+    prev = tb[K_ROB][r, CELL]
+    for j in range(plen):
+        k = path[r, j]
+        cell = tcell[k]
+        if j + 1 < plen:
+            nxt = tcell[path[r, j + 1]]
+            significance = float(_manhattan(prev, cell, g) + _manhattan(cell, nxt, g) - _manhattan(prev, nxt, g))
+        else:
+            significance = float(_manhattan(prev, cell, g))
+        winner = ai[r, k, AC_WIN] if ai[r, k, AC_PRES] != 0 else -1
+        if winner != r or abs(af[r, k, AC_BID] - significance) > EPS:
+            ar[r, AC_CLOCK] += 1
+            _ac_set(tb, r, k, r, significance, ar[r, AC_CLOCK])
+        prev = cell
+
+
+@njit(cache=True, _nrt=False)
+def _pi_keep(tb, r, k, now, valid):
+    """The test of ``remove_tasks``: held (and, at a planning event, valid)."""
+    ai = tb[K_AL_I]
+    held = ai[r, k, AC_PRES] != 0 and ai[r, k, AC_WIN] == r
+    return held and (not valid or _is_valid(tb, r, k, now))
+
+
+@njit(cache=True, _nrt=False)
+def _pi_remove_tasks(tb, r, now, valid):
+    """``PI.remove_tasks``: drop the path tasks that fail the test (only those, in order); whether any."""
+    ai, ar, path = tb[K_AL_I], tb[K_AL_R], tb[K_PATH]
+    plen = ar[r, AC_PLEN]
+    kept = 0
+    for j in range(plen):
+        k = path[r, j]
+        if _pi_keep(tb, r, k, now, valid):
+            path[r, kept] = k
+            kept += 1
+        elif ai[r, k, AC_PRES] != 0 and ai[r, k, AC_WIN] == r:
+            ai[r, k, AC_WIN] = -1  # unown, stamp kept
+            tb[K_AL_F][r, k, AC_BID] = 0.0
+    ar[r, AC_PLEN] = kept
+    return kept != plen
+
+
+@njit(cache=True, _nrt=False)
+def _pi_release_path(tb, r):
+    """``PI.release_path``: unown the held path tasks, empty the path."""
+    ai, ar, path = tb[K_AL_I], tb[K_AL_R], tb[K_PATH]
+    for j in range(ar[r, AC_PLEN]):
+        k = path[r, j]
+        if ai[r, k, AC_PRES] != 0 and ai[r, k, AC_WIN] == r:
+            ai[r, k, AC_WIN] = -1
+            tb[K_AL_F][r, k, AC_BID] = 0.0
+    ar[r, AC_PLEN] = 0
+
+
+@njit(cache=True, _nrt=False)
+def _pi_fill(tb, r, now):
+    """``PI.fill``: insert includable tasks up to the depth (unowned first by lowest impact,
+    then the largest ``significance - impact``), rescoring after each."""
+    ai, af, ar, path = tb[K_AL_I], tb[K_AL_F], tb[K_AL_R], tb[K_PATH]
+    order, tcell, g, depth = tb[K_ORDER], tb[K_TCELL], tb[K_ICFG][I_G], tb[K_ICFG][I_DEPTH]
+    start = tb[K_ROB][r, CELL]
+    sx, sy = start // g, start % g
+    while ar[r, AC_PLEN] < depth:
+        plen = ar[r, AC_PLEN]
+        free, free_impact, free_index = -1, 0.0, 0
+        taken, taken_gain, taken_index = -1, 0.0, 0
+        for jj in range(order.shape[0]):  # the valid targets not in the path, by cell
+            k = order[jj]
+            if not _is_valid(tb, r, k, now):
+                continue
+            held = False
+            for j in range(plen):
+                if path[r, j] == k:
+                    held = True
+                    break
+            if held:
+                continue
+            cx, cy = tcell[k] // g, tcell[k] % g
+            px, py = sx, sy  # insertion_cost's closed form
+            increase, index = -1, 0
+            for j in range(plen):
+                nc = tcell[path[r, j]]
+                nx, ny = nc // g, nc % g
+                step = abs(px - cx) + abs(py - cy) + abs(cx - nx) + abs(cy - ny) - abs(px - nx) - abs(py - ny)
+                if increase < 0 or step < increase:
+                    increase, index = step, j
+                px, py = nx, ny
+            append = abs(px - cx) + abs(py - cy)
+            if increase < 0 or append < increase:
+                increase, index = append, plen
+            impact = float(increase)
+            owner = ai[r, k, AC_WIN] if ai[r, k, AC_PRES] != 0 else -1
+            if owner < 0 or owner == r:
+                if free < 0 or impact < free_impact:
+                    free, free_impact, free_index = k, impact, index
+            elif free < 0 and _undercuts(impact, r, af[r, k, AC_BID], owner):
+                gain = af[r, k, AC_BID] - impact
+                if taken < 0 or gain > taken_gain + EPS:
+                    taken, taken_gain, taken_index = k, gain, index
+        if free >= 0:
+            k, index = free, free_index
+        elif taken >= 0:
+            k, index = taken, taken_index
+        else:
+            break
+        for j in range(plen, index, -1):
+            path[r, j] = path[r, j - 1]
+        path[r, index] = k
+        ar[r, AC_PLEN] = plen + 1
+        _pi_rescore(tb, r)
+
+
+@njit(cache=True, _nrt=False)
+def _pi_plan(tb, r, now):
+    """``PI.plan``: drop invalid or lost tasks, rescore, fill; the first task."""
+    _pi_remove_tasks(tb, r, now, True)
+    _pi_rescore(tb, r)
+    _pi_fill(tb, r, now)
+    ar = tb[K_AL_R]
+    return tb[K_PATH][r, 0] if ar[r, AC_PLEN] > 0 else -1
+
+
+@njit(cache=True, _nrt=False)
+def _pi_receive(tb, r, significance):
+    """``PI.receive`` (published) of the delivered row (``K_RX``): whether the goal changed."""
+    rx, ai, af, ar, path = tb[K_RX], tb[K_AL_I], tb[K_AL_F], tb[K_AL_R], tb[K_PATH]
+    k, sender, stamp, blen = rx[B_LOC], rx[B_SEND], rx[B_STAMP], rx[B_LEN]
+    if sender == r:
+        return False
+    for c in range(ai.shape[1]):  # drop_stale(sender, message.path)
+        if ai[r, c, AC_PRES] == 0 or ai[r, c, AC_WIN] != sender:
+            continue
+        listed = False
+        for j in range(blen):
+            if rx[B_LIST + j] == c:
+                listed = True
+                break
+        if not listed:
+            ai[r, c, AC_WIN] = -1
+            af[r, c, AC_BID] = 0.0
+    if k >= 0 and ai[r, k, AC_REMOVED] == 0:
+        present = ai[r, k, AC_PRES] != 0
+        owner = ai[r, k, AC_WIN] if present else -1
+        local_stamp = ai[r, k, AC_STAMP] if present else 0
+        local_bid = af[r, k, AC_BID] if present else 0.0
+        if ((owner == sender and stamp >= local_stamp) or owner < 0
+                or _undercuts(significance, sender, local_bid, owner)):
+            _ac_set(tb, r, k, sender, significance, stamp)
+    goal = path[r, 0] if ar[r, AC_PLEN] > 0 else -1
+    if _pi_remove_tasks(tb, r, 0.0, False):
+        _pi_rescore(tb, r)
+    return goal >= 0 and (ar[r, AC_PLEN] == 0 or path[r, 0] != goal)
+
+
+@njit(cache=True, _nrt=False)
+def _pi_flush(tb, r, now):
+    """``PI.flush`` (published): the path's records when its signature changed (a clear-path
+    record for an empty path), then the shell's publication of them."""
     started = _clock_ns(tb)
-    goal = _ac_plan(tb, r, now)
-    _book(tb, r, started, True)
-    tb[K_AL_R][r, AR_CALLS] += 1
-    _ac_flush(tb, r, now)
-    return goal
+    ai, af, ar, path = tb[K_AL_I], tb[K_AL_F], tb[K_AL_R], tb[K_PATH]
+    plen = ar[r, AC_PLEN]
+    for j in range(plen):
+        if ai[r, path[r, j], AC_PRES] == 0:
+            _book(tb, r, started, False)
+            return  # a path still holding a just-completed task is not announced
+    same = ar[r, PR_SIGLEN] == plen
+    if same:
+        for j in range(plen):
+            k = path[r, j]
+            if ai[r, j, PI_SIGCELL] != k or af[r, j, PI_SIGBID] != af[r, k, AC_BID]:
+                same = False
+                break
+    if same:
+        _book(tb, r, started, False)
+        return
+    ar[r, PR_SIGLEN] = plen
+    for j in range(plen):
+        k = path[r, j]
+        ai[r, j, PI_SIGCELL] = k
+        af[r, j, PI_SIGBID] = af[r, k, AC_BID]
+    _book(tb, r, started, False)
+    msg = tb[K_MSG]
+    msg[1] = plen
+    for j in range(plen):
+        msg[2 + j] = path[r, j]
+    if plen == 0:
+        msg[0] = 0
+        _publish(tb, now, r, CAT_ALLOC, -1, -1, -1, 0.0)  # the clear-path record
+        return
+    for j in range(plen):
+        k = path[r, j]
+        msg[0] = ai[r, k, AC_STAMP]
+        _publish(tb, now, r, CAT_ALLOC, k, r, j, af[r, k, AC_BID])
+
+
+@njit(cache=True, _nrt=False)
+def _pi_removed(tb, r, k):
+    """``PI.on_target_removed``: the cell is forgotten (a path task goes at the next planning event)."""
+    ai = tb[K_AL_I]
+    ai[r, k, AC_REMOVED] = 1
+    ai[r, k, AC_PRES] = 0
+
+
+@njit(cache=True, _nrt=False)
+def _pi_recover(tb, r):
+    """``PI.recover``: release the path, forget the table."""
+    _pi_release_path(tb, r)
+    ai = tb[K_AL_I]
+    for k in range(ai.shape[1]):
+        ai[r, k, AC_PRES] = 0
 
 
 # -- the compiled allocators' hooks, by kind -------------------------------------------------------
 @njit(cache=True, _nrt=False)
 def _alloc_call(tb, r, now):
-    """The timed entry point and the flush after it; the goal (-1: none)."""
-    if tb[K_ICFG][I_ALLOC] == A_CBAA:
+    """The shell's ``call_allocator``: the timed entry point, then the flush; the goal (-1: none)."""
+    kind = tb[K_ICFG][I_ALLOC]
+    if kind == A_CBAA:
         return _cb_call(tb, r, now)
-    return _ac_call(tb, r, now)
+    started = _clock_ns(tb)
+    goal = _ac_plan(tb, r, now) if kind == A_ACBBA else _pi_plan(tb, r, now)
+    _book(tb, r, started, True)
+    tb[K_AL_R][r, AR_CALLS] += 1
+    _alloc_flush(tb, r, now)
+    return goal
 
 
 @njit(cache=True, _nrt=False)
 def _alloc_flush(tb, r, now):
-    if tb[K_ICFG][I_ALLOC] == A_CBAA:
+    kind = tb[K_ICFG][I_ALLOC]
+    if kind == A_CBAA:
         _cb_flush(tb, r, now)
-    else:
+    elif kind == A_ACBBA:
         _ac_flush(tb, r, now)
+    else:
+        _pi_flush(tb, r, now)
 
 
 @njit(cache=True, _nrt=False)
 def _alloc_removed(tb, r, k, by_self):
     started = _clock_ns(tb)
-    if tb[K_ICFG][I_ALLOC] == A_CBAA:
+    kind = tb[K_ICFG][I_ALLOC]
+    if kind == A_CBAA:
         _cb_removed(tb, r, k, by_self)
-    else:
+    elif kind == A_ACBBA:
         _ac_removed(tb, r, k)
+    else:
+        _pi_removed(tb, r, k)
     _book(tb, r, started, False)
 
 
 @njit(cache=True, _nrt=False)
 def _alloc_recover(tb, r):
     started = _clock_ns(tb)
-    if tb[K_ICFG][I_ALLOC] == A_CBAA:
+    kind = tb[K_ICFG][I_ALLOC]
+    if kind == A_CBAA:
         _cb_recover(tb, r)
-    else:
+    elif kind == A_ACBBA:
         _ac_recover(tb, r)
+    else:
+        _pi_recover(tb, r)
     _book(tb, r, started, False)
 
 
 @njit(cache=True, _nrt=False)
 def _alloc_collision(tb, r):
-    """``on_collision_event``: whether the goal is cleared (CBAA: no; ACBBA releases its bundle)."""
-    if tb[K_ICFG][I_ALLOC] == A_CBAA:
+    """``on_collision_event``: whether the goal is cleared (CBAA: no; ACBBA and PI release their path)."""
+    kind = tb[K_ICFG][I_ALLOC]
+    if kind == A_CBAA:
         return False
     started = _clock_ns(tb)
-    _ac_release_suffix(tb, r, 0)
+    if kind == A_ACBBA:
+        _ac_release_suffix(tb, r, 0)
+    else:
+        _pi_release_path(tb, r)
     _book(tb, r, started, False)
     return True
 
@@ -982,8 +1230,10 @@ def _alloc_receive(tb, r):
     started = _clock_ns(tb)
     if tb[K_ICFG][I_ALLOC] == A_CBAA:  # loc: the cell's target index, intent: the winner, mseq: a release
         lost = _cb_receive(tb, r, rx[B_LOC], rx[B_INT], tb[K_RX_F][B_VAL], rx[B_MSEQ])
-    else:
+    elif tb[K_ICFG][I_ALLOC] == A_ACBBA:
         lost = _ac_receive(tb, r, tb[K_RX_F][B_VAL])
+    else:
+        lost = _pi_receive(tb, r, tb[K_RX_F][B_VAL])
     _book(tb, r, started, False)
     return lost
 
@@ -1353,8 +1603,9 @@ def _deliver_due(tb, now):
                 _remove_target(tb, recv, k, False, now)
         elif cat == CAT_ALLOC:  # loc: the cell's target index
             state[S_DELIV] += 1
-            release = mseq != 0 if tb[K_ICFG][I_ALLOC] == A_CBAA else intent < 0
-            if rt[recv, loc, ACTIVE] == 0 and not release:
+            kind = tb[K_ICFG][I_ALLOC]  # a release: CBAA's flag, ACBBA's missing winner, PI's missing cell
+            release = mseq != 0 if kind == A_CBAA else (intent < 0 if kind == A_ACBBA else loc < 0)
+            if not release and rt[recv, loc, ACTIVE] == 0:
                 continue  # a record about a cell no longer active, not a release (SPEC 3.4)
             if _alloc_receive(tb, recv):  # clear_goal(robot, cancel=cfg.message_cancels_cycle)
                 rob = tb[K_ROB]
@@ -1674,10 +1925,10 @@ class CompiledShell:
         self._sources += [(lambda k, rid=rid: sim.robot_rng(rid).random(k)) for rid in range(n)]
         n_streams = len(self._sources)
         al_m = m if kind != A_PYTHON else 0  # the compiled allocator's tables (empty for the other teams)
-        al_i = np.zeros((n, al_m, 14), np.int64)
+        al_i = np.zeros((n, al_m, PI_SIGCELL + 1), np.int64)  # the most fields of the kinds (PI's)
         if kind == A_CBAA:
             al_i[:, :, CB_WIN] = -1
-        al_r = np.zeros((n, 3), np.int64)
+        al_r = np.zeros((n, 4), np.int64)
         al_r[:, CBR_TASK] = -1 if kind == A_CBAA else 0
         rx = np.zeros(B_LIST + width, np.int64)
         self._calls0 = list(rec.alloc_calls)
@@ -1729,6 +1980,11 @@ class CompiledShell:
             return np.array([encoded_size(AcbbaRecord(0, (0, 0)))] +
                             [encoded_size(AcbbaRecord(0, (0, 0), bundle=((0, 0),) * length))
                              for length in range(width + 1)], np.int64)
+        if kind == A_PI:  # every record carries the path; the clear-path record is one of length 0
+            sizes = [encoded_size(PiRecord(0, (0, 0), path=((0, 0),) * length)) for length in range(width + 1)]
+            if encoded_size(PiRecord(0, None)) != sizes[0]:
+                raise AssertionError("a clear-path record's size is not an empty path record's")
+            return np.array([0] + sizes, np.int64)
         return np.zeros(1, np.int64)
 
     def _block(self, n: int) -> int:
