@@ -68,6 +68,7 @@ from numba.extending import intrinsic
 from ..allocators.base import EPS, REWARD, RobotView
 from ..allocators.acbba import ACBBA, AcbbaRecord
 from ..allocators.cbaa import CBAA, CbaaDelta
+from ..allocators.hipc import BAD_PREDICTION_LIMIT, HIPC, HipcRecord
 from ..allocators.pi import PI, PiRecord
 from ..comms.bus import ALLOC, INTENT, STATE, IntentMessage, StateMessage
 from ..comms.encoding import encoded_size
@@ -103,10 +104,10 @@ F_NOW, F_LASTC = range(2)
  C_PDROP, C_PGG, C_PBB) = range(15)
 #: Configuration integers ``icfg``.
 (I_BLOCKS, I_MAXEV, I_MAXSTAG, I_SENSE_REST, I_MODEL, I_G, I_HOOKS, I_CLEARS, I_ALLOC, I_RELEASES, I_CANCELS,
- I_TIMED, I_NEED, I_COPIES, I_DEPTH, I_LAMPORT, I_IDENTICAL, I_RESETREL) = range(18)
+ I_TIMED, I_NEED, I_COPIES, I_DEPTH, I_LAMPORT, I_IDENTICAL, I_RESETREL, I_WIDTH) = range(19)
 #: Who decides (``icfg[I_ALLOC]``): the Python allocators (quiet or silent ones), or the tables
-#: here of CBAA, ACBBA or PI.
-A_PYTHON, A_CBAA, A_ACBBA, A_PI = range(4)
+#: here of CBAA, ACBBA, PI or HIPC.
+A_PYTHON, A_CBAA, A_ACBBA, A_PI, A_HIPC = range(5)
 #: Loss model kinds.
 M_IDEAL, M_BERNOULLI, M_GE, M_RAYLEIGH = range(4)
 #: Stream rows of the random buffer: the shell's, the bus delays', the loss model's, then one per robot.
@@ -198,6 +199,8 @@ def _compiled_team(allocators) -> tuple[int, dict] | None:
     if (kind is PI and not options["deferred_rescoring"] and not options["answer_rejected"]
             and options["depth"] <= MAX_LIST):
         return A_PI, options
+    if kind is HIPC and options["depth"] <= MAX_LIST:
+        return A_HIPC, options
     return None
 
 
@@ -209,6 +212,9 @@ def _fresh(kind: int, allocator) -> bool:
     a = allocator
     if kind == A_PI:
         return not (a.table.entries or a.path or a.removed or a.clock or a.last_signature or a.reassert)
+    if kind == A_HIPC:
+        return not (a.table.entries or a.path or a.removed or a.clock or a.last_signature or a.pending_releases
+                    or a._plan_key is not None or a.tracker.bad or a.tracker._predicted or a.tracker._last_plan)
     return not (a.table.entries or a.path or a.outbox or a.resend or a.last_sent or a.removed or a.clock)
 
 
@@ -308,7 +314,7 @@ def _draw(rand, rpos, stream):
  K_BUS_I, K_RAND, K_RPOS, K_RLEN, K_STATE, K_FSTATE, K_CFG, K_ICFG, K_QS, K_LINKS, K_THRESH, K_TCELL,
  K_TARGET_AT, K_FIRST_T, K_FIRST_R, K_DUPS, K_LAST_POS, K_LOG_I, K_LOG_F, K_SCRATCH,
  K_AL_I, K_AL_F, K_AL_R, K_ATIME, K_CLK, K_ORDER, K_BUS_F, K_SORT, K_AL_L, K_PATH, K_MSG, K_SIZES, K_RX,
- K_RX_F) = range(46)
+ K_RX_F, K_AUX, K_HS_I, K_HS_F, K_HS_B, K_HS_BF, K_HS_X) = range(52)
 
 
 @njit(cache=True, _nrt=False)
@@ -1156,6 +1162,391 @@ def _pi_recover(tb, r):
         ai[r, k, AC_PRES] = 0
 
 
+# -- HIPC in the loop (Johnson, Choi & How 2016; SPEC 5.4) ------------------------------------------
+# :class:`~mrtabench.allocators.hipc.HIPC` over arrays, statement for statement; the Python class
+# stays the reference (tests/integration/test_compiled_hipc.py). The claim table is ACBBA's
+# layout plus its version counter (``HR_VERSION``: every set, pop and clear bumps it, as
+# ``ClaimTable`` does, because the plan key reads it); the pending releases are a dict with
+# insertion stamps (``HI_P*``); the last signature is PI's plus a stamp per entry
+# (``HI_SIGSTAMP``). Per robot, ``K_AUX`` holds the plan key of the last call and the
+# prediction tracker (see :func:`_hi_offsets`); the greedy team assignment works in ``K_HS_I``
+# and ``K_HS_F``.
+HI_PHAS, HI_PSTAMP, HI_PORDER, HI_SIGSTAMP = AC_OHAS, AC_RSTAMP, AC_OSTAMP, AC_SSTAMP
+HR_VERSION = PR_SIGLEN + 1
+NO_PREDICTION = -2  # (a prediction of no task is -1)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _hi_offsets(n, m, w):
+    """Column offsets in a robot's ``K_AUX`` row: the plan key (set flag 0, cell 1, table
+    version 2, path length 3, then the path, the perceived peers, the valid targets and the
+    bad-prediction counts), then the tracker (bad counts, -1 absent; predictions, -2
+    absent; the last plan received per peer, length -1 absent, then the cells)."""
+    o_path = 4
+    o_peers = o_path + w
+    o_valid = o_peers + n
+    o_kbad = o_valid + m
+    o_bad = o_kbad + n
+    o_pred = o_bad + n
+    o_lplen = o_pred + n
+    o_lplan = o_lplen + n
+    return o_path, o_peers, o_valid, o_kbad, o_bad, o_pred, o_lplen, o_lplan, o_lplan + n * w
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _hs_offsets(n, m, w):
+    """Offsets in the greedy's scratch ``K_HS_I``: the remaining cells (from 0), each cell's
+    claimant (-1: none; its bid in ``K_HS_F``), each robot's modeled flag, route end, plan
+    (``w`` cells) and plan length."""
+    o_claim, o_mod = m, 2 * m
+    o_ends = o_mod + n
+    o_plans = o_ends + n
+    o_lens = o_plans + n * w
+    return o_claim, o_mod, o_ends, o_plans, o_lens
+
+
+@njit(cache=True, _nrt=False)
+def _hi_set(tb, r, k, winner, bid, stamp):
+    _ac_set(tb, r, k, winner, bid, stamp)
+    tb[K_AL_R][r, HR_VERSION] += 1
+
+
+@njit(cache=True, _nrt=False)
+def _hi_pop(tb, r, k):
+    tb[K_AL_I][r, k, AC_PRES] = 0
+    tb[K_AL_R][r, HR_VERSION] += 1
+
+
+@njit(cache=True, _nrt=False)
+def _hi_release_suffix(tb, r, index):
+    """``release_suffix`` with HIPC's ``_release``: a held cell becomes unowned with a fresh
+    stamp, which the pending releases remember (a new key goes last)."""
+    ai, ar, path = tb[K_AL_I], tb[K_AL_R], tb[K_PATH]
+    for j in range(index, ar[r, AC_PLEN]):
+        k = path[r, j]
+        if ai[r, k, AC_PRES] != 0 and ai[r, k, AC_WIN] == r:
+            ar[r, AC_CLOCK] += 1
+            _hi_set(tb, r, k, -1, 0.0, ar[r, AC_CLOCK])
+            if ai[r, k, HI_PHAS] == 0:
+                ai[r, k, HI_PHAS] = 1
+                ai[r, k, HI_PORDER] = _stamp(tb)
+            ai[r, k, HI_PSTAMP] = ar[r, AC_CLOCK]
+    if index < ar[r, AC_PLEN]:
+        ar[r, AC_PLEN] = index
+
+
+@njit(cache=True, _nrt=False)
+def _hi_first_broken(tb, r, now, valid):
+    """``first_broken(path, held)``; ``valid``: the held cell must be valid too."""
+    ai, ar, path = tb[K_AL_I], tb[K_AL_R], tb[K_PATH]
+    for j in range(ar[r, AC_PLEN]):
+        k = path[r, j]
+        held = ai[r, k, AC_PRES] != 0 and ai[r, k, AC_WIN] == r
+        if not held or (valid and not _is_valid(tb, r, k, now)):
+            return j
+    return ar[r, AC_PLEN]
+
+
+@njit(cache=True, _nrt=False)
+def _hi_best_of(tb, robot, n_remaining):
+    """``best_of(robot)`` of :func:`greedy_team_assignment`: ``(cell, score)``, -1 for none."""
+    hs, hf, tcell, g = tb[K_HS_I], tb[K_HS_F], tb[K_TCELL], tb[K_ICFG][I_G]
+    o_claim, _, o_ends, _, _ = _hs_offsets(tb[K_ROB].shape[0], tcell.shape[0], tb[K_ICFG][I_WIDTH])
+    end = hs[o_ends + robot]
+    best, best_score = -1, 0.0
+    for j in range(n_remaining):
+        k = hs[j]
+        score = REWARD - float(_manhattan(end, tcell[k], g))
+        if best < 0 or score > best_score + EPS:
+            claimant = hs[o_claim + k]
+            if claimant >= 0 and claimant != robot and _outbids(hf[k], claimant, score, robot):
+                continue
+            best, best_score = k, score
+    return best, best_score
+
+
+@njit(cache=True, _nrt=False)
+def _hi_team_plan(tb, r, now, everyone):
+    """``team_plan(view, neighbourhood(view, everyone))`` into the scratch (:func:`_hs_offsets`):
+    the modeled flags and, per modeled robot, its plan."""
+    hs, hf, ai, af = tb[K_HS_I], tb[K_HS_F], tb[K_AL_I], tb[K_AL_F]
+    rob, peer, order, icfg = tb[K_ROB], tb[K_PEER], tb[K_ORDER], tb[K_ICFG]
+    n, m, depth = rob.shape[0], tb[K_TCELL].shape[0], icfg[I_DEPTH]
+    w = icfg[I_WIDTH]
+    o_bad = _hi_offsets(n, m, w)[4]
+    aux = tb[K_AUX]
+    o_claim, o_mod, o_ends, o_plans, o_lens = _hs_offsets(n, m, w)
+    for p in range(n):  # neighbourhood: self, and every known peer (predictable, unless everyone)
+        modeled = p == r
+        if not modeled and peer[r, p, SEEN] >= 0:
+            modeled = everyone or aux[r, o_bad + p] < BAD_PREDICTION_LIMIT
+        hs[o_mod + p] = 1 if modeled else 0
+        hs[o_ends + p] = rob[r, CELL] if p == r else peer[r, p, SEEN]
+        hs[o_lens + p] = 0
+    count = 0
+    for jj in range(order.shape[0]):  # the valid cells, but those won by a robot not planned for
+        k = order[jj]
+        hs[o_claim + k] = -1
+        if not _is_valid(tb, r, k, now):
+            continue
+        if ai[r, k, AC_PRES] != 0 and ai[r, k, AC_WIN] >= 0 and ai[r, k, AC_WIN] != r:
+            winner = ai[r, k, AC_WIN]
+            if hs[o_mod + winner] == 0:
+                continue
+            hs[o_claim + k] = winner
+            hf[k] = af[r, k, AC_BID]
+        hs[count] = k
+        count += 1
+    best_cell, best_score = tb[K_HS_B], tb[K_HS_BF]
+    for p in range(n):  # best = {r: best_of(r) for r in order}; -2: no entry (deleted or not modeled)
+        if hs[o_mod + p] != 0:
+            best_cell[p], best_score[p] = _hi_best_of(tb, p, count)
+        else:
+            best_cell[p] = -2
+    while True:
+        robot, top = -1, 0.0
+        for p in range(n):
+            if best_cell[p] >= 0 and (robot < 0 or best_score[p] > top + EPS):
+                robot, top = p, best_score[p]
+        if robot < 0:
+            break
+        cell = best_cell[robot]
+        length = hs[o_lens + robot]
+        hs[o_plans + robot * w + length] = cell
+        hs[o_lens + robot] = length + 1
+        hs[o_ends + robot] = tb[K_TCELL][cell]
+        for j in range(count):  # remaining.remove(cell)
+            if hs[j] == cell:
+                for i in range(j, count - 1):
+                    hs[i] = hs[i + 1]
+                count -= 1
+                break
+        if length + 1 >= depth:
+            best_cell[robot] = -2
+        else:
+            best_cell[robot], best_score[robot] = _hi_best_of(tb, robot, count)
+        for p in range(n):
+            if best_cell[p] == cell:
+                best_cell[p], best_score[p] = _hi_best_of(tb, p, count)
+
+
+@njit(cache=True, _nrt=False)
+def _hi_plan_key(tb, r, now, write):
+    """Whether the plan key (cell, perceived peers, valid targets, table version, bad-prediction
+    counts, path) equals the last call's; ``write``: store it as the last call's."""
+    ai, ar, path, aux, rob, peer, icfg = tb[K_AL_I], tb[K_AL_R], tb[K_PATH], tb[K_AUX], tb[K_ROB], tb[K_PEER], tb[K_ICFG]
+    n, m, w = rob.shape[0], tb[K_TCELL].shape[0], icfg[I_WIDTH]
+    o_path, o_peers, o_valid, o_kbad, o_bad = _hi_offsets(n, m, w)[:5]
+    row = aux[r]
+    same = row[0] != 0 and row[1] == rob[r, CELL] and row[2] == ar[r, HR_VERSION] and row[3] == ar[r, AC_PLEN]
+    if same:
+        for j in range(ar[r, AC_PLEN]):
+            if row[o_path + j] != path[r, j]:
+                same = False
+    if same:
+        for p in range(n):
+            if row[o_peers + p] != peer[r, p, SEEN] or row[o_kbad + p] != row[o_bad + p]:
+                same = False
+    if same:
+        for k in range(m):
+            if row[o_valid + k] != (1 if _is_valid(tb, r, k, now) else 0):
+                same = False
+    if write:
+        row[0], row[1], row[2], row[3] = 1, rob[r, CELL], ar[r, HR_VERSION], ar[r, AC_PLEN]
+        for j in range(ar[r, AC_PLEN]):
+            row[o_path + j] = path[r, j]
+        for p in range(n):
+            row[o_peers + p] = peer[r, p, SEEN]
+            row[o_kbad + p] = row[o_bad + p]
+        for k in range(m):
+            row[o_valid + k] = 1 if _is_valid(tb, r, k, now) else 0
+    return same
+
+
+@njit(cache=True, _nrt=False)
+def _hi_plan(tb, r, now):
+    """``HIPC.plan``: the memo on the plan key; repair, plan the neighbourhood, claim the own
+    part, predict the peers (excluded ones from a plan for every known robot)."""
+    ar, path, hs, icfg, aux, peer = tb[K_AL_R], tb[K_PATH], tb[K_HS_I], tb[K_ICFG], tb[K_AUX], tb[K_PEER]
+    n, m, w = tb[K_ROB].shape[0], tb[K_TCELL].shape[0], icfg[I_WIDTH]
+    if _hi_plan_key(tb, r, now, False):
+        return path[r, 0] if ar[r, AC_PLEN] > 0 else -1
+    _hi_plan_key(tb, r, now, True)
+    _hi_release_suffix(tb, r, _hi_first_broken(tb, r, now, True))
+    _hi_team_plan(tb, r, now, False)
+    _, o_mod, _, o_plans, o_lens = _hs_offsets(n, m, w)
+    own = hs[o_lens + r]
+    differs = own != ar[r, AC_PLEN]
+    for j in range(min(own, ar[r, AC_PLEN])):
+        if hs[o_plans + r * w + j] != path[r, j]:
+            differs = True
+    if differs:
+        _hi_release_suffix(tb, r, 0)
+        ai, tcell, g = tb[K_AL_I], tb[K_TCELL], icfg[I_G]
+        prev = tb[K_ROB][r, CELL]
+        for j in range(own):  # appended bids, claimed in order
+            k = hs[o_plans + r * w + j]
+            ar[r, AC_CLOCK] += 1
+            _hi_set(tb, r, k, r, REWARD - float(_manhattan(prev, tcell[k], g)), ar[r, AC_CLOCK])
+            ai[r, k, HI_PHAS] = 0
+            path[r, j] = k
+            prev = tcell[k]
+        ar[r, AC_PLEN] = own
+    o_pred = _hi_offsets(n, m, w)[5]
+    excluded, flags = False, tb[K_HS_X]
+    for p in range(n):  # predictions for the modeled peers; the known others are excluded
+        flags[p] = 0
+        if p == r:
+            continue
+        if hs[o_mod + p] != 0:
+            aux[r, o_pred + p] = hs[o_plans + p * w] if hs[o_lens + p] > 0 else -1
+        elif peer[r, p, SEEN] >= 0:
+            excluded, flags[p] = True, 1
+    if excluded:  # (the flags outlive the scratch the second plan overwrites)
+        _hi_team_plan(tb, r, now, True)
+        for p in range(n):
+            if tb[K_HS_X][p] != 0:
+                aux[r, o_pred + p] = hs[o_plans + p * w] if hs[o_lens + p] > 0 else -1
+    return path[r, 0] if ar[r, AC_PLEN] > 0 else -1
+
+
+@njit(cache=True, _nrt=False)
+def _hi_observe(tb, r, sender):
+    """``PredictionTracker.observe`` of the delivered row's bundle (``K_RX``)."""
+    rx, aux, icfg = tb[K_RX], tb[K_AUX], tb[K_ICFG]
+    n, m, w = tb[K_ROB].shape[0], tb[K_TCELL].shape[0], icfg[I_WIDTH]
+    offsets = _hi_offsets(n, m, w)
+    o_bad, o_pred, o_lplen, o_lplan = offsets[4], offsets[5], offsets[6], offsets[7]
+    blen = rx[B_LEN]
+    same = aux[r, o_lplen + sender] == blen
+    if same:
+        for j in range(blen):
+            if aux[r, o_lplan + sender * w + j] != rx[B_LIST + j]:
+                same = False
+                break
+    if same:
+        return
+    aux[r, o_lplen + sender] = blen
+    for j in range(blen):
+        aux[r, o_lplan + sender * w + j] = rx[B_LIST + j]
+    predicted = aux[r, o_pred + sender]
+    if predicted == NO_PREDICTION:
+        return
+    first = rx[B_LIST] if blen > 0 else -1
+    count = max(aux[r, o_bad + sender], 0)
+    aux[r, o_bad + sender] = count + 1 if first != predicted else max(0, count - 1)
+
+
+@njit(cache=True, _nrt=False)
+def _hi_receive(tb, r, bid):
+    """``HIPC.receive`` of the delivered row (``K_RX``): whether the bundle emptied."""
+    rx, ai, af, ar = tb[K_RX], tb[K_AL_I], tb[K_AL_F], tb[K_AL_R]
+    k, sender, winner, stamp, blen = rx[B_LOC], rx[B_SEND], rx[B_INT], rx[B_STAMP], rx[B_LEN]
+    if sender == r:
+        return False
+    _hi_observe(tb, r, sender)
+    for c in range(ai.shape[1]):  # drop_stale(sender, bundle): unown, a version bump each
+        if ai[r, c, AC_PRES] == 0 or ai[r, c, AC_WIN] != sender:
+            continue
+        listed = False
+        for j in range(blen):
+            if rx[B_LIST + j] == c:
+                listed = True
+                break
+        if not listed:
+            _hi_set(tb, r, c, -1, 0.0, ai[r, c, AC_STAMP])
+    if winner >= 0 and ai[r, k, AC_REMOVED] == 0:  # not a release record
+        present = ai[r, k, AC_PRES] != 0
+        owner = ai[r, k, AC_WIN] if present else -1
+        local_stamp = ai[r, k, AC_STAMP] if present else 0
+        local_bid = af[r, k, AC_BID] if present else 0.0
+        if (owner == sender and stamp >= local_stamp) or owner < 0 or _outbids(bid, sender, local_bid, owner):
+            _hi_set(tb, r, k, sender, bid, stamp)
+    had_path = ar[r, AC_PLEN] > 0
+    _hi_release_suffix(tb, r, _hi_first_broken(tb, r, 0.0, False))
+    return had_path and ar[r, AC_PLEN] == 0
+
+
+@njit(cache=True, _nrt=False)
+def _hi_flush(tb, r, now):
+    """``HIPC.flush``: bundle records when the signature changed, else (an empty bundle) the
+    pending releases still in the table, in their order; the pending releases are cleared."""
+    started = _clock_ns(tb)
+    ai, af, ar, path, out = tb[K_AL_I], tb[K_AL_F], tb[K_AL_R], tb[K_PATH], tb[K_SORT]
+    plen = ar[r, AC_PLEN]
+    for j in range(plen):
+        if ai[r, path[r, j], AC_PRES] == 0:
+            _book(tb, r, started, False)
+            return  # a bundle still holding a just-completed task is not announced
+    same = ar[r, PR_SIGLEN] == plen
+    if same:
+        for j in range(plen):
+            k = path[r, j]
+            if (ai[r, j, PI_SIGCELL] != k or af[r, j, PI_SIGBID] != af[r, k, AC_BID]
+                    or ai[r, j, HI_SIGSTAMP] != ai[r, k, AC_STAMP]):
+                same = False
+                break
+    count = 0
+    if not same:
+        ar[r, PR_SIGLEN] = plen
+        for j in range(plen):
+            k = path[r, j]
+            ai[r, j, PI_SIGCELL], ai[r, j, HI_SIGSTAMP] = k, ai[r, k, AC_STAMP]
+            af[r, j, PI_SIGBID] = af[r, k, AC_BID]
+        if plen == 0:
+            count = _cb_sorted(tb, r, HI_PHAS, -1, 0, -1, HI_PORDER)
+    for k in range(ai.shape[1]):  # pending_releases.clear() (the releases to send are in out)
+        ai[r, k, HI_PHAS] = 0
+    _book(tb, r, started, False)
+    msg = tb[K_MSG]
+    if not same and plen > 0:
+        msg[1] = plen
+        for j in range(plen):
+            msg[2 + j] = path[r, j]
+        for j in range(plen):
+            k = path[r, j]
+            msg[0] = ai[r, k, AC_STAMP]
+            _publish(tb, now, r, CAT_ALLOC, k, r, j, af[r, k, AC_BID])
+        return
+    msg[1] = 0
+    for j in range(count):
+        k = out[j]
+        if ai[r, k, AC_PRES] == 0:
+            continue
+        msg[0] = ai[r, k, HI_PSTAMP]
+        _publish(tb, now, r, CAT_ALLOC, k, -1, -1, 0.0)
+
+
+@njit(cache=True, _nrt=False)
+def _hi_removed(tb, r, k):
+    """``HIPC.on_target_removed``."""
+    ai = tb[K_AL_I]
+    ai[r, k, AC_REMOVED] = 1
+    _hi_pop(tb, r, k)
+    ai[r, k, HI_PHAS] = 0
+
+
+@njit(cache=True, _nrt=False)
+def _hi_recover(tb, r):
+    """``HIPC.recover``: release the bundle, forget the claims but the pending releases,
+    reset the tracker and mark every known peer at the bad-prediction limit."""
+    _hi_release_suffix(tb, r, 0)
+    ai, aux, peer, icfg = tb[K_AL_I], tb[K_AUX], tb[K_PEER], tb[K_ICFG]
+    for k in range(ai.shape[1]):
+        if ai[r, k, AC_PRES] != 0 and ai[r, k, HI_PHAS] == 0:
+            _hi_pop(tb, r, k)
+    n, m, w = tb[K_ROB].shape[0], tb[K_TCELL].shape[0], icfg[I_WIDTH]
+    offsets = _hi_offsets(n, m, w)
+    o_bad, o_pred, o_lplen = offsets[4], offsets[5], offsets[6]
+    for p in range(n):
+        aux[r, o_bad + p] = -1
+        aux[r, o_pred + p] = NO_PREDICTION
+        aux[r, o_lplen + p] = -1
+    for p in range(n):
+        if p != r and peer[r, p, SEEN] >= 0:
+            aux[r, o_bad + p] = BAD_PREDICTION_LIMIT
+
+
 # -- the compiled allocators' hooks, by kind -------------------------------------------------------
 @njit(cache=True, _nrt=False)
 def _alloc_call(tb, r, now):
@@ -1164,7 +1555,12 @@ def _alloc_call(tb, r, now):
     if kind == A_CBAA:
         return _cb_call(tb, r, now)
     started = _clock_ns(tb)
-    goal = _ac_plan(tb, r, now) if kind == A_ACBBA else _pi_plan(tb, r, now)
+    if kind == A_ACBBA:
+        goal = _ac_plan(tb, r, now)
+    elif kind == A_PI:
+        goal = _pi_plan(tb, r, now)
+    else:
+        goal = _hi_plan(tb, r, now)
     _book(tb, r, started, True)
     tb[K_AL_R][r, AR_CALLS] += 1
     _alloc_flush(tb, r, now)
@@ -1178,8 +1574,10 @@ def _alloc_flush(tb, r, now):
         _cb_flush(tb, r, now)
     elif kind == A_ACBBA:
         _ac_flush(tb, r, now)
-    else:
+    elif kind == A_PI:
         _pi_flush(tb, r, now)
+    else:
+        _hi_flush(tb, r, now)
 
 
 @njit(cache=True, _nrt=False)
@@ -1190,8 +1588,10 @@ def _alloc_removed(tb, r, k, by_self):
         _cb_removed(tb, r, k, by_self)
     elif kind == A_ACBBA:
         _ac_removed(tb, r, k)
-    else:
+    elif kind == A_PI:
         _pi_removed(tb, r, k)
+    else:
+        _hi_removed(tb, r, k)
     _book(tb, r, started, False)
 
 
@@ -1203,22 +1603,26 @@ def _alloc_recover(tb, r):
         _cb_recover(tb, r)
     elif kind == A_ACBBA:
         _ac_recover(tb, r)
-    else:
+    elif kind == A_PI:
         _pi_recover(tb, r)
+    else:
+        _hi_recover(tb, r)
     _book(tb, r, started, False)
 
 
 @njit(cache=True, _nrt=False)
 def _alloc_collision(tb, r):
-    """``on_collision_event``: whether the goal is cleared (CBAA: no; ACBBA and PI release their path)."""
+    """``on_collision_event``: whether the goal is cleared (CBAA: no; the others release their path)."""
     kind = tb[K_ICFG][I_ALLOC]
     if kind == A_CBAA:
         return False
     started = _clock_ns(tb)
     if kind == A_ACBBA:
         _ac_release_suffix(tb, r, 0)
-    else:
+    elif kind == A_PI:
         _pi_release_path(tb, r)
+    else:
+        _hi_release_suffix(tb, r, 0)
     _book(tb, r, started, False)
     return True
 
@@ -1232,8 +1636,10 @@ def _alloc_receive(tb, r):
         lost = _cb_receive(tb, r, rx[B_LOC], rx[B_INT], tb[K_RX_F][B_VAL], rx[B_MSEQ])
     elif tb[K_ICFG][I_ALLOC] == A_ACBBA:
         lost = _ac_receive(tb, r, tb[K_RX_F][B_VAL])
-    else:
+    elif tb[K_ICFG][I_ALLOC] == A_PI:
         lost = _pi_receive(tb, r, tb[K_RX_F][B_VAL])
+    else:
+        lost = _hi_receive(tb, r, tb[K_RX_F][B_VAL])
     _book(tb, r, started, False)
     return lost
 
@@ -1603,8 +2009,8 @@ def _deliver_due(tb, now):
                 _remove_target(tb, recv, k, False, now)
         elif cat == CAT_ALLOC:  # loc: the cell's target index
             state[S_DELIV] += 1
-            kind = tb[K_ICFG][I_ALLOC]  # a release: CBAA's flag, ACBBA's missing winner, PI's missing cell
-            release = mseq != 0 if kind == A_CBAA else (intent < 0 if kind == A_ACBBA else loc < 0)
+            kind = tb[K_ICFG][I_ALLOC]  # a release: CBAA's flag, PI's missing cell, the others' missing winner
+            release = mseq != 0 if kind == A_CBAA else (loc < 0 if kind == A_PI else intent < 0)
             if not release and rt[recv, loc, ACTIVE] == 0:
                 continue  # a record about a cell no longer active, not a release (SPEC 3.4)
             if _alloc_receive(tb, recv):  # clear_goal(robot, cancel=cfg.message_cancels_cycle)
@@ -1903,14 +2309,15 @@ class CompiledShell:
         elif model == M_RAYLEIGH:
             thresholds = _rayleigh_thresholds(loss, g)
         hooks, clears = mode if mode is not None else (False, False)
-        icfg = np.zeros(18, np.int64)
+        icfg = np.zeros(19, np.int64)
         icfg[[I_BLOCKS, I_MAXEV, I_MAXSTAG, I_SENSE_REST, I_MODEL, I_G, I_HOOKS, I_CLEARS, I_ALLOC, I_RELEASES,
-              I_CANCELS, I_TIMED, I_NEED, I_COPIES, I_DEPTH, I_LAMPORT, I_IDENTICAL, I_RESETREL]] = (
+              I_CANCELS, I_TIMED, I_NEED, I_COPIES, I_DEPTH, I_LAMPORT, I_IDENTICAL, I_RESETREL,
+              I_WIDTH]] = (
             cfg.blocks_to_quarantine, cfg.max_events, cfg.max_stagnant_events, int(cfg.sense_at_rest), model, g,
             int(hooks), int(clears), kind, int(options.get("completion_releases", False)),
             int(cfg.message_cancels_cycle), int(sim.timed), self._need, copies, options.get("depth", 0),
             int(options.get("lamport_clock", False)), int(options.get("resend_identical", False)),
-            int(options.get("reset_releases", False)))
+            int(options.get("reset_releases", False)), width)
         self.kind = kind
         self._sizes = _message_sizes()
         first_time = np.array([np.nan if t is None else t for t in rec.first_time])
@@ -1928,7 +2335,7 @@ class CompiledShell:
         al_i = np.zeros((n, al_m, PI_SIGCELL + 1), np.int64)  # the most fields of the kinds (PI's)
         if kind == A_CBAA:
             al_i[:, :, CB_WIN] = -1
-        al_r = np.zeros((n, 4), np.int64)
+        al_r = np.zeros((n, HR_VERSION + 1), np.int64)
         al_r[:, CBR_TASK] = -1 if kind == A_CBAA else 0
         rx = np.zeros(B_LIST + width, np.int64)
         self._calls0 = list(rec.alloc_calls)
@@ -1947,6 +2354,7 @@ class CompiledShell:
             bus_i.view(np.float64), np.zeros(max(al_m, 1), np.int64), np.zeros((n, al_m, max(width, 1)), np.int64),
             np.zeros((n, max(width, 1) + 1), np.int64), np.zeros(2 + max(width, 1), np.int64),
             self._alloc_sizes(kind, width), rx, rx.view(np.float64),
+            *self._hipc_tables(kind, n, m, width),
         )
         self._active = [r.active_sorted for r in sim.robots]  # replayed removals keep these in step
         self._peer_views = [None] * n
@@ -1971,6 +2379,22 @@ class CompiledShell:
             self._sync()
 
     @staticmethod
+    def _hipc_tables(kind: int, n: int, m: int, width: int) -> tuple:
+        """HIPC's per-robot plan keys and prediction trackers (``K_AUX``: no key yet, no bad
+        counts, predictions or plans received) and the greedy's scratch (empty for the others)."""
+        if kind != A_HIPC:
+            return (np.zeros((n, 1), np.int64), np.zeros(1, np.int64), np.zeros(1), np.zeros(n, np.int64),
+                    np.zeros(n), np.zeros(n, np.int64))
+        o_path, o_peers, o_valid, o_kbad, o_bad, o_pred, o_lplen, o_lplan, total = _hi_offsets(n, m, width)
+        aux = np.zeros((n, total), np.int64)
+        aux[:, o_bad:o_pred] = -1
+        aux[:, o_pred:o_lplen] = NO_PREDICTION
+        aux[:, o_lplen:o_lplan] = -1
+        scratch = _hs_offsets(n, m, width)[4] + n
+        return (aux, np.zeros(scratch, np.int64), np.zeros(m), np.zeros(n, np.int64), np.zeros(n),
+                np.zeros(n, np.int64))
+
+    @staticmethod
     def _alloc_sizes(kind: int, width: int) -> np.ndarray:
         """Wire bytes of the compiled allocator's message by its list's length + 1 (0: none),
         from the encoder itself."""
@@ -1985,6 +2409,9 @@ class CompiledShell:
             if encoded_size(PiRecord(0, None)) != sizes[0]:
                 raise AssertionError("a clear-path record's size is not an empty path record's")
             return np.array([0] + sizes, np.int64)
+        if kind == A_HIPC:  # every record carries the bundle (a release record an empty one)
+            return np.array([0] + [encoded_size(HipcRecord(0, (0, 0), bundle=((0, 0),) * length))
+                                   for length in range(width + 1)], np.int64)
         return np.zeros(1, np.int64)
 
     def _block(self, n: int) -> int:
