@@ -170,8 +170,8 @@ def test_trials_the_compiled_loop_cannot_reproduce_keep_the_python_shell():
     assert not core.supports(build_simulation(spec), spec)
     modeled = TrialSpec(scenario, setting, "ideal", compute=parse_compute("modeled:0.01"))
     assert not core.supports(build_simulation(modeled), modeled)  # compute-aware timing
-    published = TrialSpec(scenario, resolve_setting("acbba", "minmax"), "ideal")
-    assert not core.supports(build_simulation(published), published)  # not quiet (CBAA runs compiled)
+    published = TrialSpec(scenario, resolve_setting("dga", "minmax"), "ideal")
+    assert not core.supports(build_simulation(published), published)  # not quiet (the consensus four run compiled)
     plain = TrialSpec(scenario, setting, "ideal")
     assert core.supports(build_simulation(plain), plain)
 

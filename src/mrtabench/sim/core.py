@@ -1,4 +1,5 @@
-"""The robot shell's event loop in compiled code, for trials of quiet, silent or CBAA teams.
+"""The robot shell's event loop in compiled code, for trials of quiet or silent teams and of
+the four consensus allocators (CBAA, ACBBA, PI, HIPC).
 
 Between two decisions of a learned policy (:mod:`mrtabench.envs`) nothing but the shell
 runs: robots turn, announce, move, publish their state reports and intents through the
@@ -10,7 +11,7 @@ loop over arrays with Numba and returns to Python only when a robot must decide.
 It is an exact re-implementation of :class:`~mrtabench.sim.shell.Simulation` for the
 trials it accepts (:func:`supports`): a static, homogeneous mission on the empty grid,
 no tracer, compute-aware timing off, the compiled planner, one of the four built-in loss
-models, and allocators that send no protocol messages (or CBAA, below): quiet ones, whose only hooks
+models, and allocators that send no protocol messages (or the consensus ones, below): quiet ones, whose only hooks
 with an effect are ``plan`` and ``on_target_removed`` (:attr:`Allocator.quiet`:
 ``PolicyAllocator`` without learned messages or a companion), or silent ones, whose
 ``on_collision_event`` and ``recover`` change their own state too and whose collision
@@ -19,16 +20,18 @@ answer is declared (:attr:`Allocator.silent`: DMCHBA). The learning environments
 reference: ``tests/integration/test_compiled_core.py`` runs both on the same trials and
 checks the records, the robot and target tables and every decision's observation equal.
 
-A team of :class:`~mrtabench.allocators.cbaa.CBAA` robots runs here whole: its tables
-(winners, bids, outbox, last entries sent, learned releases) are arrays of the loop and its
-``plan``, ``flush``, ``receive``, ``on_target_removed`` and ``recover`` are compiled
+A team of :class:`~mrtabench.allocators.cbaa.CBAA`, :class:`~mrtabench.allocators.acbba.ACBBA`
+(the published table), :class:`~mrtabench.allocators.pi.PI` (the published merge) or
+:class:`~mrtabench.allocators.hipc.HIPC` robots runs here whole: the allocator's tables
+(claims, bundles, outboxes, last records sent, HIPC's plan key and prediction trackers)
+are arrays of the loop and its ``plan``, ``flush``, ``receive`` and hooks are compiled
 statement for statement, so its messages travel the compiled bus and the trial never
 returns to Python (a nominal CBAA trial delivers ~1,100 copies and flushes ~150 times;
-returning to Python for each would cost what the loop saves). The Python class stays the
-reference (``tests/integration/test_compiled_cbaa.py``). Allocator work is timed by the
-loop with the monotonic clock ``time.perf_counter`` reads, around the same calls the Python
-shell times, so ``alloc_time_s`` measures the compiled code; the Python CBAA objects are
-not moved on (as the generators are not). The kernels live in this file because Numba's
+returning to Python for each would cost what the loop saves). The Python classes stay
+the reference (``tests/integration/test_compiled_{cbaa,acbba,pi,hipc}.py``). Allocator
+work is timed by the loop with the monotonic clock ``time.perf_counter`` reads, around the
+same calls the Python shell times, so ``alloc_time_s`` measures the compiled code; the
+Python allocator objects are not moved on (as the generators are not). The kernels live in this file because Numba's
 disk cache checks only a cached function's own source file: a loop compiled against
 kernels in another module could keep running their old code after an edit there.
 
@@ -159,8 +162,9 @@ AT_ALL, AT_ENTRY = range(2)
 
 def supports(sim, spec) -> bool:
     """Whether :func:`run` reproduces ``sim`` exactly (see the module docstring): its
-    allocators quiet (:attr:`~mrtabench.allocators.base.Allocator.quiet`), silent or all
-    :class:`CBAA` with one release rule, and the trial one the loop implements."""
+    allocators quiet (:attr:`~mrtabench.allocators.base.Allocator.quiet`), silent or one
+    consensus team the loop runs itself (:func:`_compiled_team`), and the trial one the
+    loop implements."""
     if sim.schedule is not None or sim.announcer is not None or sim.tracer is not None or sim.masks is None:
         return False
     if sim.world is not None and not sim.world.is_empty:
@@ -180,10 +184,10 @@ MAX_LIST = 32
 
 def _compiled_team(allocators) -> tuple[int, dict] | None:
     """``(kind, options)`` of a team whose allocator the loop runs itself: every robot a
-    :class:`CBAA`, every one an :class:`ACBBA` with the published ``ended_claims=False`` or
-    every one a :class:`PI` with both of our options off, the last two with a depth up to
-    :data:`MAX_LIST`; exactly those classes (a subclass may change the rules) and one set of
-    parameters; else ``None``."""
+    :class:`CBAA`, every one an :class:`ACBBA` with the published ``ended_claims=False``,
+    every one a :class:`PI` with both of our options off, or every one a :class:`HIPC`, the
+    last three with a depth up to :data:`MAX_LIST`; exactly those classes (a subclass may
+    change the rules) and one set of parameters; else ``None``."""
     kinds = {type(a) for a in allocators}
     if len(kinds) != 1:
         return None

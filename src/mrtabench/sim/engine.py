@@ -116,7 +116,7 @@ def warm_up(spec: TrialSpec) -> bool:
 
 def _run(spec: TrialSpec, sim: Simulation, compiled: bool = True) -> str:
     """Run a built simulation to its end: in the compiled event loop when it reproduces
-    the trial exactly (:func:`mrtabench.sim.core.supports`: quiet, silent or CBAA teams, a static
+    the trial exactly (:func:`mrtabench.sim.core.supports`: quiet, silent or consensus teams, a static
     homogeneous mission on the empty grid), else in the Python shell."""
     if compiled and compiled_core.supports(sim, spec):
         return compiled_core.run_quiet(sim)
