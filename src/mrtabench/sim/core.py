@@ -28,7 +28,7 @@ are arrays of the loop and its ``plan``, ``flush``, ``receive`` and hooks are co
 statement for statement, so its messages travel the compiled bus and the trial never
 returns to Python (a nominal CBAA trial delivers ~1,100 copies and flushes ~150 times;
 returning to Python for each would cost what the loop saves). The Python classes stay
-the reference (``tests/integration/test_compiled_{cbaa,acbba,pi,hipc}.py``). Allocator
+the reference (``tests/integration/test_compiled_consensus.py``). Allocator
 work is timed by the loop with the monotonic clock ``time.perf_counter`` reads, around the
 same calls the Python shell times, so ``alloc_time_s`` measures the compiled code; the
 Python allocator objects are not moved on (as the generators are not). The kernels live in this file because Numba's
@@ -434,7 +434,7 @@ def _book(tb, r, started_ns, entry):
 
 # -- CBAA in the loop (Choi, Brunet & How 2009; SPEC 5.1) --------------------------------------------
 # :class:`~mrtabench.allocators.cbaa.CBAA` over arrays, statement for statement (it stays the
-# reference: tests/integration/test_compiled_cbaa.py). A cell is its target's index; the Python
+# reference: tests/integration/test_compiled_consensus.py). A cell is its target's index; the Python
 # dicts' insertion order is kept by stamps (see CB_WIN). The view's valid targets are
 # ``_is_valid`` in the order of the cells (``K_ORDER``), its distance Manhattan's (the empty
 # grid) and its speed 1 (a homogeneous team), so a bid is ``REWARD - d`` exactly.
@@ -653,10 +653,75 @@ def _cb_call(tb, r, now):
 # -- ACBBA in the loop (Johnson et al. 2010; SPEC 5.2) ----------------------------------------------
 # :class:`~mrtabench.allocators.acbba.ACBBA` with its published rules (``ended_claims`` off; the
 # other three options are read from ``icfg``) over arrays, statement for statement; the Python
-# class stays the reference (tests/integration/test_compiled_acbba.py). The claim table's
+# class stays the reference (tests/integration/test_compiled_consensus.py). The claim table's
 # entries are present or not (``AC_PRES``: an unowned entry is present with winner -1), the
 # outbox keeps its insertion order by stamps, the bundle is ``K_PATH[r, :AC_PLEN]`` and the
 # last record sent per cell is its fields plus its bundle (``K_AL_L``).
+@njit(cache=True, _nrt=False, inline="always")
+def _on_path(tb, r, k, length):
+    """The index of target ``k`` in robot ``r``'s path (its first ``length`` entries), else -1."""
+    path = tb[K_PATH]
+    for j in range(length):
+        if path[r, j] == k:
+            return j
+    return -1
+
+
+@njit(cache=True, _nrt=False)
+def _cheapest_insertion(tb, r, k, length):
+    """:func:`mrtabench.allocators.routes.insertion_cost` of target ``k`` into robot ``r``'s path
+    (its first ``length`` entries) from its cell, in the closed form of the empty grid:
+    ``(increase, index)``, ties to the earlier index."""
+    path, tcell, g = tb[K_PATH], tb[K_TCELL], tb[K_ICFG][I_G]
+    start = tb[K_ROB][r, CELL]
+    px, py = start // g, start % g
+    cx, cy = tcell[k] // g, tcell[k] % g
+    increase, index = -1, 0
+    for j in range(length):
+        nc = tcell[path[r, j]]
+        nx, ny = nc // g, nc % g
+        step = abs(px - cx) + abs(py - cy) + abs(cx - nx) + abs(cy - ny) - abs(px - nx) - abs(py - ny)
+        if increase < 0 or step < increase:
+            increase, index = step, j
+        px, py = nx, ny
+    append = abs(px - cx) + abs(py - cy)
+    if increase < 0 or append < increase:
+        increase, index = append, length
+    return increase, index
+
+
+@njit(cache=True, _nrt=False)
+def _insert(tb, r, k, index):
+    """``path.insert(index, k)``."""
+    path, ar = tb[K_PATH], tb[K_AL_R]
+    for j in range(ar[r, AC_PLEN], index, -1):
+        path[r, j] = path[r, j - 1]
+    path[r, index] = k
+    ar[r, AC_PLEN] += 1
+
+
+@njit(cache=True, _nrt=False)
+def _drop_stale(tb, r, versioned):
+    """``ClaimTable.drop_stale(sender, list)`` of the delivered row (``K_RX``): the sender's
+    claims not in its list become unowned, stamps kept; ``versioned``: each bumps HIPC's
+    table version, as ``ClaimTable.set`` does."""
+    rx, ai, af = tb[K_RX], tb[K_AL_I], tb[K_AL_F]
+    sender, length = rx[B_SEND], rx[B_LEN]
+    for c in range(ai.shape[1]):
+        if ai[r, c, AC_PRES] == 0 or ai[r, c, AC_WIN] != sender:
+            continue
+        listed = False
+        for j in range(length):
+            if rx[B_LIST + j] == c:
+                listed = True
+                break
+        if not listed:
+            ai[r, c, AC_WIN] = -1
+            af[r, c, AC_BID] = 0.0
+            if versioned:
+                tb[K_AL_R][r, HR_VERSION] += 1
+
+
 @njit(cache=True, _nrt=False)
 def _ac_set(tb, r, k, winner, bid, stamp):
     """``ClaimTable.set``."""
@@ -709,36 +774,15 @@ def _ac_plan(tb, r, now):
             broken = j
             break
     _ac_release_suffix(tb, r, broken)
-    order, tcell, g, depth = tb[K_ORDER], tb[K_TCELL], tb[K_ICFG][I_G], tb[K_ICFG][I_DEPTH]
-    start = tb[K_ROB][r, CELL]
-    sx, sy = start // g, start % g
+    order, depth = tb[K_ORDER], tb[K_ICFG][I_DEPTH]
     while ar[r, AC_PLEN] < depth:
         plen = ar[r, AC_PLEN]
         best, best_bid, best_index = -1, 0.0, 0
         for jj in range(order.shape[0]):  # the valid targets not in the path, by cell
             k = order[jj]
-            if not _is_valid(tb, r, k, now):
+            if not _is_valid(tb, r, k, now) or _on_path(tb, r, k, plen) >= 0:
                 continue
-            held = False
-            for j in range(plen):
-                if path[r, j] == k:
-                    held = True
-                    break
-            if held:
-                continue
-            cx, cy = tcell[k] // g, tcell[k] % g
-            px, py = sx, sy  # insertion_cost's closed form: the cheapest position, ties to the earlier
-            increase, index = -1, 0
-            for j in range(plen):
-                nc = tcell[path[r, j]]
-                nx, ny = nc // g, nc % g
-                step = abs(px - cx) + abs(py - cy) + abs(cx - nx) + abs(cy - ny) - abs(px - nx) - abs(py - ny)
-                if increase < 0 or step < increase:
-                    increase, index = step, j
-                px, py = nx, ny
-            append = abs(px - cx) + abs(py - cy)
-            if increase < 0 or append < increase:
-                increase, index = append, plen
+            increase, index = _cheapest_insertion(tb, r, k, plen)
             bid = REWARD - float(max(0, increase))
             winner = ai[r, k, AC_WIN] if ai[r, k, AC_PRES] != 0 else -1
             if winner >= 0 and winner != r and not _outbids(bid, r, af[r, k, AC_BID], winner):
@@ -747,10 +791,7 @@ def _ac_plan(tb, r, now):
                 best, best_bid, best_index = k, bid, index
         if best < 0:
             break
-        for j in range(plen, best_index, -1):
-            path[r, j] = path[r, j - 1]
-        path[r, best_index] = best
-        ar[r, AC_PLEN] = plen + 1
+        _insert(tb, r, best, best_index)
         _ac_set(tb, r, best, r, best_bid, _ac_tick(tb, r))  # _claim
         ai[r, best, AC_RHAS] = 0
         _ac_queue(tb, r, best)
@@ -808,18 +849,8 @@ def _ac_receive(tb, r, rb):
         return False
     if icfg[I_LAMPORT] != 0 and rs > ar[r, AC_CLOCK]:
         ar[r, AC_CLOCK] = rs
-    if blen >= 0:  # drop_stale: the sender's claims not in its bundle become unowned (stamp kept)
-        for c in range(ai.shape[1]):
-            if ai[r, c, AC_PRES] == 0 or ai[r, c, AC_WIN] != sender:
-                continue
-            listed = False
-            for j in range(blen):
-                if rx[B_LIST + j] == c:
-                    listed = True
-                    break
-            if not listed:
-                ai[r, c, AC_WIN] = -1
-                af[r, c, AC_BID] = 0.0
+    if blen >= 0:  # a record with the sender's bundle
+        _drop_stale(tb, r, False)
     present = ai[r, k, AC_PRES] != 0
     lw = ai[r, k, AC_WIN] if present else -1
     lb = af[r, k, AC_BID] if present else 0.0
@@ -844,13 +875,8 @@ def _ac_receive(tb, r, rb):
         _ac_queue(tb, r, k)
     if lw != r or action != AC_UPDATE:
         return False
-    plen, path = ar[r, AC_PLEN], tb[K_PATH]
-    index = plen
-    for j in range(plen):
-        if path[r, j] == k:
-            index = j
-            break
-    _ac_release_suffix(tb, r, index)
+    index = _on_path(tb, r, k, ar[r, AC_PLEN])
+    _ac_release_suffix(tb, r, index if index >= 0 else ar[r, AC_PLEN])
     return ar[r, AC_PLEN] == 0
 
 
@@ -867,11 +893,7 @@ def _ac_flush(tb, r, now):
         ai[r, k, AC_OHAS] = 0
         if ai[r, k, AC_PRES] == 0:
             continue
-        order = -1
-        for i in range(plen):
-            if path[r, i] == k:
-                order = i
-                break
+        order = _on_path(tb, r, k, plen)
         blen = -1
         if ai[r, k, AC_WIN] == r and order >= 0:
             winner, bid, stamp, blen = r, af[r, k, AC_BID], ai[r, k, AC_STAMP], plen
@@ -923,22 +945,15 @@ def _ac_recover(tb, r):
     ai, ar, path = tb[K_AL_I], tb[K_AL_R], tb[K_PATH]
     plen = ar[r, AC_PLEN]
     _ac_release_suffix(tb, r, 0)
-    for k in range(ai.shape[1]):
-        if ai[r, k, AC_PRES] == 0:
-            continue
-        released = False
-        for j in range(plen):  # the released suffix (path[r, :plen] still holds it)
-            if path[r, j] == k:
-                released = True
-                break
-        if not released:
+    for k in range(ai.shape[1]):  # all but the released suffix (path[r, :plen] still holds it)
+        if ai[r, k, AC_PRES] != 0 and _on_path(tb, r, k, plen) < 0:
             ai[r, k, AC_PRES] = 0
 
 
 # -- PI in the loop (Zhao, Wang & Wang 2016; SPEC 5.3) ----------------------------------------------
 # :class:`~mrtabench.allocators.pi.PI` with its published rules (both options off) over arrays,
 # statement for statement; the Python class stays the reference
-# (tests/integration/test_compiled_pi.py). The claim table is ACBBA's layout (``AC_PRES``,
+# (tests/integration/test_compiled_consensus.py). The claim table is ACBBA's layout (``AC_PRES``,
 # ``AC_WIN``, ``AC_STAMP``, ``AC_BID``: the owner's significance), the path ``K_PATH``; the last
 # signature sent is its length (``PR_SIGLEN``) and, row ``j`` of the robot's per-target fields,
 # its ``j``-th cell and significance (``PI_SIGCELL``, ``PI_SIGBID``; a path is never longer than
@@ -1013,37 +1028,16 @@ def _pi_fill(tb, r, now):
     """``PI.fill``: insert includable tasks up to the depth (unowned first by lowest impact,
     then the largest ``significance - impact``), rescoring after each."""
     ai, af, ar, path = tb[K_AL_I], tb[K_AL_F], tb[K_AL_R], tb[K_PATH]
-    order, tcell, g, depth = tb[K_ORDER], tb[K_TCELL], tb[K_ICFG][I_G], tb[K_ICFG][I_DEPTH]
-    start = tb[K_ROB][r, CELL]
-    sx, sy = start // g, start % g
+    order, depth = tb[K_ORDER], tb[K_ICFG][I_DEPTH]
     while ar[r, AC_PLEN] < depth:
         plen = ar[r, AC_PLEN]
         free, free_impact, free_index = -1, 0.0, 0
         taken, taken_gain, taken_index = -1, 0.0, 0
         for jj in range(order.shape[0]):  # the valid targets not in the path, by cell
             k = order[jj]
-            if not _is_valid(tb, r, k, now):
+            if not _is_valid(tb, r, k, now) or _on_path(tb, r, k, plen) >= 0:
                 continue
-            held = False
-            for j in range(plen):
-                if path[r, j] == k:
-                    held = True
-                    break
-            if held:
-                continue
-            cx, cy = tcell[k] // g, tcell[k] % g
-            px, py = sx, sy  # insertion_cost's closed form
-            increase, index = -1, 0
-            for j in range(plen):
-                nc = tcell[path[r, j]]
-                nx, ny = nc // g, nc % g
-                step = abs(px - cx) + abs(py - cy) + abs(cx - nx) + abs(cy - ny) - abs(px - nx) - abs(py - ny)
-                if increase < 0 or step < increase:
-                    increase, index = step, j
-                px, py = nx, ny
-            append = abs(px - cx) + abs(py - cy)
-            if increase < 0 or append < increase:
-                increase, index = append, plen
+            increase, index = _cheapest_insertion(tb, r, k, plen)
             impact = float(increase)
             owner = ai[r, k, AC_WIN] if ai[r, k, AC_PRES] != 0 else -1
             if owner < 0 or owner == r:
@@ -1059,10 +1053,7 @@ def _pi_fill(tb, r, now):
             k, index = taken, taken_index
         else:
             break
-        for j in range(plen, index, -1):
-            path[r, j] = path[r, j - 1]
-        path[r, index] = k
-        ar[r, AC_PLEN] = plen + 1
+        _insert(tb, r, k, index)
         _pi_rescore(tb, r)
 
 
@@ -1083,17 +1074,7 @@ def _pi_receive(tb, r, significance):
     k, sender, stamp, blen = rx[B_LOC], rx[B_SEND], rx[B_STAMP], rx[B_LEN]
     if sender == r:
         return False
-    for c in range(ai.shape[1]):  # drop_stale(sender, message.path)
-        if ai[r, c, AC_PRES] == 0 or ai[r, c, AC_WIN] != sender:
-            continue
-        listed = False
-        for j in range(blen):
-            if rx[B_LIST + j] == c:
-                listed = True
-                break
-        if not listed:
-            ai[r, c, AC_WIN] = -1
-            af[r, c, AC_BID] = 0.0
+    _drop_stale(tb, r, False)  # the message's path
     if k >= 0 and ai[r, k, AC_REMOVED] == 0:
         present = ai[r, k, AC_PRES] != 0
         owner = ai[r, k, AC_WIN] if present else -1
@@ -1109,44 +1090,69 @@ def _pi_receive(tb, r, significance):
 
 
 @njit(cache=True, _nrt=False)
-def _pi_flush(tb, r, now):
-    """``PI.flush`` (published): the path's records when its signature changed (a clear-path
-    record for an empty path), then the shell's publication of them."""
-    started = _clock_ns(tb)
+def _path_announceable(tb, r):
+    """Every path task is still in the table: a path still holding a just-completed task is
+    not announced (the planning event due at the next wake settles it first)."""
+    ai, path = tb[K_AL_I], tb[K_PATH]
+    for j in range(tb[K_AL_R][r, AC_PLEN]):
+        if ai[r, path[r, j], AC_PRES] == 0:
+            return False
+    return True
+
+
+@njit(cache=True, _nrt=False)
+def _signature_changed(tb, r, stamps):
+    """Whether the path's signature (its cells and their bids, with ``stamps`` their stamps
+    too: HIPC's) differs from the last one announced; a changed one becomes the last."""
     ai, af, ar, path = tb[K_AL_I], tb[K_AL_F], tb[K_AL_R], tb[K_PATH]
     plen = ar[r, AC_PLEN]
-    for j in range(plen):
-        if ai[r, path[r, j], AC_PRES] == 0:
-            _book(tb, r, started, False)
-            return  # a path still holding a just-completed task is not announced
     same = ar[r, PR_SIGLEN] == plen
     if same:
         for j in range(plen):
             k = path[r, j]
-            if ai[r, j, PI_SIGCELL] != k or af[r, j, PI_SIGBID] != af[r, k, AC_BID]:
+            if (ai[r, j, PI_SIGCELL] != k or af[r, j, PI_SIGBID] != af[r, k, AC_BID]
+                    or (stamps and ai[r, j, HI_SIGSTAMP] != ai[r, k, AC_STAMP])):
                 same = False
                 break
     if same:
-        _book(tb, r, started, False)
-        return
+        return False
     ar[r, PR_SIGLEN] = plen
     for j in range(plen):
         k = path[r, j]
-        ai[r, j, PI_SIGCELL] = k
+        ai[r, j, PI_SIGCELL], ai[r, j, HI_SIGSTAMP] = k, ai[r, k, AC_STAMP]
         af[r, j, PI_SIGBID] = af[r, k, AC_BID]
-    _book(tb, r, started, False)
-    msg = tb[K_MSG]
+    return True
+
+
+@njit(cache=True, _nrt=False)
+def _publish_path(tb, r, now):
+    """One record per path task ``(cell, owner r, bid, stamp, order)``, each with the whole path."""
+    ai, af, path, msg = tb[K_AL_I], tb[K_AL_F], tb[K_PATH], tb[K_MSG]
+    plen = tb[K_AL_R][r, AC_PLEN]
     msg[1] = plen
     for j in range(plen):
         msg[2 + j] = path[r, j]
-    if plen == 0:
-        msg[0] = 0
-        _publish(tb, now, r, CAT_ALLOC, -1, -1, -1, 0.0)  # the clear-path record
-        return
     for j in range(plen):
         k = path[r, j]
         msg[0] = ai[r, k, AC_STAMP]
         _publish(tb, now, r, CAT_ALLOC, k, r, j, af[r, k, AC_BID])
+
+
+@njit(cache=True, _nrt=False)
+def _pi_flush(tb, r, now):
+    """``PI.flush`` (published): the path's records when its signature changed (a clear-path
+    record for an empty path), then the shell's publication of them."""
+    started = _clock_ns(tb)
+    changed = _path_announceable(tb, r) and _signature_changed(tb, r, False)
+    _book(tb, r, started, False)
+    if not changed:
+        return
+    if tb[K_AL_R][r, AC_PLEN] == 0:
+        msg = tb[K_MSG]
+        msg[0], msg[1] = 0, 0
+        _publish(tb, now, r, CAT_ALLOC, -1, -1, -1, 0.0)  # the clear-path record
+        return
+    _publish_path(tb, r, now)
 
 
 @njit(cache=True, _nrt=False)
@@ -1168,7 +1174,7 @@ def _pi_recover(tb, r):
 
 # -- HIPC in the loop (Johnson, Choi & How 2016; SPEC 5.4) ------------------------------------------
 # :class:`~mrtabench.allocators.hipc.HIPC` over arrays, statement for statement; the Python class
-# stays the reference (tests/integration/test_compiled_hipc.py). The claim table is ACBBA's
+# stays the reference (tests/integration/test_compiled_consensus.py). The claim table is ACBBA's
 # layout plus its version counter (``HR_VERSION``: every set, pop and clear bumps it, as
 # ``ClaimTable`` does, because the plan key reads it); the pending releases are a dict with
 # insertion stamps (``HI_P*``); the last signature is PI's plus a stamp per entry
@@ -1449,16 +1455,7 @@ def _hi_receive(tb, r, bid):
     if sender == r:
         return False
     _hi_observe(tb, r, sender)
-    for c in range(ai.shape[1]):  # drop_stale(sender, bundle): unown, a version bump each
-        if ai[r, c, AC_PRES] == 0 or ai[r, c, AC_WIN] != sender:
-            continue
-        listed = False
-        for j in range(blen):
-            if rx[B_LIST + j] == c:
-                listed = True
-                break
-        if not listed:
-            _hi_set(tb, r, c, -1, 0.0, ai[r, c, AC_STAMP])
+    _drop_stale(tb, r, True)  # the message's bundle
     if winner >= 0 and ai[r, k, AC_REMOVED] == 0:  # not a release record
         present = ai[r, k, AC_PRES] != 0
         owner = ai[r, k, AC_WIN] if present else -1
@@ -1476,42 +1473,20 @@ def _hi_flush(tb, r, now):
     """``HIPC.flush``: bundle records when the signature changed, else (an empty bundle) the
     pending releases still in the table, in their order; the pending releases are cleared."""
     started = _clock_ns(tb)
-    ai, af, ar, path, out = tb[K_AL_I], tb[K_AL_F], tb[K_AL_R], tb[K_PATH], tb[K_SORT]
+    if not _path_announceable(tb, r):
+        _book(tb, r, started, False)
+        return
+    ai, ar, out = tb[K_AL_I], tb[K_AL_R], tb[K_SORT]
+    changed = _signature_changed(tb, r, True)
     plen = ar[r, AC_PLEN]
-    for j in range(plen):
-        if ai[r, path[r, j], AC_PRES] == 0:
-            _book(tb, r, started, False)
-            return  # a bundle still holding a just-completed task is not announced
-    same = ar[r, PR_SIGLEN] == plen
-    if same:
-        for j in range(plen):
-            k = path[r, j]
-            if (ai[r, j, PI_SIGCELL] != k or af[r, j, PI_SIGBID] != af[r, k, AC_BID]
-                    or ai[r, j, HI_SIGSTAMP] != ai[r, k, AC_STAMP]):
-                same = False
-                break
-    count = 0
-    if not same:
-        ar[r, PR_SIGLEN] = plen
-        for j in range(plen):
-            k = path[r, j]
-            ai[r, j, PI_SIGCELL], ai[r, j, HI_SIGSTAMP] = k, ai[r, k, AC_STAMP]
-            af[r, j, PI_SIGBID] = af[r, k, AC_BID]
-        if plen == 0:
-            count = _cb_sorted(tb, r, HI_PHAS, -1, 0, -1, HI_PORDER)
+    count = _cb_sorted(tb, r, HI_PHAS, -1, 0, -1, HI_PORDER) if changed and plen == 0 else 0
     for k in range(ai.shape[1]):  # pending_releases.clear() (the releases to send are in out)
         ai[r, k, HI_PHAS] = 0
     _book(tb, r, started, False)
-    msg = tb[K_MSG]
-    if not same and plen > 0:
-        msg[1] = plen
-        for j in range(plen):
-            msg[2 + j] = path[r, j]
-        for j in range(plen):
-            k = path[r, j]
-            msg[0] = ai[r, k, AC_STAMP]
-            _publish(tb, now, r, CAT_ALLOC, k, r, j, af[r, k, AC_BID])
+    if changed and plen > 0:
+        _publish_path(tb, r, now)
         return
+    msg = tb[K_MSG]
     msg[1] = 0
     for j in range(count):
         k = out[j]
