@@ -123,7 +123,7 @@ TERMINATIONS = {T_ALL: "all_visited", T_CAP: "event_cap", T_STAG: "stagnation"}
 CAT_STATE, CAT_INTENT, CAT_ALLOC = 0, 1, 2
 
 #: Width of a random buffer. Every return to Python for a refill unboxes the table tuple again
-#: (~40 us with its 40 arrays): 256 -> 1024 cut a nominal CBAA trial's returns from ~11.5 to ~3.8
+#: (its 52 arrays): 256 -> 1024 cut a nominal CBAA trial's returns from ~11.5 to ~3.8
 #: and its CPU time from 2.2 to 1.2 ms (values unused at the end are never read).
 RANDOM_BLOCK = 1024
 #: Columns of the hook log: robot, target (-1 for the other hooks), kind (below), cell, heading, goal,
@@ -210,10 +210,9 @@ def _compiled_team(allocators) -> tuple[int, dict] | None:
 
 def _fresh(kind: int, allocator) -> bool:
     """Whether a compiled allocator has not been called yet (the loop starts from empty tables)."""
-    if kind == A_CBAA:
-        a = allocator
-        return not (a.winner or a.outbox or a.learned or a.last_sent or a.task is not None)
     a = allocator
+    if kind == A_CBAA:
+        return not (a.winner or a.outbox or a.learned or a.last_sent or a.task is not None)
     if kind == A_PI:
         return not (a.table.entries or a.path or a.removed or a.clock or a.last_signature or a.reassert)
     if kind == A_HIPC:
@@ -238,8 +237,8 @@ def _hook_mode(allocators) -> tuple[bool, bool] | None:
 def run_quiet(sim) -> str:
     """Run a built, not yet started simulation to its end in the compiled loop; return the
     termination (``Simulation.run``'s protocol). A quiet or silent team's calls are timed
-    with the simulation's clock, as the Python shell times them; a CBAA team never returns
-    here before the end (the loop times its work itself)."""
+    with the simulation's clock, as the Python shell times them; a consensus team never
+    returns here before the end (the loop times its work itself)."""
     shell = CompiledShell(sim, start=True)
     clock, allocators = sim.clock, sim.allocators
     termination = shell.advance()
@@ -324,8 +323,9 @@ def _draw(rand, rpos, stream):
 @njit(cache=True, _nrt=False)
 def _publish(tb, now, sender, cat, loc, intent, mseq, value):
     """:meth:`Bus.publish`: the loss model per receiver in id order, then the delays of the kept copies.
-    A CBAA entry travels as ``loc`` = the target's index, ``intent`` = the winner, ``mseq`` = the
-    release flag and ``value`` = the bid."""
+    An allocator message travels as ``loc`` = the target's index, ``intent`` = the winner (PI:
+    the owner), ``mseq`` = CBAA's release flag or the record's order, ``value`` = the bid, and
+    its stamp and list from ``K_MSG``."""
     state, cfg, icfg, rand, rpos = tb[K_STATE], tb[K_CFG], tb[K_ICFG], tb[K_RAND], tb[K_RPOS]
     bus_t, bus_i, links, thresholds, rob = tb[K_BUS_T], tb[K_BUS_I], tb[K_LINKS], tb[K_THRESH], tb[K_ROB]
     n, g = rob.shape[0], icfg[I_G]
@@ -639,17 +639,6 @@ def _cb_recover(tb, r):
     tb[K_AL_R][r, CBR_TASK] = -1
 
 
-@njit(cache=True, _nrt=False)
-def _cb_call(tb, r, now):
-    """The shell's ``call_allocator`` for a CBAA robot: the timed call, then the flush."""
-    started = _clock_ns(tb)
-    goal = _cb_plan(tb, r, now)
-    _book(tb, r, started, True)
-    tb[K_AL_R][r, AR_CALLS] += 1
-    _cb_flush(tb, r, now)
-    return goal
-
-
 # -- ACBBA in the loop (Johnson et al. 2010; SPEC 5.2) ----------------------------------------------
 # :class:`~mrtabench.allocators.acbba.ACBBA` with its published rules (``ended_claims`` off; the
 # other three options are read from ``icfg``) over arrays, statement for statement; the Python
@@ -701,6 +690,26 @@ def _insert(tb, r, k, index):
 
 
 @njit(cache=True, _nrt=False)
+def _first_broken(tb, r, now, valid):
+    """:func:`mrtabench.allocators.routes.first_broken` of robot ``r``'s path with the test
+    "held" (``valid``: held and valid at ``now``, a bundle method's ``release_broken``)."""
+    ai, ar, path = tb[K_AL_I], tb[K_AL_R], tb[K_PATH]
+    for j in range(ar[r, AC_PLEN]):
+        k = path[r, j]
+        held = ai[r, k, AC_PRES] != 0 and ai[r, k, AC_WIN] == r
+        if not held or (valid and not _is_valid(tb, r, k, now)):
+            return j
+    return ar[r, AC_PLEN]
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _unown(tb, r, k):
+    """``ClaimTable.unown`` of a present entry: no winner, no bid, its stamp kept."""
+    tb[K_AL_I][r, k, AC_WIN] = -1
+    tb[K_AL_F][r, k, AC_BID] = 0.0
+
+
+@njit(cache=True, _nrt=False)
 def _drop_stale(tb, r, versioned):
     """``ClaimTable.drop_stale(sender, list)`` of the delivered row (``K_RX``): the sender's
     claims not in its list become unowned, stamps kept; ``versioned``: each bumps HIPC's
@@ -716,8 +725,7 @@ def _drop_stale(tb, r, versioned):
                 listed = True
                 break
         if not listed:
-            ai[r, c, AC_WIN] = -1
-            af[r, c, AC_BID] = 0.0
+            _unown(tb, r, c)
             if versioned:
                 tb[K_AL_R][r, HR_VERSION] += 1
 
@@ -767,13 +775,7 @@ def _ac_plan(tb, r, now):
     """``ACBBA.plan``: release the bundle from its first broken entry, rebuild it by greedy
     marginal insertion (bids ``REWARD - max(0, increase)`` fixed at insertion); the first task."""
     ai, af, ar, path = tb[K_AL_I], tb[K_AL_F], tb[K_AL_R], tb[K_PATH]
-    broken = ar[r, AC_PLEN]
-    for j in range(ar[r, AC_PLEN]):  # first_broken: not valid, or not held
-        k = path[r, j]
-        if not (_is_valid(tb, r, k, now) and ai[r, k, AC_PRES] != 0 and ai[r, k, AC_WIN] == r):
-            broken = j
-            break
-    _ac_release_suffix(tb, r, broken)
+    _ac_release_suffix(tb, r, _first_broken(tb, r, now, True))
     order, depth = tb[K_ORDER], tb[K_ICFG][I_DEPTH]
     while ar[r, AC_PLEN] < depth:
         plen = ar[r, AC_PLEN]
@@ -1005,8 +1007,7 @@ def _pi_remove_tasks(tb, r, now, valid):
             path[r, kept] = k
             kept += 1
         elif ai[r, k, AC_PRES] != 0 and ai[r, k, AC_WIN] == r:
-            ai[r, k, AC_WIN] = -1  # unown, stamp kept
-            tb[K_AL_F][r, k, AC_BID] = 0.0
+            _unown(tb, r, k)
     ar[r, AC_PLEN] = kept
     return kept != plen
 
@@ -1018,8 +1019,7 @@ def _pi_release_path(tb, r):
     for j in range(ar[r, AC_PLEN]):
         k = path[r, j]
         if ai[r, k, AC_PRES] != 0 and ai[r, k, AC_WIN] == r:
-            ai[r, k, AC_WIN] = -1
-            tb[K_AL_F][r, k, AC_BID] = 0.0
+            _unown(tb, r, k)
     ar[r, AC_PLEN] = 0
 
 
@@ -1246,18 +1246,6 @@ def _hi_release_suffix(tb, r, index):
 
 
 @njit(cache=True, _nrt=False)
-def _hi_first_broken(tb, r, now, valid):
-    """``first_broken(path, held)``; ``valid``: the held cell must be valid too."""
-    ai, ar, path = tb[K_AL_I], tb[K_AL_R], tb[K_PATH]
-    for j in range(ar[r, AC_PLEN]):
-        k = path[r, j]
-        held = ai[r, k, AC_PRES] != 0 and ai[r, k, AC_WIN] == r
-        if not held or (valid and not _is_valid(tb, r, k, now)):
-            return j
-    return ar[r, AC_PLEN]
-
-
-@njit(cache=True, _nrt=False)
 def _hi_best_of(tb, robot, n_remaining):
     """``best_of(robot)`` of :func:`greedy_team_assignment`: ``(cell, score)``, -1 for none."""
     hs, hf, tcell, g = tb[K_HS_I], tb[K_HS_F], tb[K_TCELL], tb[K_ICFG][I_G]
@@ -1341,9 +1329,9 @@ def _hi_team_plan(tb, r, now, everyone):
 
 
 @njit(cache=True, _nrt=False)
-def _hi_plan_key(tb, r, now, write):
+def _hi_plan_key(tb, r, now):
     """Whether the plan key (cell, perceived peers, valid targets, table version, bad-prediction
-    counts, path) equals the last call's; ``write``: store it as the last call's."""
+    counts, path) equals the last call's; it is stored as the last call's either way."""
     ai, ar, path, aux, rob, peer, icfg = tb[K_AL_I], tb[K_AL_R], tb[K_PATH], tb[K_AUX], tb[K_ROB], tb[K_PEER], tb[K_ICFG]
     n, m, w = rob.shape[0], tb[K_TCELL].shape[0], icfg[I_WIDTH]
     o_path, o_peers, o_valid, o_kbad, o_bad = _hi_offsets(n, m, w)[:5]
@@ -1357,19 +1345,16 @@ def _hi_plan_key(tb, r, now, write):
         for p in range(n):
             if row[o_peers + p] != peer[r, p, SEEN] or row[o_kbad + p] != row[o_bad + p]:
                 same = False
-    if same:
-        for k in range(m):
-            if row[o_valid + k] != (1 if _is_valid(tb, r, k, now) else 0):
-                same = False
-    if write:
-        row[0], row[1], row[2], row[3] = 1, rob[r, CELL], ar[r, HR_VERSION], ar[r, AC_PLEN]
-        for j in range(ar[r, AC_PLEN]):
-            row[o_path + j] = path[r, j]
-        for p in range(n):
-            row[o_peers + p] = peer[r, p, SEEN]
-            row[o_kbad + p] = row[o_bad + p]
-        for k in range(m):
-            row[o_valid + k] = 1 if _is_valid(tb, r, k, now) else 0
+    for k in range(m):  # compared and stored: the only part computed here
+        valid = 1 if _is_valid(tb, r, k, now) else 0
+        same = same and row[o_valid + k] == valid
+        row[o_valid + k] = valid
+    row[0], row[1], row[2], row[3] = 1, rob[r, CELL], ar[r, HR_VERSION], ar[r, AC_PLEN]
+    for j in range(ar[r, AC_PLEN]):
+        row[o_path + j] = path[r, j]
+    for p in range(n):
+        row[o_peers + p] = peer[r, p, SEEN]
+        row[o_kbad + p] = row[o_bad + p]
     return same
 
 
@@ -1379,10 +1364,9 @@ def _hi_plan(tb, r, now):
     part, predict the peers (excluded ones from a plan for every known robot)."""
     ar, path, hs, icfg, aux, peer = tb[K_AL_R], tb[K_PATH], tb[K_HS_I], tb[K_ICFG], tb[K_AUX], tb[K_PEER]
     n, m, w = tb[K_ROB].shape[0], tb[K_TCELL].shape[0], icfg[I_WIDTH]
-    if _hi_plan_key(tb, r, now, False):
+    if _hi_plan_key(tb, r, now):
         return path[r, 0] if ar[r, AC_PLEN] > 0 else -1
-    _hi_plan_key(tb, r, now, True)
-    _hi_release_suffix(tb, r, _hi_first_broken(tb, r, now, True))
+    _hi_release_suffix(tb, r, _first_broken(tb, r, now, True))
     _hi_team_plan(tb, r, now, False)
     _, o_mod, _, o_plans, o_lens = _hs_offsets(n, m, w)
     own = hs[o_lens + r]
@@ -1415,7 +1399,7 @@ def _hi_plan(tb, r, now):
     if excluded:  # (the flags outlive the scratch the second plan overwrites)
         _hi_team_plan(tb, r, now, True)
         for p in range(n):
-            if tb[K_HS_X][p] != 0:
+            if flags[p] != 0:
                 aux[r, o_pred + p] = hs[o_plans + p * w] if hs[o_lens + p] > 0 else -1
     return path[r, 0] if ar[r, AC_PLEN] > 0 else -1
 
@@ -1464,7 +1448,7 @@ def _hi_receive(tb, r, bid):
         if (owner == sender and stamp >= local_stamp) or owner < 0 or _outbids(bid, sender, local_bid, owner):
             _hi_set(tb, r, k, sender, bid, stamp)
     had_path = ar[r, AC_PLEN] > 0
-    _hi_release_suffix(tb, r, _hi_first_broken(tb, r, 0.0, False))
+    _hi_release_suffix(tb, r, _first_broken(tb, r, 0.0, False))
     return had_path and ar[r, AC_PLEN] == 0
 
 
@@ -1531,10 +1515,10 @@ def _hi_recover(tb, r):
 def _alloc_call(tb, r, now):
     """The shell's ``call_allocator``: the timed entry point, then the flush; the goal (-1: none)."""
     kind = tb[K_ICFG][I_ALLOC]
-    if kind == A_CBAA:
-        return _cb_call(tb, r, now)
     started = _clock_ns(tb)
-    if kind == A_ACBBA:
+    if kind == A_CBAA:
+        goal = _cb_plan(tb, r, now)
+    elif kind == A_ACBBA:
         goal = _ac_plan(tb, r, now)
     elif kind == A_PI:
         goal = _pi_plan(tb, r, now)
@@ -1609,16 +1593,16 @@ def _alloc_collision(tb, r):
 @njit(cache=True, _nrt=False)
 def _alloc_receive(tb, r):
     """``receive`` of the delivered row (``K_RX``): whether the robot's goal must go."""
-    rx = tb[K_RX]
+    rx, bid, kind = tb[K_RX], tb[K_RX_F][B_VAL], tb[K_ICFG][I_ALLOC]
     started = _clock_ns(tb)
-    if tb[K_ICFG][I_ALLOC] == A_CBAA:  # loc: the cell's target index, intent: the winner, mseq: a release
-        lost = _cb_receive(tb, r, rx[B_LOC], rx[B_INT], tb[K_RX_F][B_VAL], rx[B_MSEQ])
-    elif tb[K_ICFG][I_ALLOC] == A_ACBBA:
-        lost = _ac_receive(tb, r, tb[K_RX_F][B_VAL])
-    elif tb[K_ICFG][I_ALLOC] == A_PI:
-        lost = _pi_receive(tb, r, tb[K_RX_F][B_VAL])
+    if kind == A_CBAA:  # loc: the cell's target index, intent: the winner, mseq: a release
+        lost = _cb_receive(tb, r, rx[B_LOC], rx[B_INT], bid, rx[B_MSEQ])
+    elif kind == A_ACBBA:
+        lost = _ac_receive(tb, r, bid)
+    elif kind == A_PI:
+        lost = _pi_receive(tb, r, bid)
     else:
-        lost = _hi_receive(tb, r, tb[K_RX_F][B_VAL])
+        lost = _hi_receive(tb, r, bid)
     _book(tb, r, started, False)
     return lost
 
@@ -1967,7 +1951,7 @@ def _act(tb, r, now):
 
 @njit(cache=True, _nrt=False)
 def _deliver_due(tb, now):
-    """:meth:`Bus.deliver_due` into :meth:`Simulation.deliver`: state reports, intents, CBAA entries."""
+    """:meth:`Bus.deliver_due` into :meth:`Simulation.deliver`: state reports, intents, allocator messages."""
     state, bus_t, bus_i, peer, rt, target_at = tb[K_STATE], tb[K_BUS_T], tb[K_BUS_I], tb[K_PEER], tb[K_RT], tb[K_TARGET_AT]
     while state[S_BSIZE] > 0 and bus_t[0] <= now:
         recv, cat, sender = bus_i[0, B_RECV], bus_i[0, B_CAT], bus_i[0, B_SEND]
@@ -2236,10 +2220,10 @@ class CompiledShell:
         team = _compiled_team(sim.allocators)
         mode = None if team is not None else _hook_mode(sim.allocators)
         if team is None and mode is None:
-            raise ValueError("the compiled shell runs quiet or silent allocators, CBAA or ACBBA only (see supports)")
+            raise ValueError("the compiled shell runs quiet, silent or consensus teams only (see supports)")
         kind, options = team if team is not None else (A_PYTHON, {})
         if kind != A_PYTHON and not all(_fresh(kind, a) for a in sim.allocators):
-            raise ValueError("the compiled shell takes CBAA and ACBBA teams over before their first call only")
+            raise ValueError("the compiled shell takes consensus teams over before their first call only")
         #: Publications one event can make: a state report, an intent and a compiled allocator's
         #: flush (one record per target at most); each sends a copy to every peer.
         publications = 2 + (m if kind != A_PYTHON else 0)
@@ -2259,7 +2243,7 @@ class CompiledShell:
                 (seq, receiver, CAT_STATE if category == STATE else CAT_INTENT, message.sender,
                  _flat(message.loc, g), _flat(message.intent, g) if category == INTENT else -1, message.seq)
                 for _, seq, receiver, category, message in queued]
-        # run() flushes the log while it could not hold every queued copy; a CBAA trial logs nothing
+        # run() flushes the log while it could not hold every queued copy; a consensus trial logs nothing
         log_capacity = 1 if kind != A_PYTHON else capacity + n + 8
         state = np.zeros(20, np.int64)
         state[S_WANT] = -1
