@@ -1,7 +1,7 @@
-"""The four consensus allocators in the compiled shell loop (:mod:`mrtabench.sim.core`) give
-the Python shell's trials.
+"""The allocators the compiled shell loop (:mod:`mrtabench.sim.core`) runs whole give the
+Python shell's trials: the four consensus allocators and DMCHBA.
 
-CBAA, ACBBA (the published table), PI (the published merge) and HIPC on the Python
+CBAA, ACBBA (the published table), PI (the published merge), HIPC and DMCHBA on the Python
 :class:`~mrtabench.sim.shell.Simulation` are the reference. ``run_trial`` runs a team of
 one of them on a static empty-grid trial in the compiled loop, the allocator's tables
 included; the record, robot and target tables must be the Python shell's (the timing
@@ -32,7 +32,10 @@ VARIANTS = {
               ("minmax", {"resend_identical": True}), ("minmax", {"reset_releases": True})),
     "pi": (("minmax", {}), ("minsum", {}), ("minmax", {"depth": 1}), ("minsum", {"depth": 8})),
     "hipc": (("minmax", {}), ("minsum", {}), ("minmax", {"depth": 1}), ("minsum", {"depth": 4})),
+    "dmchba": (("minmax", {}),),  # (no parameters; one shared setting)
 }
+#: The allocators that send messages (DMCHBA is silent).
+MESSAGING = ("cbaa", "acbba", "pi", "hipc")
 ALGORITHMS = tuple(VARIANTS)
 SHELLS = (ShellConfig(), replace(ShellConfig(), stall_s=0.6), replace(ShellConfig(), message_cancels_cycle=True))
 #: What each allocator's loop refuses (ours, or a list longer than a bus row holds): it stays in Python.
@@ -41,6 +44,7 @@ REFUSED = {
     "acbba": ({"ended_claims": True}, {"depth": core.MAX_LIST + 1}),
     "pi": ({"deferred_rescoring": True}, {"answer_rejected": True}, {"depth": core.MAX_LIST + 1}),
     "hipc": ({"depth": core.MAX_LIST + 1},),
+    "dmchba": (),
 }
 
 
@@ -70,7 +74,8 @@ def test_consensus_trials_give_the_python_shells_records(algorithm, channel):
                 traffic[key] = traffic.get(key, 0) + reference.record["bytes_alloc"]
     lossy = channel != "ideal"
     heavy = channel.startswith(("bernoulli", "gilbert"))  # heavy loss: blocked goals get quarantined
-    assert totals["collision_preventions"] > 0 and totals["stall_recoveries"] > 0 and totals["m_alloc"] > 0, totals
+    assert totals["collision_preventions"] > 0 and totals["stall_recoveries"] > 0, totals
+    assert (totals["m_alloc"] > 0) == (algorithm in MESSAGING), totals
     assert (totals["copies_dropped"] > 0) == lossy and (totals["quarantines"] > 0 or not heavy), totals
     assert len(set(traffic.values())) > len(traffic) // 2  # the variants made different trials
 
@@ -117,7 +122,7 @@ def test_a_started_trial_is_taken_over_and_timed_trials_book_the_loops_work(algo
 @pytest.mark.parametrize("algorithm", ALGORITHMS)
 def test_teams_the_loop_does_not_run_keep_the_python_shell(algorithm):
     """Our options it does not implement, subclasses, mixed parameters; and a team that
-    has already been called is refused."""
+    has already been called is refused (the loop does not run it whole)."""
     scenario = nominal_scenarios(1).scenarios[0]
     objective = VARIANTS[algorithm][0][0]
     for params in REFUSED[algorithm]:
@@ -125,12 +130,16 @@ def test_teams_the_loop_does_not_run_keep_the_python_shell(algorithm):
         assert not core.supports(build_simulation(spec), spec), params
     spec = TrialSpec(scenario, resolve_setting(algorithm, objective), "ideal")
     sim = build_simulation(spec)
+    assert core._compiled_team(sim.allocators) is not None
     sim.allocators[1].__class__ = type("Variant", (type(sim.allocators[1]),), {})  # a subclass may change the rules
-    assert not core.supports(sim, spec)
+    assert core._compiled_team(sim.allocators) is None
+    # (a silent team still runs in the loop, returning at every decision: test_compiled_core)
+    assert core.supports(sim, spec) == (algorithm not in MESSAGING)
     mixed = build_simulation(spec)
-    name, value = next(iter(mixed.allocators[2].params.items()))
-    setattr(mixed.allocators[2], name, (not value) if isinstance(value, bool) else value + 1)
-    assert not core.supports(mixed, spec)
+    if mixed.allocators[2].params:  # (DMCHBA has none)
+        name, value = next(iter(mixed.allocators[2].params.items()))
+        setattr(mixed.allocators[2], name, (not value) if isinstance(value, bool) else value + 1)
+        assert not core.supports(mixed, spec)
     started = build_simulation(spec)
     started.start()
     started.allocators[0].plan(started.view(started.robots[0]))  # the allocator has state now

@@ -1,7 +1,7 @@
 """The compiled shell loop (:mod:`mrtabench.sim.core`) reproduces the Python shell exactly.
 
 The Python :class:`~mrtabench.sim.shell.Simulation` is the reference. A trial of a quiet
-allocator (``PolicyAllocator`` without learned messages or companion) or a silent one (DMCHBA) run through
+allocator (``PolicyAllocator`` without learned messages or companion) or a silent one (DMCHBA's rules under a subclass) run through
 :class:`~mrtabench.sim.core.CompiledShell` must give the same record, robot and target
 tables, and the learning environments the same observation at every decision.
 """
@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from mrtabench.allocators import resolve_setting
+from mrtabench.allocators.dmchba import DMCHBA
 from mrtabench.allocators.policy import ensure_registered
 from mrtabench.allocators.policy.observation import ObservationLayout
 from mrtabench.envs import AllocationSession
@@ -189,12 +190,28 @@ def test_run_trial_runs_quiet_policies_compiled_with_the_same_records_and_timed_
         assert 0.0 < fast.record["alloc_entry_time_s"] <= fast.record["alloc_time_s"] < 1.0
 
 
+class SilentDMCHBA(DMCHBA):
+    """DMCHBA's rules under another class: the loop does not run it whole (a subclass may
+    change the rules), so its team takes the silent path, back to Python at every decision."""
+
+
+def _silent_trial(spec):
+    """``spec``'s trial with a :class:`SilentDMCHBA` team, in the compiled loop."""
+    sim = build_simulation(spec)
+    for allocator in sim.allocators:
+        allocator.__class__ = SilentDMCHBA
+    assert core._compiled_team(sim.allocators) is None and core._hook_mode(sim.allocators) == (True, True)
+    assert core.supports(sim, spec)
+    core.run_quiet(sim)
+    return trial_result(spec, sim)
+
+
 def test_a_silent_allocators_trials_give_the_python_shells_records():
-    """DMCHBA is silent (no messages; a collision always asks for a new solve): ``run_trial``
-    runs its static trials in the compiled loop, which logs its collision and stall-recovery
-    hooks and replays them, with removals, in order before the next decision. The same
-    records as the Python shell, timed calls included, over the four channel kinds, an
-    8-robot team and a short stall limit (so that recoveries happen)."""
+    """A silent allocator (no messages; a collision always asks for a new solve) the loop
+    does not run whole: the loop logs its collision and stall-recovery hooks and replays
+    them, with removals, in order before the next decision. DMCHBA's rules under a subclass
+    give the records of DMCHBA on the Python shell, timed calls included, over the four
+    channel kinds, an 8-robot team and a short stall limit (so that recoveries happen)."""
     setting = resolve_setting("dmchba", "minmax")
     shells = (ShellConfig(), replace(ShellConfig(), stall_s=0.6))
     totals = dict.fromkeys(("collision_preventions", "stall_recoveries", "quarantines"), 0)
@@ -202,8 +219,7 @@ def test_a_silent_allocators_trials_give_the_python_shells_records():
         for scenario in nominal_scenarios(8).scenarios + generate_scenarios(12, 8, 20, 2, 31).scenarios:
             for shell in shells:
                 spec = TrialSpec(scenario, setting, channel, shell=shell, timing=True)
-                assert core.supports(build_simulation(spec), spec)
-                fast, reference = run_trial(spec), run_trial(spec, compiled=False)
+                fast, reference = _silent_trial(spec), run_trial(spec, compiled=False)
                 assert _differences(reference, fast) == {}, (channel, scenario.scenario_id, shell)
                 assert fast.record["alloc_calls"] == reference.record["alloc_calls"] > 0
                 for name in totals:
@@ -214,8 +230,6 @@ def test_a_silent_allocators_trials_give_the_python_shells_records():
 def test_a_silent_allocator_whose_collision_answer_differs_from_its_declaration_is_refused():
     """The loop applies the declared ``collision_clears_goal`` at once and checks it when it
     replays the hook: an allocator that answers otherwise stops the trial with an error."""
-    from mrtabench.allocators.dmchba import DMCHBA
-
     class Undeclared(DMCHBA):
         def on_collision_event(self, view):
             super().on_collision_event(view)

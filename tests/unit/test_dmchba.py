@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.optimize import linear_sum_assignment
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -229,3 +230,33 @@ def test_the_compiled_manhattan_clone_matrix_is_the_numpy_one_bit_for_bit():
         b, k_b = dmchba.clone_cost_matrix(positions, targets, generic)
         assert k_a == k_b and a.dtype == b.dtype == np.float64 and a.shape == b.shape
         assert np.array_equal(a.view(np.int64), b.view(np.int64))
+
+
+def _compiled_lsap(cost: np.ndarray) -> np.ndarray:
+    """The compiled loop's assignment of the square ``cost`` (col4row)."""
+    from mrtabench.sim.core import lsap
+
+    n = cost.shape[0]
+    work = [np.zeros(n) for _ in range(3)] + [np.zeros(n, np.int64) for _ in range(6)]
+    lsap(np.ascontiguousarray(cost, np.float64).ravel(), n, *work)
+    return work[4]
+
+
+def test_the_compiled_loops_assignment_is_scipys_ties_included():
+    """The loop solves DMCHBA's clone matrix with its own shortest augmenting path solver
+    (:func:`mrtabench.sim.core.lsap`); it must return SciPy's assignment, not just an optimal
+    one, also where several are optimal: small-integer and constant matrices tie a lot."""
+    rng = np.random.default_rng(7)
+    tied = 0
+    for trial in range(3000):
+        n = int(rng.integers(1, 13))
+        cost = (rng.random((n, n)), rng.integers(0, 3, (n, n)) + 0.0, np.full((n, n), float(rng.integers(-3, 3))),
+                rng.integers(-6, 6, (n, n)) - 0.5)[trial % 4]
+        expected = linear_sum_assignment(cost)[1]
+        assert np.array_equal(_compiled_lsap(cost), expected), cost
+        tied += trial % 4 in (1, 2) and n > 2
+    for positions, targets in (([(0, 0), (5, 5), (18, 3)], [(1, 1), (2, 2), (9, 9), (17, 0), (3, 3)]),
+                               ([(4, 4)] * 4, [(4, 5), (5, 4), (3, 4), (4, 3), (0, 0)])):
+        cost, _ = clone_cost_matrix(positions, targets, MANHATTAN)
+        assert np.array_equal(_compiled_lsap(cost), linear_sum_assignment(cost)[1])
+    assert tied > 1000

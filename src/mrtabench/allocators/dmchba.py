@@ -34,7 +34,7 @@ COMMIT_DEPTH = 3
 #: Cost of every pseudo-task column (its value never changes the real assignment).
 PSEUDO_TASK_COST = 1.0e6
 #: Total tie-break mass per term stays below this, so it never overrides a distance difference.
-_TIE_BUDGET = 0.2
+TIE_BUDGET = 0.2
 
 
 #: Cost of a clone x target pair whose robot may not serve the target (never kept).
@@ -74,8 +74,8 @@ def clone_cost_matrix(positions, targets, oracle, speeds=None, allowed=None) -> 
     if speeds is not None:
         distance = distance / np.asarray(speeds, np.float64)[:, None]
     rows = np.arange(1, size + 1, dtype=np.float64)[:, None]
-    eps_row = _TIE_BUDGET / (max(1, n_targets) * size)
-    eps_pair = _TIE_BUDGET / (max(1, n_targets) ** 2 * size)
+    eps_row = TIE_BUDGET / (max(1, n_targets) * size)
+    eps_pair = TIE_BUDGET / (max(1, n_targets) ** 2 * size)
     cost = np.full((size, size), PSEUDO_TASK_COST)
     cost[:, :n_targets] = (np.repeat(distance, k, axis=0) - REWARD + eps_row * rows
                            + eps_pair * rows * (n_targets - np.arange(n_targets))[None, :])
@@ -99,8 +99,8 @@ def manhattan_clone_costs(positions, targets, k: int) -> np.ndarray:
     cells = np.fromiter(chain.from_iterable(targets), np.int64, 2 * len(targets)).reshape(-1, 2)
     size = len(positions) * k
     n_targets = len(targets)
-    eps_row = _TIE_BUDGET / (max(1, n_targets) * size)
-    eps_pair = _TIE_BUDGET / (max(1, n_targets) ** 2 * size)
+    eps_row = TIE_BUDGET / (max(1, n_targets) * size)
+    eps_pair = TIE_BUDGET / (max(1, n_targets) ** 2 * size)
     return _manhattan_clone_costs(pos, cells, k, REWARD, eps_row, eps_pair, PSEUDO_TASK_COST)
 
 

@@ -71,6 +71,8 @@ from numba.extending import intrinsic
 from ..allocators.base import EPS, REWARD, RobotView
 from ..allocators.acbba import ACBBA, AcbbaRecord
 from ..allocators.cbaa import CBAA, CbaaDelta
+from ..allocators.dmchba import COMMIT_DEPTH as DMCHBA_DEPTH, DMCHBA
+from ..allocators.dmchba import PSEUDO_TASK_COST as DMCHBA_PSEUDO_COST, TIE_BUDGET as DMCHBA_TIE_BUDGET
 from ..allocators.hipc import BAD_PREDICTION_LIMIT, HIPC, HipcRecord
 from ..allocators.pi import PI, PiRecord
 from ..comms.bus import ALLOC, INTENT, STATE, IntentMessage, StateMessage
@@ -79,6 +81,7 @@ from ..comms.models import Bernoulli, GilbertElliott, Ideal, Rayleigh
 from .planner_fast import BLOCKED, STATIC, TARGETS, VISITED, astar_masks, path_offset
 from .robot import ANNOUNCE, MOVE, PLAN, TURNING
 from .shell import checked_goal
+from .table_handle import new_handle
 
 _new_object, _set_attribute = object.__new__, object.__setattr__
 
@@ -110,7 +113,7 @@ F_NOW, F_LASTC = range(2)
  I_TIMED, I_NEED, I_COPIES, I_DEPTH, I_LAMPORT, I_IDENTICAL, I_RESETREL, I_WIDTH) = range(19)
 #: Who decides (``icfg[I_ALLOC]``): the Python allocators (quiet or silent ones), or the tables
 #: here of CBAA, ACBBA, PI or HIPC.
-A_PYTHON, A_CBAA, A_ACBBA, A_PI, A_HIPC = range(5)
+A_PYTHON, A_CBAA, A_ACBBA, A_PI, A_HIPC, A_DMCHBA = range(6)
 #: Loss model kinds.
 M_IDEAL, M_BERNOULLI, M_GE, M_RAYLEIGH = range(4)
 #: Stream rows of the random buffer: the shell's, the bus delays', the loss model's, then one per robot.
@@ -205,12 +208,16 @@ def _compiled_team(allocators) -> tuple[int, dict] | None:
         return A_PI, options
     if kind is HIPC and options["depth"] <= MAX_LIST:
         return A_HIPC, options
+    if kind is DMCHBA:
+        return A_DMCHBA, options
     return None
 
 
 def _fresh(kind: int, allocator) -> bool:
     """Whether a compiled allocator has not been called yet (the loop starts from empty tables)."""
     a = allocator
+    if kind == A_DMCHBA:
+        return not (a.route or a.assigned or a.self_only or not a.must_solve or a.last_inputs is not None or a.solves)
     if kind == A_CBAA:
         return not (a.winner or a.outbox or a.learned or a.last_sent or a.task is not None)
     if kind == A_PI:
@@ -1510,6 +1517,269 @@ def _hi_recover(tb, r):
             aux[r, o_bad + p] = BAD_PREDICTION_LIMIT
 
 
+# -- DMCHBA in the loop (Samiei et al. 2024; SPEC 5.5) ----------------------------------------------
+# :class:`~mrtabench.allocators.dmchba.DMCHBA` over arrays, statement for statement; the Python
+# class stays the reference (tests/integration/test_compiled_consensus.py). It sends no messages,
+# so the loop runs its plan and hooks where the Python shell calls them. Per robot, ``K_AUX``
+# holds the committed route and the flags and the inputs of the last solve (:func:`_dm_offsets`);
+# a solve builds the clone matrix in ``K_HS_F`` and solves it with :func:`lsap` in ``K_HS_I``.
+DM_ROUTE, DM_RLEN, DM_MUST, DM_SELF, DM_HASLAST = 0, DMCHBA_DEPTH, DMCHBA_DEPTH + 1, DMCHBA_DEPTH + 2, DMCHBA_DEPTH + 3
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _dm_offsets(n, m):
+    """Column offsets in a robot's ``K_AUX`` row after the route (``DM_ROUTE``, ``DM_RLEN``) and
+    the flags: the last solve's team (a cell per robot id, -1: not in it) and valid targets (0/1
+    per target), then the row's width."""
+    o_team = DM_HASLAST + 1
+    o_valid = o_team + n
+    return o_team, o_valid, o_valid + m
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _dm_scratch(size):
+    """Offsets in ``K_HS_I`` (after the team ids, cells and valid targets, ``3 * size``):
+    :func:`lsap`'s path, col4row, row4col, SR, SC and remaining; and in ``K_HS_F`` after the
+    ``size * size`` cost matrix: u, v and the shortest path costs."""
+    base = 3 * size
+    return base, base + size, base + 2 * size, base + 3 * size, base + 4 * size, base + 5 * size
+
+
+@njit(cache=True, _nrt=False)
+def lsap(cost, size, u, v, spc, path, col4row, row4col, sr, sc, remaining):
+    """The square linear sum assignment of ``cost`` (row-major, ``size x size``) into
+    ``col4row``: the shortest augmenting path method of Crouse (2016, "On implementing 2D
+    rectangular assignment algorithms", Algorithm 1), with the choices SciPy's
+    ``linear_sum_assignment`` makes where several columns tie (the columns scanned from the
+    last; a tie goes to an unassigned column), so it returns SciPy's assignment also where
+    the optimum is not unique (tested equal, ties included). Rows are added one at a time;
+    each is joined to the assignment by a Dijkstra search over reduced costs, then the dual
+    variables ``u`` (rows) and ``v`` (columns) are updated and the path is flipped."""
+    for i in range(size):
+        u[i] = 0.0
+        v[i] = 0.0
+        col4row[i] = -1
+        row4col[i] = -1
+        path[i] = -1
+    for row in range(size):
+        for j in range(size):
+            remaining[j] = size - 1 - j
+            spc[j] = np.inf
+            sr[j] = 0
+            sc[j] = 0
+        left = size
+        low = 0.0
+        i = row
+        sink = -1
+        while sink < 0:
+            sr[i] = 1
+            best, lowest = -1, np.inf
+            for it in range(left):
+                j = remaining[it]
+                reduced = low + cost[i * size + j] - u[i] - v[j]
+                if reduced < spc[j]:
+                    path[j] = i
+                    spc[j] = reduced
+                if spc[j] < lowest or (spc[j] == lowest and row4col[j] < 0):
+                    lowest = spc[j]
+                    best = it
+            low = lowest
+            if low == np.inf:
+                raise RuntimeError("lsap: an infeasible cost matrix")
+            j = remaining[best]
+            if row4col[j] < 0:
+                sink = j
+            else:
+                i = row4col[j]
+            sc[j] = 1
+            left -= 1
+            remaining[best] = remaining[left]
+        u[row] += low
+        for i in range(size):
+            if sr[i] != 0 and i != row:
+                u[i] += low - spc[col4row[i]]
+        for j in range(size):
+            if sc[j] != 0:
+                v[j] -= low - spc[j]
+        j = sink
+        while True:
+            i = path[j]
+            row4col[j] = i
+            col4row[i], j = j, col4row[i]
+            if i == row:
+                break
+
+
+@njit(cache=True, _nrt=False)
+def _dm_inputs(tb, r, now):
+    """The solve's inputs, ``(valid_targets, team)``, into ``K_HS_I``: the team's ids and cells
+    (self plus every perceived peer by id; self alone after a recovery) and the valid targets
+    in cell order; returns ``(team size, target count)``."""
+    rob, peer, aux, scratch, order = tb[K_ROB], tb[K_PEER], tb[K_AUX], tb[K_HS_I], tb[K_ORDER]
+    n, m = rob.shape[0], order.shape[0]
+    size = scratch.shape[0] // 9  # (the scratch holds 9 rows of the largest matrix's size)
+    agents = 0
+    for p in range(n):
+        cell = rob[r, CELL] if p == r else (-1 if aux[r, DM_SELF] != 0 else peer[r, p, SEEN])
+        if cell >= 0:
+            scratch[agents] = p
+            scratch[size + agents] = cell
+            agents += 1
+    count = 0
+    for j in range(m):
+        k = order[j]
+        if _is_valid(tb, r, k, now):
+            scratch[2 * size + count] = k
+            count += 1
+    return agents, count
+
+
+@njit(cache=True, _nrt=False)
+def _dm_same_inputs(tb, r, agents, count):
+    """Whether the inputs in ``K_HS_I`` are those of the robot's last solve."""
+    aux, scratch, n, m = tb[K_AUX], tb[K_HS_I], tb[K_ROB].shape[0], tb[K_ORDER].shape[0]
+    if aux[r, DM_HASLAST] == 0:
+        return False
+    size = scratch.shape[0] // 9
+    o_team, o_valid, _ = _dm_offsets(n, m)
+    held = 0
+    for p in range(n):
+        cell = aux[r, o_team + p]
+        if cell >= 0:
+            if held >= agents or scratch[held] != p or scratch[size + held] != cell:
+                return False
+            held += 1
+    if held != agents:
+        return False
+    seen = 0
+    for k in range(m):
+        if aux[r, o_valid + k] != 0:
+            seen += 1
+    if seen != count:
+        return False
+    for j in range(count):
+        if aux[r, o_valid + scratch[2 * size + j]] == 0:
+            return False
+    return True
+
+
+@njit(cache=True, _nrt=False)
+def _dm_keep_inputs(tb, r, agents, count):
+    aux, scratch, n, m = tb[K_AUX], tb[K_HS_I], tb[K_ROB].shape[0], tb[K_ORDER].shape[0]
+    size = scratch.shape[0] // 9
+    o_team, o_valid, _ = _dm_offsets(n, m)
+    for p in range(n):
+        aux[r, o_team + p] = -1
+    for a in range(agents):
+        aux[r, o_team + scratch[a]] = scratch[size + a]
+    for k in range(m):
+        aux[r, o_valid + k] = 0
+    for j in range(count):
+        aux[r, o_valid + scratch[2 * size + j]] = 1
+    aux[r, DM_HASLAST] = 1
+
+
+@njit(cache=True, _nrt=False)
+def _dm_solve(tb, r, agents, count):
+    """:meth:`DMCHBA.solve` on the inputs in ``K_HS_I``: one clone-Hungarian solve over the
+    team (:func:`~mrtabench.allocators.dmchba.manhattan_clone_costs`' matrix, entry by entry
+    in its operation order), then the own targets in greedy nearest-neighbour order from the
+    robot's cell; the first ``DMCHBA_DEPTH`` become the route."""
+    aux, scratch, costs, tcell = tb[K_AUX], tb[K_HS_I], tb[K_HS_F], tb[K_TCELL]
+    g = tb[K_ICFG][I_G]
+    aux[r, DM_RLEN] = 0
+    if count == 0:
+        return
+    cap = scratch.shape[0] // 9
+    k = max(1, (count + agents - 1) // agents)
+    size = agents * k
+    eps_row = DMCHBA_TIE_BUDGET / (max(1, count) * size)
+    eps_pair = DMCHBA_TIE_BUDGET / (max(1, count) ** 2 * size)
+    for i in range(size * size):
+        costs[i] = DMCHBA_PSEUDO_COST
+    own = -1
+    for row in range(size):
+        a = row // k
+        if scratch[a] == r:
+            own = a
+        rank = float(row + 1)
+        row_term, pair_weight = eps_row * rank, eps_pair * rank
+        here = scratch[cap + a]
+        for c in range(count):
+            d = float(_manhattan(here, tcell[scratch[2 * cap + c]], g))
+            costs[row * size + c] = ((d - REWARD) + row_term) + pair_weight * (count - c)
+    o_path, o_col, o_row, o_sr, o_sc, o_rem = _dm_scratch(cap)
+    f0 = cap * cap
+    lsap(costs, size, costs[f0:f0 + cap], costs[f0 + cap:f0 + 2 * cap], costs[f0 + 2 * cap:f0 + 3 * cap],
+         scratch[o_path:o_path + cap], scratch[o_col:o_col + cap], scratch[o_row:o_row + cap],
+         scratch[o_sr:o_sr + cap], scratch[o_sc:o_sc + cap], scratch[o_rem:o_rem + cap])
+    # the own targets (at most k), greedy nearest neighbour from the robot's cell, ties: the lower cell
+    held = 0
+    for row in range(own * k, own * k + k):
+        col = scratch[o_col + row]
+        if col < count:
+            scratch[o_rem + held] = tcell[scratch[2 * cap + col]]  # (the search is done with remaining)
+            held += 1
+    here = tb[K_ROB][r, CELL]
+    while held > 0 and aux[r, DM_RLEN] < DMCHBA_DEPTH:
+        pick = 0
+        for j in range(1, held):
+            dj, dp = _manhattan(here, scratch[o_rem + j], g), _manhattan(here, scratch[o_rem + pick], g)
+            if dj < dp or (dj == dp and scratch[o_rem + j] < scratch[o_rem + pick]):
+                pick = j
+        here = scratch[o_rem + pick]
+        aux[r, DM_ROUTE + aux[r, DM_RLEN]] = tb[K_TARGET_AT][here]
+        aux[r, DM_RLEN] += 1
+        held -= 1
+        scratch[o_rem + pick] = scratch[o_rem + held]
+
+
+@njit(cache=True, _nrt=False)
+def _dm_plan(tb, r, now):
+    """:meth:`DMCHBA.plan`: drop the route's invalid targets; re-solve when asked to or when
+    the route is empty and the inputs changed; the route's first target (-1: none)."""
+    aux = tb[K_AUX]
+    kept = 0
+    for j in range(aux[r, DM_RLEN]):
+        k = aux[r, DM_ROUTE + j]
+        if _is_valid(tb, r, k, now):
+            aux[r, DM_ROUTE + kept] = k
+            kept += 1
+    aux[r, DM_RLEN] = kept
+    if aux[r, DM_MUST] != 0 or kept == 0:
+        agents, count = _dm_inputs(tb, r, now)
+        if aux[r, DM_MUST] != 0 or not _dm_same_inputs(tb, r, agents, count):
+            _dm_solve(tb, r, agents, count)
+            _dm_keep_inputs(tb, r, agents, count)
+            aux[r, DM_MUST] = 0
+    return aux[r, DM_ROUTE] if aux[r, DM_RLEN] > 0 else -1
+
+
+@njit(cache=True, _nrt=False)
+def _dm_removed(tb, r, k, by_self):
+    """:meth:`DMCHBA.on_target_removed`: the target leaves the route; a peer's completion of
+    a routed target asks for a new solve."""
+    aux = tb[K_AUX]
+    length = aux[r, DM_RLEN]
+    for j in range(length):
+        if aux[r, DM_ROUTE + j] == k:
+            for i in range(j, length - 1):
+                aux[r, DM_ROUTE + i] = aux[r, DM_ROUTE + i + 1]
+            aux[r, DM_RLEN] = length - 1
+            if not by_self:
+                aux[r, DM_MUST] = 1
+            return
+
+
+@njit(cache=True, _nrt=False)
+def _dm_recover(tb, r):
+    """:meth:`DMCHBA.recover`: plan for itself only from now on, re-solve, forget the route."""
+    aux = tb[K_AUX]
+    aux[r, DM_SELF] = 1
+    aux[r, DM_MUST] = 1
+    aux[r, DM_RLEN] = 0
+
+
 # -- the compiled allocators' hooks, by kind -------------------------------------------------------
 @njit(cache=True, _nrt=False)
 def _alloc_call(tb, r, now):
@@ -1522,8 +1792,10 @@ def _alloc_call(tb, r, now):
         goal = _ac_plan(tb, r, now)
     elif kind == A_PI:
         goal = _pi_plan(tb, r, now)
-    else:
+    elif kind == A_HIPC:
         goal = _hi_plan(tb, r, now)
+    else:
+        goal = _dm_plan(tb, r, now)
     _book(tb, r, started, True)
     tb[K_AL_R][r, AR_CALLS] += 1
     _alloc_flush(tb, r, now)
@@ -1539,8 +1811,8 @@ def _alloc_flush(tb, r, now):
         _ac_flush(tb, r, now)
     elif kind == A_PI:
         _pi_flush(tb, r, now)
-    else:
-        _hi_flush(tb, r, now)
+    elif kind == A_HIPC:
+        _hi_flush(tb, r, now)  # (DMCHBA sends nothing)
 
 
 @njit(cache=True, _nrt=False)
@@ -1553,8 +1825,10 @@ def _alloc_removed(tb, r, k, by_self):
         _ac_removed(tb, r, k)
     elif kind == A_PI:
         _pi_removed(tb, r, k)
-    else:
+    elif kind == A_HIPC:
         _hi_removed(tb, r, k)
+    else:
+        _dm_removed(tb, r, k, by_self)
     _book(tb, r, started, False)
 
 
@@ -1568,14 +1842,17 @@ def _alloc_recover(tb, r):
         _ac_recover(tb, r)
     elif kind == A_PI:
         _pi_recover(tb, r)
-    else:
+    elif kind == A_HIPC:
         _hi_recover(tb, r)
+    else:
+        _dm_recover(tb, r)
     _book(tb, r, started, False)
 
 
 @njit(cache=True, _nrt=False)
 def _alloc_collision(tb, r):
-    """``on_collision_event``: whether the goal is cleared (CBAA: no; the others release their path)."""
+    """``on_collision_event``: whether the goal is cleared (CBAA: no; the others release their
+    path, DMCHBA asks for a new solve)."""
     kind = tb[K_ICFG][I_ALLOC]
     if kind == A_CBAA:
         return False
@@ -1584,8 +1861,10 @@ def _alloc_collision(tb, r):
         _ac_release_suffix(tb, r, 0)
     elif kind == A_PI:
         _pi_release_path(tb, r)
-    else:
+    elif kind == A_HIPC:
         _hi_release_suffix(tb, r, 0)
+    else:
+        tb[K_AUX][r, DM_MUST] = 1
     _book(tb, r, started, False)
     return True
 
@@ -2111,6 +2390,14 @@ def run(tb, goal):
             return DONE
 
 
+@njit(cache=True)
+def run_handle(handle, goal):
+    """:func:`run` on the tables of a :class:`~.table_handle.TableHandle`: Python's call
+    unboxes one reference instead of the tuple's 52 arrays (~1 against ~10 us per call),
+    which a team that returns at every decision pays ~60 times per nominal trial."""
+    return run(handle.tables, goal)
+
+
 # -- the Python side --------------------------------------------------------------------------------
 def _flat(cell, g: int) -> int:
     return -1 if cell is None else cell[0] * g + cell[1]
@@ -2226,7 +2513,7 @@ class CompiledShell:
             raise ValueError("the compiled shell takes consensus teams over before their first call only")
         #: Publications one event can make: a state report, an intent and a compiled allocator's
         #: flush (one record per target at most); each sends a copy to every peer.
-        publications = 2 + (m if kind != A_PYTHON else 0)
+        publications = 2 + (m if kind not in (A_PYTHON, A_DMCHBA) else 0)
         copies = publications * (n - 1)
         self._need = max(draws_per_event(n), copies + 8)  # draws a shared stream must hold per event
         capacity = 16 * n * n + 256 + 2 * copies
@@ -2317,7 +2604,7 @@ class CompiledShell:
             bus_i.view(np.float64), np.zeros(max(al_m, 1), np.int64), np.zeros((n, al_m, max(width, 1)), np.int64),
             np.zeros((n, max(width, 1) + 1), np.int64), np.zeros(2 + max(width, 1), np.int64),
             self._alloc_sizes(kind, width), rx, rx.view(np.float64),
-            *self._hipc_tables(kind, n, m, width),
+            *self._kind_tables(kind, n, m, width),
         )
         self._active = [r.active_sorted for r in sim.robots]  # replayed removals keep these in step
         self._peer_views = [None] * n
@@ -2342,9 +2629,17 @@ class CompiledShell:
             self._sync()
 
     @staticmethod
-    def _hipc_tables(kind: int, n: int, m: int, width: int) -> tuple:
-        """HIPC's per-robot plan keys and prediction trackers (``K_AUX``: no key yet, no bad
-        counts, predictions or plans received) and the greedy's scratch (empty for the others)."""
+    def _kind_tables(kind: int, n: int, m: int, width: int) -> tuple:
+        """``K_AUX`` to ``K_HS_X``: HIPC's per-robot plan keys and prediction trackers (no key
+        yet, no bad counts, predictions or plans received) and its greedy's scratch; DMCHBA's
+        per-robot route, flags and last inputs (a solve first) and its solve's scratch, sized
+        for the largest clone matrix (``n * ceil(m / n) < m + n`` rows); empty for the others."""
+        if kind == A_DMCHBA:
+            aux = np.zeros((n, _dm_offsets(n, m)[2]), np.int64)
+            aux[:, DM_MUST] = 1
+            cap = m + n
+            return (aux, np.zeros(9 * cap, np.int64), np.zeros(cap * cap + 3 * cap), np.zeros(n, np.int64),
+                    np.zeros(n), np.zeros(n, np.int64))
         if kind != A_HIPC:
             return (np.zeros((n, 1), np.int64), np.zeros(1, np.int64), np.zeros(1), np.zeros(n, np.int64),
                     np.zeros(n), np.zeros(n, np.int64))
@@ -2493,11 +2788,21 @@ class CompiledShell:
         return self._view
 
     # -- the loop ---------------------------------------------------------------------------------
+    @property
+    def tables(self) -> tuple:
+        """The table tuple (see ``K_*``); setting it (a grown bus queue) renews the compiled handle."""
+        return self._tables
+
+    @tables.setter
+    def tables(self, tables: tuple) -> None:
+        self._tables = tables
+        self._handle = new_handle(tables)
+
     def advance(self, goal: int = -1) -> str | None:
         """Run to the next decision (``None``) or the end (the termination)."""
         while True:
             tables = self.tables  # (a grown bus queue is a new tuple)
-            code = run(tables, goal)  # the goal is used once, by the pending robot (kept over refills)
+            code = run_handle(self._handle, goal)  # the goal is used once, by the pending robot (kept over refills)
             if self.removals is None:
                 self._replay_removals()
             else:
