@@ -1,7 +1,8 @@
 """The compiled shell loop (:mod:`mrtabench.sim.core`) reproduces the Python shell exactly.
 
 The Python :class:`~mrtabench.sim.shell.Simulation` is the reference. A trial of a quiet
-allocator (``PolicyAllocator`` without learned messages or companion) or a silent one (DMCHBA's rules under a subclass) run through
+allocator (``PolicyAllocator`` without learned messages or companion) or a silent one
+(DMCHBA's rules under a subclass) run through
 :class:`~mrtabench.sim.core.CompiledShell` must give the same record, robot and target
 tables, and the learning environments the same observation at every decision.
 """

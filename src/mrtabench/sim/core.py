@@ -1,5 +1,5 @@
 """The robot shell's event loop in compiled code, for trials of quiet or silent teams and of
-the four consensus allocators (CBAA, ACBBA, PI, HIPC).
+the four consensus allocators (CBAA, ACBBA, PI, HIPC) and DMCHBA.
 
 Between two decisions of a learned policy (:mod:`mrtabench.envs`) nothing but the shell
 runs: robots turn, announce, move, publish their state reports and intents through the
@@ -15,7 +15,7 @@ models, and allocators that send no protocol messages (or the consensus ones, be
 with an effect are ``plan`` and ``on_target_removed`` (:attr:`Allocator.quiet`:
 ``PolicyAllocator`` without learned messages or a companion), or silent ones, whose
 ``on_collision_event`` and ``recover`` change their own state too and whose collision
-answer is declared (:attr:`Allocator.silent`: DMCHBA). The learning environments and
+answer is declared (:attr:`Allocator.silent`: DMCHBA's rules under a subclass). The learning environments and
 ``run_trial`` (so campaigns of such allocators) use it. The Python shell stays the
 reference: ``tests/integration/test_compiled_core.py`` runs both on the same trials and
 checks the records, the robot and target tables and every decision's observation equal.
@@ -27,7 +27,10 @@ A team of :class:`~mrtabench.allocators.cbaa.CBAA`, :class:`~mrtabench.allocator
 are arrays of the loop and its ``plan``, ``flush``, ``receive`` and hooks are compiled
 statement for statement, so its messages travel the compiled bus and the trial never
 returns to Python (a nominal CBAA trial delivers ~1,100 copies and flushes ~150 times;
-returning to Python for each would cost what the loop saves). The Python classes stay
+returning to Python for each would cost what the loop saves). So does a
+:class:`~mrtabench.allocators.dmchba.DMCHBA` team (no messages, but a view and a hook
+replay per decision were most of its trial), whose clone-Hungarian solve is
+:func:`lsap`, SciPy's assignment ties included. The Python classes stay
 the reference (``tests/integration/test_compiled_consensus.py``). Allocator
 work is timed by the loop with the monotonic clock ``time.perf_counter`` reads, around the
 same calls the Python shell times, so ``alloc_time_s`` measures the compiled code; the
@@ -165,9 +168,9 @@ AT_ALL, AT_ENTRY = range(2)
 
 def supports(sim, spec) -> bool:
     """Whether :func:`run` reproduces ``sim`` exactly (see the module docstring): its
-    allocators quiet (:attr:`~mrtabench.allocators.base.Allocator.quiet`), silent or one
-    consensus team the loop runs itself (:func:`_compiled_team`), and the trial one the
-    loop implements."""
+    allocators quiet (:attr:`~mrtabench.allocators.base.Allocator.quiet`), silent, or a team
+    the loop runs whole (a consensus team or DMCHBA: :func:`_compiled_team`), and the trial
+    one the loop implements."""
     if sim.schedule is not None or sim.announcer is not None or sim.tracer is not None or sim.masks is None:
         return False
     if sim.world is not None and not sim.world.is_empty:
@@ -188,9 +191,9 @@ MAX_LIST = 32
 def _compiled_team(allocators) -> tuple[int, dict] | None:
     """``(kind, options)`` of a team whose allocator the loop runs itself: every robot a
     :class:`CBAA`, every one an :class:`ACBBA` with the published ``ended_claims=False``,
-    every one a :class:`PI` with both of our options off, or every one a :class:`HIPC`, the
-    last three with a depth up to :data:`MAX_LIST`; exactly those classes (a subclass may
-    change the rules) and one set of parameters; else ``None``."""
+    every one a :class:`PI` with both of our options off, every one a :class:`HIPC`, the
+    last three with a depth up to :data:`MAX_LIST`, or every one a :class:`DMCHBA`; exactly
+    those classes (a subclass may change the rules) and one set of parameters; else ``None``."""
     kinds = {type(a) for a in allocators}
     if len(kinds) != 1:
         return None
@@ -244,7 +247,7 @@ def _hook_mode(allocators) -> tuple[bool, bool] | None:
 def run_quiet(sim) -> str:
     """Run a built, not yet started simulation to its end in the compiled loop; return the
     termination (``Simulation.run``'s protocol). A quiet or silent team's calls are timed
-    with the simulation's clock, as the Python shell times them; a consensus team never
+    with the simulation's clock, as the Python shell times them; a team the loop runs whole never
     returns here before the end (the loop times its work itself)."""
     shell = CompiledShell(sim, start=True)
     clock, allocators = sim.clock, sim.allocators
@@ -2507,10 +2510,11 @@ class CompiledShell:
         team = _compiled_team(sim.allocators)
         mode = None if team is not None else _hook_mode(sim.allocators)
         if team is None and mode is None:
-            raise ValueError("the compiled shell runs quiet, silent or consensus teams only (see supports)")
+            raise ValueError("the compiled shell runs quiet or silent teams and those it runs whole only "
+                             "(see supports)")
         kind, options = team if team is not None else (A_PYTHON, {})
         if kind != A_PYTHON and not all(_fresh(kind, a) for a in sim.allocators):
-            raise ValueError("the compiled shell takes consensus teams over before their first call only")
+            raise ValueError("the compiled shell takes the teams it runs whole over before their first call only")
         #: Publications one event can make: a state report, an intent and a compiled allocator's
         #: flush (one record per target at most); each sends a copy to every peer.
         publications = 2 + (m if kind not in (A_PYTHON, A_DMCHBA) else 0)
