@@ -1540,12 +1540,18 @@ def _dm_offsets(n, m):
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _dm_scratch(size):
-    """Offsets in ``K_HS_I`` (after the team ids, cells and valid targets, ``3 * size``):
+def _dm_cap(scratch):
+    """The largest clone matrix's size (``K_HS_I`` holds 9 rows of it, see :func:`_dm_scratch`)."""
+    return scratch.shape[0] // 9
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _dm_scratch(cap):
+    """Offsets in ``K_HS_I`` (after the team ids, cells and valid targets, ``3 * cap``):
     :func:`lsap`'s path, col4row, row4col, SR, SC and remaining; and in ``K_HS_F`` after the
-    ``size * size`` cost matrix: u, v and the shortest path costs."""
-    base = 3 * size
-    return base, base + size, base + 2 * size, base + 3 * size, base + 4 * size, base + 5 * size
+    ``cap * cap`` cost matrix: u, v and the shortest path costs."""
+    base = 3 * cap
+    return base, base + cap, base + 2 * cap, base + 3 * cap, base + 4 * cap, base + 5 * cap
 
 
 @njit(cache=True, _nrt=False)
@@ -1620,19 +1626,19 @@ def _dm_inputs(tb, r, now):
     in cell order; returns ``(team size, target count)``."""
     rob, peer, aux, scratch, order = tb[K_ROB], tb[K_PEER], tb[K_AUX], tb[K_HS_I], tb[K_ORDER]
     n, m = rob.shape[0], order.shape[0]
-    size = scratch.shape[0] // 9  # (the scratch holds 9 rows of the largest matrix's size)
+    cap = _dm_cap(scratch)
     agents = 0
     for p in range(n):
         cell = rob[r, CELL] if p == r else (-1 if aux[r, DM_SELF] != 0 else peer[r, p, SEEN])
         if cell >= 0:
             scratch[agents] = p
-            scratch[size + agents] = cell
+            scratch[cap + agents] = cell
             agents += 1
     count = 0
     for j in range(m):
         k = order[j]
         if _is_valid(tb, r, k, now):
-            scratch[2 * size + count] = k
+            scratch[2 * cap + count] = k
             count += 1
     return agents, count
 
@@ -1643,13 +1649,13 @@ def _dm_same_inputs(tb, r, agents, count):
     aux, scratch, n, m = tb[K_AUX], tb[K_HS_I], tb[K_ROB].shape[0], tb[K_ORDER].shape[0]
     if aux[r, DM_HASLAST] == 0:
         return False
-    size = scratch.shape[0] // 9
+    cap = _dm_cap(scratch)
     o_team, o_valid, _ = _dm_offsets(n, m)
     held = 0
     for p in range(n):
         cell = aux[r, o_team + p]
         if cell >= 0:
-            if held >= agents or scratch[held] != p or scratch[size + held] != cell:
+            if held >= agents or scratch[held] != p or scratch[cap + held] != cell:
                 return False
             held += 1
     if held != agents:
@@ -1661,24 +1667,25 @@ def _dm_same_inputs(tb, r, agents, count):
     if seen != count:
         return False
     for j in range(count):
-        if aux[r, o_valid + scratch[2 * size + j]] == 0:
+        if aux[r, o_valid + scratch[2 * cap + j]] == 0:
             return False
     return True
 
 
 @njit(cache=True, _nrt=False)
 def _dm_keep_inputs(tb, r, agents, count):
+    """Remember the inputs in ``K_HS_I`` as the robot's last solve's."""
     aux, scratch, n, m = tb[K_AUX], tb[K_HS_I], tb[K_ROB].shape[0], tb[K_ORDER].shape[0]
-    size = scratch.shape[0] // 9
+    cap = _dm_cap(scratch)
     o_team, o_valid, _ = _dm_offsets(n, m)
     for p in range(n):
         aux[r, o_team + p] = -1
     for a in range(agents):
-        aux[r, o_team + scratch[a]] = scratch[size + a]
+        aux[r, o_team + scratch[a]] = scratch[cap + a]
     for k in range(m):
         aux[r, o_valid + k] = 0
     for j in range(count):
-        aux[r, o_valid + scratch[2 * size + j]] = 1
+        aux[r, o_valid + scratch[2 * cap + j]] = 1
     aux[r, DM_HASLAST] = 1
 
 
@@ -1693,7 +1700,7 @@ def _dm_solve(tb, r, agents, count):
     aux[r, DM_RLEN] = 0
     if count == 0:
         return
-    cap = scratch.shape[0] // 9
+    cap = _dm_cap(scratch)
     k = max(1, (count + agents - 1) // agents)
     size = agents * k
     eps_row = DMCHBA_TIE_BUDGET / (max(1, count) * size)
