@@ -84,7 +84,6 @@ from ..comms.models import Bernoulli, GilbertElliott, Ideal, Rayleigh
 from .planner_fast import BLOCKED, STATIC, TARGETS, VISITED, astar_masks, path_offset
 from .robot import ANNOUNCE, MOVE, PLAN, TURNING
 from .shell import checked_goal
-from .table_handle import new_handle
 
 _new_object, _set_attribute = object.__new__, object.__setattr__
 
@@ -2400,14 +2399,6 @@ def run(tb, goal):
             return DONE
 
 
-@njit(cache=True)
-def run_handle(handle, goal):
-    """:func:`run` on the tables of a :class:`~.table_handle.TableHandle`: Python's call
-    unboxes one reference instead of the tuple's 52 arrays (~1 against ~10 us per call),
-    which a team that returns at every decision pays ~60 times per nominal trial."""
-    return run(handle.tables, goal)
-
-
 # -- the Python side --------------------------------------------------------------------------------
 def _flat(cell, g: int) -> int:
     return -1 if cell is None else cell[0] * g + cell[1]
@@ -2799,21 +2790,11 @@ class CompiledShell:
         return self._view
 
     # -- the loop ---------------------------------------------------------------------------------
-    @property
-    def tables(self) -> tuple:
-        """The table tuple (see ``K_*``); setting it (a grown bus queue) renews the compiled handle."""
-        return self._tables
-
-    @tables.setter
-    def tables(self, tables: tuple) -> None:
-        self._tables = tables
-        self._handle = new_handle(tables)
-
     def advance(self, goal: int = -1) -> str | None:
         """Run to the next decision (``None``) or the end (the termination)."""
         while True:
             tables = self.tables  # (a grown bus queue is a new tuple)
-            code = run_handle(self._handle, goal)  # the goal is used once, by the pending robot (kept over refills)
+            code = run(tables, goal)  # the goal is used once, by the pending robot (kept over refills)
             if self.removals is None:
                 self._replay_removals()
             else:
