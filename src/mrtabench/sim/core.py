@@ -1522,17 +1522,17 @@ def _hi_recover(tb, r):
 # -- DMCHBA in the loop (Samiei et al. 2024; SPEC 5.5) ----------------------------------------------
 # :class:`~mrtabench.allocators.dmchba.DMCHBA` over arrays, statement for statement; the Python
 # class stays the reference (tests/integration/test_compiled_consensus.py). It sends no messages,
-# so the loop runs its plan and hooks where the Python shell calls them. Per robot, ``K_AUX``
-# holds the committed route and the flags and the inputs of the last solve (:func:`_dm_offsets`);
+# so the loop runs its plan and hooks where the Python shell calls them. Per robot, the committed
+# route is its ``K_PATH`` row (length ``AC_PLEN``), and ``K_AUX`` holds the flags and the inputs
+# of the last solve (:func:`_dm_offsets`);
 # a solve builds the clone matrix in ``K_HS_F`` and solves it with :func:`lsap` in ``K_HS_I``.
-DM_ROUTE, DM_RLEN, DM_MUST, DM_SELF, DM_HASLAST = 0, DMCHBA_DEPTH, DMCHBA_DEPTH + 1, DMCHBA_DEPTH + 2, DMCHBA_DEPTH + 3
+DM_MUST, DM_SELF, DM_HASLAST = range(3)
 
 
 @njit(cache=True, _nrt=False, inline="always")
 def _dm_offsets(n, m):
-    """Column offsets in a robot's ``K_AUX`` row after the route (``DM_ROUTE``, ``DM_RLEN``) and
-    the flags: the last solve's team (a cell per robot id, -1: not in it) and valid targets (0/1
-    per target), then the row's width."""
+    """Column offsets in a robot's ``K_AUX`` row after the flags: the last solve's team (a
+    cell per robot id, -1: not in it) and valid targets (0/1 per target), then the row's width."""
     o_team = DM_HASLAST + 1
     o_valid = o_team + n
     return o_team, o_valid, o_valid + m
@@ -1694,9 +1694,9 @@ def _dm_solve(tb, r, agents, count):
     team (:func:`~mrtabench.allocators.dmchba.manhattan_clone_costs`' matrix, entry by entry
     in its operation order), then the own targets in greedy nearest-neighbour order from the
     robot's cell; the first ``DMCHBA_DEPTH`` become the route."""
-    aux, scratch, costs, tcell = tb[K_AUX], tb[K_HS_I], tb[K_HS_F], tb[K_TCELL]
+    scratch, costs, tcell, path, ar = tb[K_HS_I], tb[K_HS_F], tb[K_TCELL], tb[K_PATH], tb[K_AL_R]
     g = tb[K_ICFG][I_G]
-    aux[r, DM_RLEN] = 0
+    ar[r, AC_PLEN] = 0
     if count == 0:
         return
     cap = _dm_cap(scratch)
@@ -1730,15 +1730,15 @@ def _dm_solve(tb, r, agents, count):
             scratch[o_rem + held] = tcell[scratch[2 * cap + col]]  # (the search is done with remaining)
             held += 1
     here = tb[K_ROB][r, CELL]
-    while held > 0 and aux[r, DM_RLEN] < DMCHBA_DEPTH:
+    while held > 0 and ar[r, AC_PLEN] < DMCHBA_DEPTH:
         pick = 0
         for j in range(1, held):
             dj, dp = _manhattan(here, scratch[o_rem + j], g), _manhattan(here, scratch[o_rem + pick], g)
             if dj < dp or (dj == dp and scratch[o_rem + j] < scratch[o_rem + pick]):
                 pick = j
         here = scratch[o_rem + pick]
-        aux[r, DM_ROUTE + aux[r, DM_RLEN]] = tb[K_TARGET_AT][here]
-        aux[r, DM_RLEN] += 1
+        path[r, ar[r, AC_PLEN]] = tb[K_TARGET_AT][here]
+        ar[r, AC_PLEN] += 1
         held -= 1
         scratch[o_rem + pick] = scratch[o_rem + held]
 
@@ -1747,37 +1747,37 @@ def _dm_solve(tb, r, agents, count):
 def _dm_plan(tb, r, now):
     """:meth:`DMCHBA.plan`: drop the route's invalid targets; re-solve when asked to or when
     the route is empty and the inputs changed; the route's first target (-1: none)."""
-    aux = tb[K_AUX]
+    aux, path, ar = tb[K_AUX], tb[K_PATH], tb[K_AL_R]
     kept = 0
-    for j in range(aux[r, DM_RLEN]):
-        k = aux[r, DM_ROUTE + j]
+    for j in range(ar[r, AC_PLEN]):
+        k = path[r, j]
         if _is_valid(tb, r, k, now):
-            aux[r, DM_ROUTE + kept] = k
+            path[r, kept] = k
             kept += 1
-    aux[r, DM_RLEN] = kept
+    ar[r, AC_PLEN] = kept
     if aux[r, DM_MUST] != 0 or kept == 0:
         agents, count = _dm_inputs(tb, r, now)
         if aux[r, DM_MUST] != 0 or not _dm_same_inputs(tb, r, agents, count):
             _dm_solve(tb, r, agents, count)
             _dm_keep_inputs(tb, r, agents, count)
             aux[r, DM_MUST] = 0
-    return aux[r, DM_ROUTE] if aux[r, DM_RLEN] > 0 else -1
+    return path[r, 0] if ar[r, AC_PLEN] > 0 else -1
 
 
 @njit(cache=True, _nrt=False)
 def _dm_removed(tb, r, k, by_self):
     """:meth:`DMCHBA.on_target_removed`: the target leaves the route; a peer's completion of
     a routed target asks for a new solve."""
-    aux = tb[K_AUX]
-    length = aux[r, DM_RLEN]
-    for j in range(length):
-        if aux[r, DM_ROUTE + j] == k:
-            for i in range(j, length - 1):
-                aux[r, DM_ROUTE + i] = aux[r, DM_ROUTE + i + 1]
-            aux[r, DM_RLEN] = length - 1
-            if not by_self:
-                aux[r, DM_MUST] = 1
-            return
+    path, ar = tb[K_PATH], tb[K_AL_R]
+    length = ar[r, AC_PLEN]
+    j = _on_path(tb, r, k, length)
+    if j < 0:
+        return
+    for i in range(j, length - 1):
+        path[r, i] = path[r, i + 1]
+    ar[r, AC_PLEN] = length - 1
+    if not by_self:
+        tb[K_AUX][r, DM_MUST] = 1
 
 
 @njit(cache=True, _nrt=False)
@@ -1786,7 +1786,7 @@ def _dm_recover(tb, r):
     aux = tb[K_AUX]
     aux[r, DM_SELF] = 1
     aux[r, DM_MUST] = 1
-    aux[r, DM_RLEN] = 0
+    tb[K_AL_R][r, AC_PLEN] = 0
 
 
 # -- the compiled allocators' hooks, by kind -------------------------------------------------------
@@ -2604,7 +2604,8 @@ class CompiledShell:
             al_i, np.zeros((n, al_m, 4)), al_r, np.zeros((n, 2)), np.zeros(2, np.int64),
             np.argsort(tcell, kind="stable").astype(np.int64) if kind != A_PYTHON else np.zeros(0, np.int64),
             bus_i.view(np.float64), np.zeros(max(al_m, 1), np.int64), np.zeros((n, al_m, max(width, 1)), np.int64),
-            np.zeros((n, max(width, 1) + 1), np.int64), np.zeros(2 + max(width, 1), np.int64),
+            np.zeros((n, max(width, DMCHBA_DEPTH if kind == A_DMCHBA else 1) + 1), np.int64),
+            np.zeros(2 + max(width, 1), np.int64),
             self._alloc_sizes(kind, width), rx, rx.view(np.float64),
             *self._kind_tables(kind, n, m, width),
         )
@@ -2634,8 +2635,8 @@ class CompiledShell:
     def _kind_tables(kind: int, n: int, m: int, width: int) -> tuple:
         """``K_AUX`` to ``K_HS_X``: HIPC's per-robot plan keys and prediction trackers (no key
         yet, no bad counts, predictions or plans received) and its greedy's scratch; DMCHBA's
-        per-robot route, flags and last inputs (a solve first) and its solve's scratch, sized
-        for the largest clone matrix (``n * ceil(m / n) < m + n`` rows); empty for the others."""
+        per-robot flags and last inputs (a solve first; its route is a ``K_PATH`` row) and its
+        solve's scratch, sized for the largest clone matrix (``n * ceil(m / n) < m + n`` rows); empty for the others."""
         if kind == A_DMCHBA:
             aux = np.zeros((n, _dm_offsets(n, m)[2]), np.int64)
             aux[:, DM_MUST] = 1
