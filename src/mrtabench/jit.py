@@ -1,0 +1,128 @@
+"""The compiled layer's one decorator, :func:`kernel`, and its one disk-cache key.
+
+Numba's disk cache (``cache=True``) keys a compiled function on its own source file's
+modification time and size. A kernel that calls kernels of another module, or freezes a
+constant imported from one, keeps running its old machine code after an edit there. So
+every kernel of the compiled layer is cached under one stamp instead: a digest of every
+file of the layer (:data:`LAYER`) and of every ``mrtabench`` module those files import
+(constants and functions are read from there). An edit to any of them recompiles the whole
+layer on next use; nothing stale can run.
+
+:func:`kernel` is ``numba.njit(cache=True, ...)`` with that stamp. It installs the cache on
+the dispatcher it returns (no global Numba setting is changed).
+"""
+
+from __future__ import annotations
+
+import ast
+import hashlib
+from functools import lru_cache
+from pathlib import Path
+
+from numba import njit
+from numba.core.caching import CompileResultCacheImpl, FunctionCache
+
+PACKAGE_ROOT = Path(__file__).resolve().parent
+#: The compiled layer, relative to the package: packages (every ``.py`` below) and modules.
+LAYER: tuple[str, ...] = ("sim/compiled", "allocators/dga/kernels", "sim/planner_fast.py", "jit.py")
+
+
+def _layer_files() -> list[Path]:
+    files = []
+    for entry in LAYER:
+        path = PACKAGE_ROOT / entry
+        files.extend(sorted(path.rglob("*.py")) if path.is_dir() else [path] if path.exists() else [])
+    return files
+
+
+def _module_file(module: str) -> Path | None:
+    """The source file of ``mrtabench.<...>`` (a module or a package's ``__init__``), if any."""
+    parts = module.split(".")[1:]
+    base = PACKAGE_ROOT.joinpath(*parts) if parts else PACKAGE_ROOT
+    for candidate in (base.with_suffix(".py"), base / "__init__.py"):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def _imported_modules(path: Path) -> set[str]:
+    """The ``mrtabench`` modules a file imports (absolute or relative), one level deep."""
+    relative = path.relative_to(PACKAGE_ROOT).with_suffix("")
+    package = ["mrtabench", *relative.parts[:-1]]  # a package's __init__ is in its own package
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package[:len(package) - node.level + 1]
+                name = ".".join(base + ([node.module] if node.module else []))
+            else:
+                name = node.module or ""
+            if name.startswith("mrtabench"):
+                found.add(name)
+                found.update(f"{name}.{alias.name}" for alias in node.names)  # a submodule imported by name
+        elif isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names if alias.name.startswith("mrtabench"))
+    return found
+
+
+@lru_cache(maxsize=1)
+def covered_files() -> tuple[Path, ...]:
+    """Every file the layer's cache stamp covers: the layer and the modules it imports."""
+    files = set(_layer_files())
+    for path in list(files):
+        for module in _imported_modules(path):
+            source = _module_file(module)
+            if source is not None:
+                files.add(source)
+    return tuple(sorted(files))
+
+
+@lru_cache(maxsize=1)
+def layer_digest() -> str:
+    """SHA-256 over the covered files' paths and contents (the cache stamp of every kernel)."""
+    digest = hashlib.sha256()
+    for path in covered_files():
+        digest.update(str(path.relative_to(PACKAGE_ROOT)).encode())
+        digest.update(b"\0")
+        digest.update(path.read_bytes())
+        digest.update(b"\0")
+    return digest.hexdigest()
+
+
+class _LayerLocator:
+    """Numba's own locator for the function (where the files go), with the layer's stamp."""
+
+    def __init__(self, inner):
+        self._inner = inner
+
+    def ensure_cache_path(self):
+        return self._inner.ensure_cache_path()
+
+    def get_cache_path(self):
+        return self._inner.get_cache_path()
+
+    def get_disambiguator(self):
+        return self._inner.get_disambiguator()
+
+    def get_source_stamp(self):
+        return ("mrtabench-layer", layer_digest())
+
+
+class _LayerCacheImpl(CompileResultCacheImpl):
+    def __init__(self, py_func):
+        super().__init__(py_func)
+        self._locator = _LayerLocator(self._locator)
+
+
+class _LayerCache(FunctionCache):
+    _impl_class = _LayerCacheImpl
+
+
+def kernel(function=None, **options):
+    """``numba.njit(cache=True, **options)`` cached under the layer's one stamp
+    (:func:`layer_digest`); usable bare (``@kernel``) or with options (``@kernel(_nrt=False)``)."""
+    def wrap(fn):
+        dispatcher = njit(cache=True, **options)(fn)
+        dispatcher._cache = _LayerCache(fn)  # replaces the per-file stamp njit installed
+        return dispatcher
+    return wrap(function) if function is not None else wrap
