@@ -3,7 +3,7 @@
 Part 1: decisions per second of the environments under a random policy on the nominal
 scenario set (19 x 19, 4 robots, 10 targets), one process, for the PettingZoo
 ``ParallelEnv``, the Gymnasium wrapper and the bare session underneath them (which run
-the shell's compiled event loop, :mod:`mrtabench.sim.core`), and the session on the
+the shell's compiled event loop, :mod:`mrtabench.sim.compiled`), and the session on the
 Python shell (``python``, the reference loop, for comparison). Two random policies:
 uniform over the valid targets (``targets``) and PettingZoo's
 ``action_space.sample(mask)`` (``masked``, which also draws *wait*). With ``--rounds R``

@@ -1,4 +1,4 @@
-"""The allocators the compiled shell loop (:mod:`mrtabench.sim.core`) runs whole give the
+"""The allocators the compiled shell loop (:mod:`mrtabench.sim.compiled`) runs whole give the
 Python shell's trials: the four consensus allocators and DMCHBA.
 
 CBAA, ACBBA (the published table), PI (the published merge), HIPC and DMCHBA on the Python
@@ -18,7 +18,7 @@ import pytest
 from mrtabench.allocators import resolve_setting
 from mrtabench.allocators.hipc import BAD_PREDICTION_LIMIT
 from mrtabench.scenarios import generate_scenarios, nominal_scenarios
-from mrtabench.sim import core
+from mrtabench.sim.compiled import driver as core, layout
 from mrtabench.sim.config import ShellConfig
 from mrtabench.sim.engine import TrialSpec, build_simulation, run_trial, trial_result
 
@@ -41,9 +41,9 @@ SHELLS = (ShellConfig(), replace(ShellConfig(), stall_s=0.6), replace(ShellConfi
 #: What each allocator's loop refuses (ours, or a list longer than a bus row holds): it stays in Python.
 REFUSED = {
     "cbaa": (),
-    "acbba": ({"ended_claims": True}, {"depth": core.MAX_LIST + 1}),
-    "pi": ({"deferred_rescoring": True}, {"answer_rejected": True}, {"depth": core.MAX_LIST + 1}),
-    "hipc": ({"depth": core.MAX_LIST + 1},),
+    "acbba": ({"ended_claims": True}, {"depth": layout.MAX_LIST + 1}),
+    "pi": ({"deferred_rescoring": True}, {"answer_rejected": True}, {"depth": layout.MAX_LIST + 1}),
+    "hipc": ({"depth": layout.MAX_LIST + 1},),
     "dmchba": (),
 }
 
@@ -154,12 +154,12 @@ def test_a_trial_whose_bus_queue_must_grow_gives_the_same_records():
     sim = build_simulation(spec)
     shell = core.CompiledShell(sim, start=True)
     tables = list(shell.tables)
-    size, copies = int(tables[core.K_STATE][core.S_BSIZE]), int(tables[core.K_ICFG][core.I_COPIES])
+    size, copies = int(tables[layout.K_STATE][layout.S_BSIZE]), int(tables[layout.K_ICFG][layout.I_COPIES])
     small = size + copies + 1
-    bus_i = np.ascontiguousarray(tables[core.K_BUS_I][:small])
-    tables[core.K_BUS_T], tables[core.K_BUS_I], tables[core.K_BUS_F] = (
-        tables[core.K_BUS_T][:small].copy(), bus_i, bus_i.view(np.float64))
+    bus_i = np.ascontiguousarray(tables[layout.K_BUS_I][:small])
+    tables[layout.K_BUS_T], tables[layout.K_BUS_I], tables[layout.K_BUS_F] = (
+        tables[layout.K_BUS_T][:small].copy(), bus_i, bus_i.view(np.float64))
     shell.tables = tuple(tables)
     assert shell.advance() == "all_visited"
-    assert shell.tables[core.K_BUS_T].shape[0] >= 2 * small  # it grew
+    assert shell.tables[layout.K_BUS_T].shape[0] >= 2 * small  # it grew
     assert _differences(run_trial(spec, compiled=False), trial_result(spec, sim)) == {}

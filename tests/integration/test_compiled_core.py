@@ -1,9 +1,9 @@
-"""The compiled shell loop (:mod:`mrtabench.sim.core`) reproduces the Python shell exactly.
+"""The compiled shell loop (:mod:`mrtabench.sim.compiled`) reproduces the Python shell exactly.
 
 The Python :class:`~mrtabench.sim.shell.Simulation` is the reference. A trial of a quiet
 allocator (``PolicyAllocator`` without learned messages or companion) or a silent one
 (DMCHBA's rules under a subclass) run through
-:class:`~mrtabench.sim.core.CompiledShell` must give the same record, robot and target
+:class:`~mrtabench.sim.compiled.CompiledShell` must give the same record, robot and target
 tables, and the learning environments the same observation at every decision.
 """
 
@@ -20,7 +20,7 @@ from mrtabench.allocators.policy import ensure_registered
 from mrtabench.allocators.policy.observation import ObservationLayout
 from mrtabench.envs import AllocationSession
 from mrtabench.scenarios import generate_scenarios, nominal_scenarios
-from mrtabench.sim import core
+from mrtabench.sim.compiled import driver as core, layout
 from mrtabench.sim.compute import parse_compute
 from mrtabench.sim.config import ShellConfig
 from mrtabench.sim.engine import TrialSpec, build_simulation, run_trial, trial_result

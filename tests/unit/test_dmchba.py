@@ -234,7 +234,7 @@ def test_the_compiled_manhattan_clone_matrix_is_the_numpy_one_bit_for_bit():
 
 def _compiled_lsap(cost: np.ndarray) -> np.ndarray:
     """The compiled loop's assignment of the square ``cost`` (col4row)."""
-    from mrtabench.sim.core import lsap
+    from mrtabench.sim.compiled.teams.dmchba import lsap
 
     n = cost.shape[0]
     work = [np.zeros(n) for _ in range(3)] + [np.zeros(n, np.int64) for _ in range(6)]
@@ -244,7 +244,7 @@ def _compiled_lsap(cost: np.ndarray) -> np.ndarray:
 
 def test_the_compiled_loops_assignment_is_scipys_ties_included():
     """The loop solves DMCHBA's clone matrix with its own shortest augmenting path solver
-    (:func:`mrtabench.sim.core.lsap`); it must return SciPy's assignment, not just an optimal
+    (:func:`mrtabench.sim.compiled.teams.dmchba.lsap`); it must return SciPy's assignment, not just an optimal
     one, also where several are optimal: small-integer and constant matrices tie a lot."""
     rng = np.random.default_rng(7)
     tied = 0

@@ -182,6 +182,12 @@ class ACBBA(BundleAllocator):
         #: Last record sent per cell (suppresses an identical re-send unless resend_identical).
         self.last_sent: dict[Cell, AcbbaRecord] = {}
 
+    def is_fresh(self) -> bool:
+        """Whether no call has changed this allocator since :meth:`setup` (a compiled twin
+        takes a team over only then: it starts from empty tables)."""
+        return not (self.table.entries or self.path or self.outbox or self.resend or self.last_sent or self.removed
+                    or self.clock)
+
     # -- table helpers --------------------------------------------------------------------
     def _tick(self) -> int:
         self.clock += 1

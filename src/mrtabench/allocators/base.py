@@ -206,7 +206,7 @@ class Allocator:
             static mission only its ``plan`` and ``on_target_removed`` have an effect
             (``flush`` returns nothing, ``on_collision_event`` returns False, ``recover``
             does nothing). The shell may then run a static trial in its compiled event
-            loop (:mod:`mrtabench.sim.core`), which calls only those two. ``False`` by
+            loop (:mod:`mrtabench.sim.compiled`), which calls only those two. ``False`` by
             default.
         silent: the allocator sends no messages and ignores the ones it receives; in a
             static mission its hooks may change its own state, and its

@@ -75,6 +75,11 @@ class CBAA(Allocator):
         #: Releases of entries for cells a peer's report completed, sent after the next call.
         self.learned: dict[Cell, tuple[int, float, bool]] = {}
 
+    def is_fresh(self) -> bool:
+        """Whether no call has changed this allocator since :meth:`setup` (a compiled twin
+        takes a team over only then: it starts from empty tables)."""
+        return not (self.winner or self.outbox or self.learned or self.last_sent or self.task is not None)
+
     # -- table helpers ------------------------------------------------------------------
     def _queue(self, cell: Cell, winner: int, bid: float, release: bool = False) -> None:
         self.outbox[cell] = (winner, bid, release)

@@ -89,7 +89,7 @@ def manhattan_clone_costs(positions, targets, k: int) -> np.ndarray:
     """:func:`clone_cost_matrix` of a homogeneous team on an obstacle-free grid, compiled.
 
     A DMCHBA robot solves at most of its planning events, and once its trial runs in the
-    compiled shell loop (DMCHBA is silent, :mod:`mrtabench.sim.core`) the matrix was about
+    compiled shell loop (DMCHBA is silent, :mod:`mrtabench.sim.compiled`) the matrix was about
     40 % of a solve: the oracle's distance matrix and six broadcast NumPy operations on a
     12 x 12 array, ~1-3 us each. One compiled pass computes every entry in the NumPy
     expression's operation order, so the matrix is bit for bit the same (tested), and so is
@@ -166,6 +166,12 @@ class DMCHBA(Allocator):
         self.must_solve = True
         self.last_inputs = None
         self.solves = 0
+
+    def is_fresh(self) -> bool:
+        """Whether no call has changed this allocator since :meth:`setup` (a compiled twin
+        takes a team over only then: it starts from empty tables)."""
+        return not (self.route or self.assigned or self.self_only or not self.must_solve
+                    or self.last_inputs is not None or self.solves)
 
     def team(self, view: RobotView) -> tuple[tuple[int, Cell], ...]:
         """Self plus every peer with a known position (self only after a stall recovery)."""

@@ -138,6 +138,12 @@ class HIPC(BundleAllocator):
         self.last_signature: tuple = ()
         self._plan_key: tuple | None = None
 
+    def is_fresh(self) -> bool:
+        """Whether no call has changed this allocator since :meth:`setup` (a compiled twin
+        takes a team over only then: it starts from empty tables)."""
+        return not (self.table.entries or self.path or self.removed or self.clock or self.last_signature
+                    or self.pending_releases or self._plan_key is not None or not self.tracker.is_empty())
+
     # -- claims -----------------------------------------------------------------------------
     def _release(self, cell: Cell) -> None:
         if self.table.winner(cell) == self.robot_id:

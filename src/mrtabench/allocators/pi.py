@@ -105,6 +105,12 @@ class PI(BundleAllocator):
         #: (option ``deferred_rescoring``).
         self.stale_scores = False
 
+    def is_fresh(self) -> bool:
+        """Whether no call has changed this allocator since :meth:`setup` (a compiled twin
+        takes a team over only then: it starts from empty tables)."""
+        return not (self.table.entries or self.path or self.removed or self.clock or self.last_signature
+                    or self.reassert)
+
     # -- path maintenance ------------------------------------------------------------------
     def rescore(self, start: Cell, oracle) -> None:
         """Recompute every own task's removal significance; bump changed timestamps."""

@@ -26,6 +26,10 @@ class PredictionTracker:
         self._predicted: dict[int, object] = {}
         self._last_plan: dict[int, tuple[Cell, ...]] = {}
 
+    def is_empty(self) -> bool:
+        """Whether nothing was predicted, received or counted yet."""
+        return not (self.bad or self._predicted or self._last_plan)
+
     def predict(self, peer: int, first_task: Cell | None) -> None:
         """Remember the first task this robot's own planning assigned to ``peer``."""
         self._predicted[peer] = first_task

@@ -17,11 +17,12 @@ from ..allocators.policy import check_action, ensure_registered
 from ..allocators.policy.observation import ObservationLayout, action_mask
 from ..metrics.record import TrialResult
 from ..scenarios import Scenario
-from ..sim import core as compiled_core
+from ..sim import compiled as compiled_core
+from ..sim.compiled.observation import CompiledObserver
 from ..sim.config import ShellConfig
 from ..sim.engine import TrialSpec, build_simulation, trial_result
 from ..sim.shell import DecisionPending
-from .compiled_observation import CompiledObserver
+
 
 
 class _Driver:
@@ -52,11 +53,11 @@ class AllocationSession:
             companion allocator).
         shell: shell constants (event caps included).
         objective: route objective passed to a companion protocol.
-        compiled: run the shell's event loop compiled (:mod:`mrtabench.sim.core`) when it
+        compiled: run the shell's event loop compiled (:mod:`mrtabench.sim.compiled`) when it
             reproduces the trial exactly: no learned messages, no companion, and a trial
-            :func:`~mrtabench.sim.core.supports` (static, homogeneous, the empty grid).
+            :func:`~mrtabench.sim.compiled.supports` (static, homogeneous, the empty grid).
             The observations then come from the loop's tables
-            (:class:`~.compiled_observation.CompiledObserver`) instead of the robots'
+            (:class:`~mrtabench.sim.compiled.observation.CompiledObserver`) instead of the robots'
             ``PolicyAllocator`` encoders. ``False``: always the Python shell and the
             allocators (the reference; same observations, same records).
     """

@@ -15,7 +15,7 @@ import numpy as np
 from .. import __version__
 from ..comms.bus import ALLOC, INTENT, STATE, Bus
 from ..metrics.record import EXTRA_COLUMNS, RECORD_COLUMNS, TrialResult, dynamic_summary, gini
-from . import core as compiled_core
+from . import compiled as compiled_core
 from .seeding import spawned_generators
 from .shell import Simulation
 from .spec import TrialSpec
@@ -116,7 +116,7 @@ def warm_up(spec: TrialSpec) -> bool:
 
 def _run(spec: TrialSpec, sim: Simulation, compiled: bool = True) -> str:
     """Run a built simulation to its end: in the compiled event loop when it reproduces
-    the trial exactly (:func:`mrtabench.sim.core.supports`: quiet, silent or consensus teams, a static
+    the trial exactly (:func:`mrtabench.sim.compiled.supports`: quiet, silent or consensus teams, a static
     homogeneous mission on the empty grid), else in the Python shell."""
     if compiled and compiled_core.supports(sim, spec):
         return compiled_core.run_quiet(sim)

@@ -1,6 +1,6 @@
 """The policy observation computed straight from the compiled shell's tables.
 
-When a session runs on the compiled event loop (:mod:`mrtabench.sim.core`), the Python
+When a session runs on the compiled event loop (:mod:`mrtabench.sim.compiled`), the Python
 way to an observation is: build the robot's :class:`~mrtabench.allocators.base.RobotView`
 from the tables, replay every logged removal to ``PolicyAllocator.on_target_removed``
 with its own view, and let :class:`~mrtabench.allocators.policy.observation.ObservationEncoder`
@@ -21,12 +21,13 @@ compares every decision's observation bytes with the Python shell's.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
-from ..allocators.policy.observation import (AGE_CLIP_S, OWN_FEATURES, PEER_FEATURES, TARGET_FEATURES,
+from ...allocators.policy.observation import (AGE_CLIP_S, OWN_FEATURES, PEER_FEATURES, TARGET_FEATURES,
                                              ObservationLayout, observation_dict)
-from ..sim import core
-from ..sim.core import ACTIVE, CELL, F_NOW, HASQ, HEAD, LOG_PEERS, SEEN
+from ...jit import kernel
+from . import layout as core
+from .driver import CompiledShell
+from .layout import ACTIVE, CELL, F_NOW, HASQ, HEAD, LOG_PEERS, SEEN
 
 # Columns of the encoder's per-robot integer state: the sighted peer cells (flat, -1 for
 # never seen), then the removals since the last decision by the robot itself and by peers.
@@ -34,7 +35,7 @@ _OWN = 0  # offset after the n peer cells
 _PEERS = 1
 
 
-@njit(cache=True)
+@kernel
 def _note(enc_i, enc_f, rid, now, seen):
     """``ObservationEncoder.note_view``'s sightings: a peer whose perceived cell changed
     (or is seen for the first time) is stamped with ``now``; unknown cells change nothing."""
@@ -45,7 +46,7 @@ def _note(enc_i, enc_f, rid, now, seen):
             enc_f[rid, p] = now
 
 
-@njit(cache=True)
+@kernel
 def note_removals(log_i, log_f, count, enc_i, enc_f):
     """``PolicyAllocator.on_target_removed`` for each logged removal, in order: count it
     (own or peer's) and note the sightings of the removal's view."""
@@ -59,7 +60,7 @@ def note_removals(log_i, log_f, count, enc_i, enc_f):
         _note(enc_i, enc_f, rid, log_f[i, 0], log_i[i, LOG_PEERS:LOG_PEERS + n])
 
 
-@njit(cache=True)
+@kernel
 def encode(rob, peer, rt, quntil, fstate, rid, g, targets, enc_i, enc_f, out, mask):
     """Note the decision view's sightings, then write ``ObservationEncoder.encode_noted``'s
     vector into ``out`` (zeros, float32) and its mask into ``mask`` (zeros, int8).
@@ -114,7 +115,7 @@ def encode(rob, peer, rt, quntil, fstate, rid, g, targets, enc_i, enc_f, out, ma
 
 
 class CompiledObserver:
-    """Every robot's observation encoder for a session on :class:`~mrtabench.sim.core.CompiledShell`.
+    """Every robot's observation encoder for a session on :class:`~mrtabench.sim.CompiledShell`.
 
     It takes the shell's removal log in place of the allocators' hooks (so the session
     must not ask the robots' ``PolicyAllocator`` objects, whose encoders then see
@@ -124,7 +125,7 @@ class CompiledObserver:
     ``ObservationEncoder.commit`` do.
     """
 
-    def __init__(self, shell: core.CompiledShell, layout: ObservationLayout):
+    def __init__(self, shell: CompiledShell, layout: ObservationLayout):
         if layout.message_size or layout.suggestion:
             raise ValueError("the compiled observer encodes neither learned messages nor a companion's choice")
         targets = shell.cells_of
