@@ -7,6 +7,8 @@ import pytest
 def _private_cost_cache(tmp_path_factory, monkeypatch):
     """Calibrated campaign costs go to a per-session temporary cache, never the user's."""
     monkeypatch.setenv("MRTABENCH_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "mrtabench-cache"))
+    # a trial whose team is not compiled yet compiles it at once (no background build, no Python stand-in)
+    monkeypatch.setenv("MRTABENCH_BACKGROUND_BUILD", "0")
 
 MIN_MOTION_S = 1.5
 

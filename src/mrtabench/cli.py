@@ -19,6 +19,7 @@ COMMAND_MODULES = (
     "mrtabench.commands.replay",
     "mrtabench.commands.reference",
     "mrtabench.commands.analysis",
+    "mrtabench.commands.compiling",
 )
 
 
