@@ -4,7 +4,8 @@ Modules: :mod:`.allocator` (the allocator and its protocol), :mod:`.plans` (team
 prefix-delta messages, the receiver's mirror, the planning snapshot), :mod:`.search`
 (configuration and its defaults, the two backends, one update), :mod:`.ops` (the plain
 reference GA operators), :mod:`.fast` (the Numba fast path, tested equal to
-:mod:`.ops`) and :mod:`.snapshot` (compiled helpers of the planning snapshot).
+:mod:`.ops`; a facade over :mod:`.kernels`, one module per GA stage) and :mod:`.snapshot`
+(compiled helpers of the planning snapshot).
 """
 
 from .allocator import DGA
