@@ -2,14 +2,19 @@
 # Create .venv (if missing) and install mrtabench with its test and rl (Gymnasium, PettingZoo) extras.
 #   --with-chromium  also install headless Chromium (apt-get), used by 'mrtabench report --pdf'
 #                    and the browser tests (which are skipped, with the reason, without it).
+#   --no-compile     do not start building the compiled kernels (by default a background process
+#                    builds them once; until a team is built its trials run on the Python reference,
+#                    which gives the same records).
 # Afterwards 'source .venv/bin/activate' puts the 'mrtabench' command on PATH.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 WITH_CHROMIUM=0
+COMPILE=1
 for arg in "$@"; do
   case "$arg" in
     --with-chromium) WITH_CHROMIUM=1 ;;
-    *) echo "setup.sh: unknown option $arg (known: --with-chromium)" >&2; exit 2 ;;
+    --no-compile) COMPILE=0 ;;
+    *) echo "setup.sh: unknown option $arg (known: --with-chromium, --no-compile)" >&2; exit 2 ;;
   esac
 done
 PY=${PYTHON:-python3}
@@ -32,5 +37,9 @@ if [ "$WITH_CHROMIUM" = 1 ]; then
   else
     echo "setup: cannot install chromium here (no apt-get); install it with your package manager" >&2
   fi
+fi
+if [ "$COMPILE" = 1 ]; then
+  echo "setup: compiling the kernels ahead of time, in the background (once per install; 'mrtabench compile' waits for it)"
+  .venv/bin/mrtabench compile --background
 fi
 echo "setup: done; run 'source .venv/bin/activate' to put 'mrtabench' on PATH (or call .venv/bin/mrtabench)"

@@ -2,7 +2,7 @@
 # Set up the environment and run the default test suite (slow tests excluded).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh
+bash scripts/setup.sh --no-compile  # the tests compile what they run themselves
 set +e
 .venv/bin/python -m pytest -q "$@"
 rc=$?

@@ -65,10 +65,18 @@ def _imported_modules(path: Path) -> set[str]:
     return found
 
 
+def _compiles(path: Path) -> bool:
+    """Whether a layer file holds compiled code (kernels, overloads, intrinsics), whose
+    machine code the cache keeps; the layer's plain Python (the driver) is not cached."""
+    text = path.read_text()
+    return any(mark in text for mark in ("@kernel", "@overload", "@intrinsic", "kernel(")) or path.name == "jit.py"
+
+
 @lru_cache(maxsize=1)
 def covered_files() -> tuple[Path, ...]:
-    """Every file the layer's cache stamp covers: the layer and the modules it imports."""
-    files = set(_layer_files())
+    """Every file the layer's cache stamp covers: the layer's files that hold compiled code
+    and the modules they import."""
+    files = {path for path in _layer_files() if _compiles(path)}
     for path in list(files):
         for module in _imported_modules(path):
             source = _module_file(module)

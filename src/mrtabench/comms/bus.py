@@ -171,3 +171,8 @@ class Bus:
 
     def in_flight_droppable(self) -> int:
         return sum(1 for d in self._queue if d[3] != INTENT)
+
+    def snapshot(self) -> tuple[list[tuple], int]:
+        """The copies in flight ``(arrival_s, sequence, receiver, category, message)`` in heap
+        order and the last sequence number (what the compiled loop takes over)."""
+        return list(self._queue), self._seq

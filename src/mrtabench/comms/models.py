@@ -234,6 +234,10 @@ class GilbertElliott(LossModel):
         pi_bad = self.stationary_bad
         self._bad = [[self.uniform() < pi_bad for _ in range(n_robots)] for _ in range(n_robots)]
 
+    def link_states(self) -> list[list[bool]]:
+        """Whether each ``(sender, receiver)`` link is in the bad state now (a copy)."""
+        return [list(row) for row in self._bad]
+
     def deliver(self, sender, receiver, sender_cell, receiver_cell) -> bool:
         bad = self._bad[sender][receiver]
         stay = self.p_bb if bad else self.p_gg

@@ -23,6 +23,18 @@ class UniformBuffer:
         self._values: list[float] = []
         self._next = 0
 
+    @property
+    def generator(self) -> np.random.Generator:
+        """The generator the blocks are drawn from (its next values follow the block's)."""
+        return self._rng
+
+    def take_rest(self) -> list[float]:
+        """The values of the current block not handed out yet, handed out now: what follows
+        is the generator's next block (a caller that takes the stream over continues there)."""
+        rest = self._values[self._next:]
+        self._next = len(self._values)
+        return rest
+
     def __call__(self) -> float:
         i = self._next
         if i >= len(self._values):

@@ -21,3 +21,8 @@ class WakeQueue:
 
     def __len__(self) -> int:
         return len(self._heap)
+
+    def snapshot(self) -> tuple[list[tuple[float, int, int]], int]:
+        """The entries ``(time_s, sequence, robot)`` in heap order and the last sequence number
+        (what the compiled loop takes over)."""
+        return list(self._heap), self._seq

@@ -652,6 +652,11 @@ class Simulation:
         # (stagnant events, last progress key, events towards the cap: waits for a release do not count)
         self._stagnation = (0, (self.recorder.remaining, tuple(self.positions)), 0)
 
+    def stagnation_state(self) -> tuple:
+        """``(stagnant events, last progress key, events towards the cap)``, kept across pauses
+        (what the compiled loop takes over from a started simulation)."""
+        return self._stagnation
+
     def advance(self) -> str | None:
         """Process events until termination (returned) or a :class:`DecisionPending` (``None``)."""
         cfg, recorder = self.cfg, self.recorder

@@ -189,7 +189,7 @@ class CompiledShell:
             for c, until in robot.quarantine_until.items():
                 quntil[i, t_index[c]] = until
                 row[HASQ] = 1
-        wake = sim.queue._heap
+        wake, wake_seq = sim.queue.snapshot()
         wake_t = np.zeros(n + 1)
         wake_i = np.zeros((n + 1, 2), np.int64)
         for j, (time_s, seq, rid) in enumerate(wake):
@@ -212,7 +212,7 @@ class CompiledShell:
         width = min(options.get("depth", 0), m)  # the longest list a message carries
         bus_t = np.empty(capacity)
         bus_i = np.empty((capacity, B_LIST + width), np.int64)
-        queued = bus._queue
+        queued, bus_seq = bus.snapshot()
         if any(category == ALLOC for _, _, _, category, _ in queued):
             raise ValueError("the compiled shell cannot take over allocator messages in flight")
         if queued:
@@ -227,10 +227,10 @@ class CompiledShell:
         state = np.zeros(20, np.int64)
         state[S_WANT] = -1
         state[S_REMAIN], state[S_DUPV], state[S_EVENTS] = rec.remaining, rec.duplicate_visits, rec.events
-        stagnant, last_key, counted = (0, (rec.remaining, tuple(sim.positions)), 0) if start else sim._stagnation
+        stagnant, last_key, counted = (0, (rec.remaining, tuple(sim.positions)), 0) if start else sim.stagnation_state()
         state[S_STAG], state[S_COUNTED] = stagnant, counted
-        state[S_WSIZE], state[S_WSEQ] = len(wake), sim.queue._seq
-        state[S_BSIZE], state[S_BSEQ] = len(bus._queue), bus._seq
+        state[S_WSIZE], state[S_WSEQ] = len(wake), wake_seq
+        state[S_BSIZE], state[S_BSEQ] = len(queued), bus_seq
         state[S_PUB_ST], state[S_PUB_IN], state[S_PUB_AL] = bus.published[STATE], bus.published[INTENT], 0
         state[S_DELIV], state[S_DROP], state[S_PENDING] = bus.delivered, bus.dropped, -1
         last_pos = np.array([last_key[0]] + [_flat(c, g) for c in last_key[1]], np.int64)
@@ -247,7 +247,7 @@ class CompiledShell:
             cfg_f[C_PDROP] = loss.p_drop
         elif model == M_GE:
             cfg_f[C_PGG], cfg_f[C_PBB] = loss.p_gg, loss.p_bb
-            links[:] = np.array(loss._bad, np.int64)
+            links[:] = np.array(loss.link_states(), np.int64)
         elif model == M_RAYLEIGH:
             thresholds = _rayleigh_thresholds(loss, g)
         hooks, clears = mode if mode is not None else (False, False)
@@ -331,17 +331,17 @@ class CompiledShell:
         """The values a :class:`UniformBuffer` hands out next, then its generator's next ones."""
         if buffer is None:
             return lambda k: np.zeros(k)
-        state = {"left": buffer._values[buffer._next:]}
-        buffer._next = len(buffer._values)
+        state = {"left": buffer.take_rest()}
+        rng = buffer.generator
 
         def take(k):
             left = state["left"]
             if not left:  # the buffer's block is used up: the generator's next values
-                return buffer._rng.random(k)
+                return rng.random(k)
             head, state["left"] = left[:k], left[k:]
             if len(head) == k:
                 return np.array(head, np.float64)
-            return np.concatenate((np.array(head, np.float64), buffer._rng.random(k - len(head))))
+            return np.concatenate((np.array(head, np.float64), rng.random(k - len(head))))
         return take
 
     def _refill(self) -> None:

@@ -13,7 +13,7 @@ longer than the targets). A team's own fields follow these: per target from
 
 from __future__ import annotations
 
-from ....allocators.base import EPS
+from ....allocators import bidding
 from ....jit import kernel
 from ..bus import publish
 from ..layout import (AR_FIRST, B_LEN, B_LIST, B_SEND, CAT_ALLOC, CELL, I_G, K_AL_F, K_AL_I, K_AL_R, K_ICFG, K_MSG,
@@ -30,10 +30,10 @@ R_PLEN, R_CLOCK, R_SIGLEN = AR_FIRST, AR_FIRST + 1, AR_FIRST + 2
 COMMON_I, COMMON_F, COMMON_R = 5, 2, AR_FIRST + 3
 
 
-@kernel(_nrt=False, inline="always")
-def outbids(bid, robot, other_bid, other):
-    """:func:`mrtabench.allocators.bidding.outbids`."""
-    return bid > other_bid + EPS or (abs(bid - other_bid) <= EPS and robot < other)
+#: The Python allocators' own tie rules, compiled as they are: one definition for both paths
+#: (:func:`mrtabench.allocators.bidding.outbids` and ``undercuts``).
+outbids = kernel(_nrt=False, inline="always")(bidding.outbids)
+undercuts = kernel(_nrt=False, inline="always")(bidding.undercuts)
 
 
 @kernel(_nrt=False)
@@ -160,10 +160,6 @@ def ac_set(tb, r, k, winner, bid, stamp):
     tb[K_AL_F][r, k, CL_BID] = bid
 
 
-@kernel(_nrt=False, inline="always")
-def undercuts(value, robot, other_value, other):
-    """:func:`mrtabench.allocators.bidding.undercuts`."""
-    return value < other_value - EPS or (abs(value - other_value) <= EPS and robot < other)
 
 
 @kernel(_nrt=False)
