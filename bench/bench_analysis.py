@@ -1,4 +1,4 @@
-"""Time the analysis and the report on a synthetic campaign of core size (SPEC 7).
+"""Time the analysis and the report on a synthetic campaign of core size.
 
 Synthetic records (``mrtabench.analysis.synthetic``) with the core campaign's design:
 nine settings x 500 scenarios x (ideal + 24 degraded conditions) = 112,500 records.

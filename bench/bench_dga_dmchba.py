@@ -2,8 +2,8 @@
 
 Per mission: median over nominal scenarios (19x19, 4 robots, 10 targets, ideal) of the
 whole trial's wall and CPU time and of the team allocator time ``alloc_time_s``
-(``C_mission``, SPEC 7; ``TrialSpec(timing=True)``). Targets: DGA <= 200 ms per
-mission, DMCHBA <= 10 ms.
+(``C_mission``, docs/benchmark.md, "Campaigns"; ``TrialSpec(timing=True)``). Targets:
+DGA <= 200 ms per mission, DMCHBA <= 10 ms.
 
 Per update / solve: at 10, 25 and 50 targets (19x19, 4 robots, every peer position
 known), the median wall time of one 25-generation DGA update (``DGA.improve``; the

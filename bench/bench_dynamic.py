@@ -1,6 +1,6 @@
 """Per-trial cost of a 40-arrival Poisson trial for each allocator (issue 15).
 
-Layouts: 19x19, 4 edge-even robots, 40 targets drawn by the SPEC 2 rule (seed 20260630),
+Layouts: 19x19, 4 edge-even robots, 40 targets drawn by the nominal rule (seed 20260630),
 released by ``poisson:RATE`` (default 0.2 per second: a 200 s horizon), ideal channel,
 instant announcements. For each of the nine settings, the median over ``N`` scenarios
 of the whole trial's wall and CPU time, with the median mission time and mean wait so a

@@ -2,8 +2,9 @@
 
 Each robot heads for its nearest valid target that no peer with a smaller distance has
 claimed, and announces its choice in a one-field message. It is deliberately small
-(SPEC 5.7): it shows the whole contract (plan, flush, receive, on_target_removed,
-recover) and passes the same conformance checks as the six published methods.
+(docs/extending.md, "Worked example: greedy nearest target"): it shows the whole contract
+(plan, flush, receive, on_target_removed, recover) and passes the same conformance checks
+as the six published methods.
 
 Register it by importing this module (``import greedy_nearest``) or, from a package,
 through the entry point group ``mrtabench.allocators``.

@@ -1,4 +1,4 @@
-"""Issue 18 before/after measurements on the nominal layouts (SPEC 5.1, 5.2).
+"""Issue 18 before/after measurements of CBAA and ACBBA on the nominal layouts.
 
 CBAA s_max/s_sum under ideal and Bernoulli 0.25/0.5/0.7 plus allocator messages under
 ideal; ACBBA (MinSum scoring is shared) at depth 2 and 8 under ideal and Bernoulli 0.25.

@@ -1,4 +1,4 @@
-"""Issue 18 PI review measurements: pre-allocation viable/stable (SPEC 8) and mission s_max/s_sum.
+"""Issue 18 PI review measurements: pre-allocation viable/stable and mission s_max/s_sum.
 
 Usage:
   python scripts/pi_measure.py prealloc N TARGETS CHANNEL[;CHANNEL...] [KEY=VALUE ...]

@@ -1,8 +1,8 @@
 """Grid geometry shared by the simulator and the allocators.
 
 Cells are ``(x, y)`` integer tuples on a ``g x g`` four-connected grid. Headings are
-quarter-turn indices in the planner's neighbour order ``N, E, S, W`` (SPEC 3.2), with
-north = ``+y`` and east = ``+x``.
+quarter-turn indices in the planner's neighbour order ``N, E, S, W`` (docs/benchmark.md,
+"Planner"), with north = ``+y`` and east = ``+x``.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ STEPS: tuple[Cell, ...] = ((0, 1), (1, 0), (0, -1), (-1, 0))
 
 
 def manhattan(a: Cell, b: Cell) -> int:
-    """Manhattan distance ``d1`` (SPEC 1)."""
+    """Manhattan distance ``d1`` (docs/benchmark.md, "Problem")."""
     return abs(a[0] - b[0]) + abs(a[1] - b[1])
 
 
@@ -32,7 +32,10 @@ def heading_towards(src: Cell, dst: Cell) -> int:
 
 
 def open_route_length(start: Cell, route) -> int:
-    """Open route length ``L_i`` from ``start`` through ``route`` (SPEC 1); 0 if empty."""
+    """Open route length ``L_i`` from ``start`` through ``route``; 0 if empty.
+
+    See docs/benchmark.md, "Problem".
+    """
     total = 0
     here = start
     for cell in route:

@@ -1,4 +1,4 @@
-"""Campaign configs can select compute-aware timing per part (issue 8)."""
+"""Campaign configs can select compute-aware timing per part."""
 
 from mrtabench.campaigns.store import load_results
 from mrtabench.cli import main

@@ -1,4 +1,4 @@
-"""Damaged results directories are found, named and repaired (issue 13)."""
+"""Damaged results directories are found, named and repaired."""
 
 import json
 import os

@@ -1,4 +1,4 @@
-"""Campaign runner end to end: SIGKILL + resume, dask backend, order independence (issue 5)."""
+"""Campaign runner end to end: SIGKILL + resume, dask backend, order independence."""
 
 import json
 import os

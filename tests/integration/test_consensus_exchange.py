@@ -1,4 +1,4 @@
-"""Team-level properties of the consensus allocators (issue 3 "must show").
+"""Team-level properties the consensus allocators must show.
 
 * One robot, ideal communication: every method visits all targets and the allocator
   never sends the robot to a target twice (a single robot can only re-enter a visited
@@ -112,7 +112,7 @@ def _exchange_outcomes(name, depth, n_robots, n_layouts=40, known_peer_p=1.0, co
     return (settled, unsettled, shared_count) if count_shared else (settled, unsettled)
 
 
-#: PI's own rules (issue 18 options): the published merge can leave a task with two holders.
+#: PI's own rules (our named options): the published merge can leave a task with two holders.
 PI_OURS = {"deferred_rescoring": True, "answer_rejected": True}
 
 
@@ -128,7 +128,7 @@ def test_no_target_held_by_two_robots_after_an_ideal_exchange(name, depth, n_rob
 def test_published_pi_merge_can_leave_a_task_with_two_holders(depth):
     """Under the published merge (immediate rescoring, no answer to a rejected record) a
     robot can reject a rival's record while its own significance is transient, and
-    nothing tells the rival (issue 18; 100 two-robot layouts: depth 5 leaves 4 shared,
+    nothing tells the rival (100 two-robot layouts: depth 5 leaves 4 shared,
     depth 12 7 and one unsettled). ``answer_rejected`` alone clears every shared task;
     ``deferred_rescoring`` alone settles every layout conflict-free."""
     _, _, shared = _exchange_outcomes("pi", depth, 2, n_layouts=100, count_shared=True)

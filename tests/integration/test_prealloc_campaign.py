@@ -32,8 +32,8 @@ severity = [25]
 
 
 def test_shipped_prealloc_plan_has_6000_trials():
-    """750 per setting: the six of SPEC 8 plus DGA-MinMax with re-broadcast and PI-MinMax
-    with our merge rules (named options, issue 18)."""
+    """750 per setting: the six of docs/benchmark.md, "Synchronous pre-allocation" plus
+    DGA-MinMax with re-broadcast and PI-MinMax with our merge rules (named options)."""
     plan = build_plan(load_config("prealloc"))
     assert plan.n_trials == 6000
     pi_params = {c.setting.params_text for c in plan.cells if c.setting.name == "pi"}

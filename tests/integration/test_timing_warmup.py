@@ -1,4 +1,6 @@
-"""Timing excludes compilation (SPEC 9): a timed trial warms its compiled paths first.
+"""Timing excludes compilation: a timed trial warms its compiled paths first.
+
+See docs/design.md, "Records".
 
 Run in fresh interpreters, because compiled code is loaded once per process.
 """

@@ -67,7 +67,7 @@ def test_decision_table_row(row, expected):
 TARGETS = [(1, 0), (2, 0), (3, 0), (9, 9)]
 
 
-#: Our earlier additions, named options since issue 18 (the published rules are the default).
+#: Our earlier additions, now named options (the published rules are the default).
 OURS = dict(lamport_clock=True, ended_claims=True, resend_identical=True)
 
 
@@ -267,7 +267,7 @@ def test_depth_is_validated():
         make("acbba", 0, depth=2, horizon=3)
 
 
-# -- the published rules (SPEC 5.2), the defaults since issue 18 ----------------------------
+# -- the published rules, the defaults (docs/allocators_consensus.md, "ACBBA") ------------
 
 def test_counter_is_never_advanced_by_a_received_stamp():
     a, v = _robot(depth=1)

@@ -1,4 +1,4 @@
-"""Campaign configs: shipped counts (SPEC 7), validation messages, hashing."""
+"""Campaign configs: shipped counts, validation messages, hashing."""
 
 import textwrap
 

@@ -1,4 +1,7 @@
-"""Depth selection (SPEC 6) on synthetic records with known answers."""
+"""Depth selection on synthetic records with known answers.
+
+The rule: docs/benchmark.md, "Objectives and planning depth".
+"""
 
 import pandas as pd
 

@@ -1,4 +1,4 @@
-"""CBAA completion releases (SPEC 5.1) and their named opt-out."""
+"""CBAA completion releases (docs/allocators_consensus.md, "CBAA") and their named opt-out."""
 
 import pytest
 

@@ -1,4 +1,4 @@
-"""Hand-made races for the collision-intent layer (SPEC 3.3)."""
+"""Hand-made races for the collision-intent layer (docs/benchmark.md, "Collision safety")."""
 
 import numpy as np
 

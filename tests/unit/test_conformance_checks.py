@@ -69,7 +69,7 @@ class SendsLooseMessages(Nearest):
 
 
 class WritesPeerPositions(Nearest):
-    """Tries to write into the shared peer snapshot (the shell's own dict before issue 12)."""
+    """Tries to write into the shared peer snapshot (once the shell's own dict, now read-only)."""
 
     name = "t_writes_peers"
 

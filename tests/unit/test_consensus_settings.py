@@ -1,4 +1,7 @@
-"""Depth settings of ACBBA, PI and HIPC and what the trial record carries (SPEC 6)."""
+"""Depth settings of ACBBA, PI and HIPC and what the trial record carries.
+
+See docs/benchmark.md, "Objectives and planning depth".
+"""
 
 import pytest
 

@@ -1,4 +1,7 @@
-"""DGA (SPEC 5.6): settings, fitness, prefix-delta messages, adoption, prediction, triggers."""
+"""DGA: settings, fitness, prefix-delta messages, adoption, prediction, triggers.
+
+See docs/allocators_matching_evolutionary.md, "DGA".
+"""
 
 import pickle
 

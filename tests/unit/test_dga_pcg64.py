@@ -1,4 +1,4 @@
-"""The compiled PCG64 block fill gives NumPy's values and leaves NumPy's state (issue 17)."""
+"""The compiled PCG64 block fill gives NumPy's values and leaves NumPy's state."""
 
 from __future__ import annotations
 

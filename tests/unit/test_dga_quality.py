@@ -1,4 +1,4 @@
-"""DGA route quality: one robot, 8 targets, one update vs the optimal open tour (SPEC 5.6)."""
+"""DGA route quality: one robot, 8 targets, one update vs the optimal open tour."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,7 @@
-"""DMCHBA (SPEC 5.5): clone matrix, determinism, capacity, optimality, re-solve triggers."""
+"""DMCHBA: clone matrix, determinism, capacity, optimality, re-solve triggers.
+
+See docs/allocators_matching_evolutionary.md, "DMCHBA".
+"""
 
 import itertools
 import math

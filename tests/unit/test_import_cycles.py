@@ -1,4 +1,4 @@
-"""The package's import graph has no cycle, between files or between packages (issue 12).
+"""The package's import graph has no cycle, between files or between packages.
 
 Imports are read with :mod:`ast` (nothing is executed). An import inside a function body
 counts too: a lazy import still couples the two modules. ``TYPE_CHECKING`` blocks are

@@ -1,4 +1,7 @@
-"""A goal lost to an allocator message does not cancel the current cycle (SPEC 3.1)."""
+"""A goal lost to an allocator message does not cancel the current cycle.
+
+See docs/benchmark.md, "Event loop".
+"""
 
 import numpy as np
 import pytest

@@ -26,7 +26,7 @@ def test_path_filled_by_lowest_impact_with_removal_significances():
 
 
 def test_loss_removes_only_the_lost_task_and_keeps_the_surviving_suffix():
-    """Published merge (SPEC 5.3): removal, then the survivors are rescored at once."""
+    """Published merge: removal, then the survivors are rescored at once."""
     a, v = _robot(depth=3)
     a.plan(v)
     a.flush(v)
@@ -112,7 +112,7 @@ def test_pi_does_not_relay_and_does_not_resend_unchanged_paths():
 
 
 def test_rejected_rival_claim_is_not_answered_by_default():
-    """Published: a snapshot goes out only when the path signature changes (SPEC 5.3)."""
+    """Published: a snapshot goes out only when the path signature changes."""
     a, v = _robot(depth=3)
     a.plan(v)
     a.flush(v)

@@ -1,12 +1,12 @@
-"""PI's named options (issue 18): our additions to the published merge, off by default.
+"""PI's named options: our additions to the published merge, off by default.
 
 * ``deferred_rescoring``: after a loss the survivors keep their announced significances
   until the next announcement, so later records of a batch are judged against those.
 * ``answer_rejected``: an own task that a rejected rival record contested is
   re-announced at the next flush, although the path signature did not change.
 
-With both on, the records of the implementation before issue 18 (``pi/1``) come back bit
-for bit (the values below were recorded at the branch start, commit 7f15275).
+With both on, the records of the earlier implementation ``pi/1`` come back bit for bit
+(the values below were recorded with ``pi/1``, commit 7f15275).
 """
 
 import hashlib

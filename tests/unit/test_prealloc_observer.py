@@ -1,4 +1,4 @@
-"""The pre-allocation observer declares viable/stable exactly per SPEC 8."""
+"""The pre-allocation observer declares viable/stable exactly as docs/prealloc.md defines them."""
 
 import pytest
 

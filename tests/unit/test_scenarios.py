@@ -19,7 +19,8 @@ def test_edge_even_rejects_bad_team(g, n):
 
 
 def test_exact_reproduction_rule_rederived():
-    # Independent re-derivation of SPEC 2: y-major order, starts skipped, one stream.
+    # Independent re-derivation of the rule (docs/benchmark.md, "Scenarios"): y-major order,
+    # starts skipped, one stream.
     g, seed = 19, 20260630
     starts = {(0, round(i * (g - 1) / 3)) for i in range(4)}
     eligible = []

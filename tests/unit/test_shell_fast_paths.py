@@ -1,6 +1,6 @@
 """The shell's per-event fast paths compute exactly what their readable references compute.
 
-Each fast path (issue 17, "remove what is not needed per event") keeps a readable
+Each fast path ("remove what is not needed per event") keeps a readable
 reference beside it; these tests run whole trials with every fast call checked
 against its reference, on the nominal layout and on a dynamic, heterogeneous one
 (releases, tags, speeds) where quarantines and late targets exercise the rarer branches.

@@ -1,4 +1,4 @@
-"""The shell's timing rules pinned one by one (SPEC 3; docs/benchmark.md, "robot shell").
+"""The shell's timing rules pinned one by one (docs/benchmark.md, "The robot shell").
 
 Quarantine durations and their reset, the 120 s stall threshold, the 20,000-event and
 2,000-stagnation caps, collision intents never clocking a Gilbert-Elliott link, and the
@@ -162,12 +162,12 @@ def test_collision_intents_never_clock_a_gilbert_elliott_link():
 
 
 def test_the_symmetric_back_off_livelock_completes():
-    """Issue 13: two robots on the only two neighbours of a corner target used to back off and
-    be quarantined in lock-step for ever (DGA-MinSum, ideal channel); the jitter breaks it.
+    """Two robots on the only two neighbours of a corner target back off and are quarantined
+    in lock-step for ever without the jitter (DGA-MinSum, ideal channel); the jitter breaks it.
 
-    The lock was found under the old cycle rule (a message invalidation cancels the pending
-    cycle, ``message_cancels_cycle=True``); under the published rule (issue 18) this layout
-    happens not to lock, so the case pins the old rule, where the bare durations still lock."""
+    The lock shows under the old cycle rule (a message invalidation cancels the pending
+    cycle, ``message_cancels_cycle=True``); under the published rule this layout happens
+    not to lock, so the case pins the old rule, where the bare durations still lock."""
     scenario = generate_scenarios(11, 8, 26, 1, 1808488198).by_id(0)
     assert run_trial(TrialSpec(scenario, resolve_setting("dga", "minsum"), "ideal")).record["termination"] == "all_visited"
     old_rule = ShellConfig(message_cancels_cycle=True)

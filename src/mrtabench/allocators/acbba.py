@@ -1,4 +1,4 @@
-"""ACBBA: the Asynchronous Consensus-Based Bundle Algorithm (Johnson et al. 2010), SPEC 5.2.
+"""ACBBA: the Asynchronous Consensus-Based Bundle Algorithm (Johnson et al. 2010).
 
 Each robot builds an ordered bundle (its path, at most ``depth`` = B tasks) by greedy
 marginal insertion: for every claimable valid cell the cheapest insertion position is
@@ -8,16 +8,16 @@ Conflicts are resolved per cell by the asynchronous decision table of Johnson et
 (2010, Table 1): see :func:`decide`. When a held task is lost, the task and its
 dependent suffix are released, because the later bids were computed on top of it.
 
-Published rules (the defaults, SPEC 5.2): timestamps are plain per-robot counters,
-incremented by the robot's own table changes and never advanced by a received stamp; a
-reset re-sends the incoming entry; a release carries no winner and no time; an
-identical re-send of an unchanged cell is suppressed. Our earlier additions are named
-options (docs/allocators_consensus.md): ``lamport_clock`` (advance the counter past
-every received stamp), ``ended_claims`` (releases name the claim they end, on that
-owner's counter, and the owner answers a stale claim of its own with such a release)
-and ``resend_identical`` (every rebroadcast is sent, identical or not).
+Published rules (the defaults; docs/allocators_consensus.md, "ACBBA"): timestamps are
+plain per-robot counters, incremented by the robot's own table changes and never
+advanced by a received stamp; a reset re-sends the incoming entry; a release carries no
+winner and no time; an identical re-send of an unchanged cell is suppressed. Our earlier
+additions are named options (docs/allocators_consensus.md): ``lamport_clock`` (advance
+the counter past every received stamp), ``ended_claims`` (releases name the claim they
+end, on that owner's counter, and the owner answers a stale claim of its own with such a
+release) and ``resend_identical`` (every rebroadcast is sent, identical or not).
 
-``reset_releases`` (ours, issue 18, off by default) answers a reset with the reset entry
+``reset_releases`` (ours, off by default) answers a reset with the reset entry
 (a release) instead of the incoming entry. The incoming entry of a reset always names the
 receiver as winner, so re-sent from the receiver it reads as the receiver's own claim of
 a cell it does not hold; in a static two-robot exchange that phantom claim bounces
@@ -77,7 +77,8 @@ def decide(me: int, sender: int, received_winner: int, received_bid: float, rece
     Rows follow Johnson et al. (2010, Table 1), keyed by who the sender ``k`` thinks
     wins (``k`` itself, ``me``, a third party ``m``, nobody) and who this robot thinks
     wins (``me``, ``k``, the same ``m``, another robot ``n``, nobody). Bids compare with
-    the deterministic rule of SPEC 5 (higher bid, or equal within eps and lower id);
+    the deterministic rule of docs/benchmark.md, "Allocators" (higher bid, or equal
+    within eps and lower id);
     timestamps compare as Lamport counters. Actions: ``update`` (copy the received
     entry), ``leave``, ``reset`` (unowned, fresh timestamp) and ``refresh`` (keep my
     claim, fresh timestamp), each with or without rebroadcasting the local entry.
@@ -146,7 +147,7 @@ class ACBBA(BundleAllocator):
     """Asynchronous bundle auction with timestamped delta deconfliction and suffix release."""
 
     name = "acbba"
-    version = 2   # issue 18: the published table rules by default
+    version = 2   # acbba/2: the published table rules by default
     objective_specific = False
     #: ``reset_releases`` (False) is left out so that default records keep their ``params`` text.
     default_params = {"shared": {"depth": 2, "lamport_clock": False, "ended_claims": False,
@@ -366,7 +367,7 @@ class ACBBA(BundleAllocator):
         return bool(self.path) and self.path[0] != first
 
     def on_collision_event(self, view):
-        """Release the whole bundle on a collision-avoidance event (SPEC 5.2)."""
+        """Release the whole bundle on a collision-avoidance event (the benchmark's ACBBA rule)."""
         self.release_suffix(0)
         return True
 

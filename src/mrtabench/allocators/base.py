@@ -1,9 +1,10 @@
 """The allocator contract: what an allocator sees, what it may say, what it returns.
 
 An allocator answers one question for its own robot, "which target next?", and speaks
-its own protocol through messages (SPEC 3, 5). It never sees the world, the engine or a
-peer's internals: only a read-only :class:`RobotView` of its own robot and the messages
-the bus actually delivered to it. The shell owns planning, motion, safety and metrics.
+its own protocol through messages (docs/benchmark.md, "The robot shell" and
+"Allocators"). It never sees the world, the engine or a peer's internals: only a
+read-only :class:`RobotView` of its own robot and the messages the bus actually
+delivered to it. The shell owns planning, motion, safety and metrics.
 
 Lifecycle, driven by the robot shell:
 
@@ -45,9 +46,9 @@ from ..params import Param, check_params
 #: The empty (read-only) target-tag mapping of an untagged scenario.
 _NO_TAGS: Mapping = MappingProxyType({})
 
-#: Float comparison tolerance shared by all allocators (SPEC 5 conventions).
+#: Float comparison tolerance shared by all allocators (docs/benchmark.md, "Allocators").
 EPS = 1e-9
-#: Constant reward in every bid: ``bid = REWARD - cost`` (SPEC 5 conventions).
+#: Constant reward in every bid: ``bid = REWARD - cost`` (docs/benchmark.md, "Allocators").
 REWARD = 5.0
 
 
@@ -57,7 +58,8 @@ class AllocatorMessage:
 
     ``cell`` is the target the record is about (``None`` for a record about no single
     cell, e.g. a clear-path record). The shell discards a delivered record whose cell
-    is no longer locally active unless ``is_release`` is true (SPEC 3.4).
+    is no longer locally active unless ``is_release`` is true (docs/benchmark.md, "Shared
+    messages").
     Subclasses add their protocol fields and must stay frozen and picklable. Each
     message class owns its wire format (:mod:`mrtabench.comms.encoding` only reads it):
     ``wire_tag`` (its own tag; plugins use 128..254) and ``wire_robot_fields`` (the
@@ -155,7 +157,7 @@ class RobotView:
         """Shortest-path steps between two free cells of the map (Manhattan on an empty map).
 
         Every bid and route cost goes through here: on a map with walls Manhattan
-        distance misprices exactly the tasks that separate allocators (issue 14).
+        distance misprices exactly the tasks that separate allocators (docs/maps.md).
         """
         return self.oracle.distance(a, b)
 
@@ -295,7 +297,7 @@ class Allocator:
         return ()
 
 
-# -- optional capabilities (read by the pre-allocation protocol, SPEC 8) --------------------
+# -- optional capabilities (read by the pre-allocation protocol, docs/prealloc.md) --------
 @runtime_checkable
 class PlanExchanger(Protocol):
     """An allocator that can exchange *complete team plans* (DGA, Patel et al. 2020).

@@ -1,8 +1,9 @@
-"""Shared bidding pieces of the auction and bundle methods (CBAA, ACBBA, PI, HIPC; SPEC 5).
+"""Shared bidding pieces of the auction and bundle methods (CBAA, ACBBA, PI, HIPC).
 
-* :func:`outbids` / :func:`undercuts`: the deterministic comparisons with the SPEC 5
-  tie-break (values equal within ``EPS`` go to the lower robot id); a bid wins when it
-  is higher (CBAA, ACBBA, HIPC), a PI significance when it is lower.
+* :func:`outbids` / :func:`undercuts`: the deterministic comparisons with the
+  benchmark's tie-break (docs/benchmark.md, "Allocators": values equal within ``EPS`` go
+  to the lower robot id); a bid wins when it is higher (CBAA, ACBBA, HIPC), a PI
+  significance when it is lower.
 * :class:`BundleAllocator`: what ACBBA (Johnson et al. 2010), PI (Zhao et al. 2016)
   and HIPC share: the planning depth ``B``, the claim table, the own path and the
   message clock, and the *held* test and suffix release of a bundle (a broken entry

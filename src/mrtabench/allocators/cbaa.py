@@ -1,4 +1,4 @@
-"""CBAA: the Consensus-Based Auction Algorithm (Choi, Brunet & How 2009), SPEC 5.1.
+"""CBAA: the Consensus-Based Auction Algorithm (Choi, Brunet & How 2009).
 
 Single-task auction with consensus on a winner/bid table. A robot keeps its current
 task while it is valid and still won locally; otherwise it takes the highest-bid
@@ -6,16 +6,16 @@ claimable valid cell (``bid = 5 - d1``). Table changes are gossiped as per-cell 
 coalesced and not re-sent when unchanged. The own bid is refreshed at every flush (it
 grows as the robot approaches), so CBAA publishes about once per move.
 
-Completion releases (SPEC 5.1): when a target leaves the local active set while the
-table still holds an entry for it, the robot releases that entry, so that a peer that
-missed the state report does not keep a claim it cannot outbid standing in for the
-completion. The completer sends it in the flush right after its visit; a robot that
-learned the completion from a peer's report sends it after its next allocator call.
-A release already queued for the cell when the completion arrives (typically the relay
-of the completer's own release, received just before its state report) is an ordinary
-allocator message and is still sent: the completion does not unsend it (cbaa/3).
-``completion_releases=False`` is our earlier rule (the entry is dropped silently, and
-with it any message queued for the cell), kept as a named option
+Completion releases (docs/allocators_consensus.md, "CBAA"): when a target leaves the
+local active set while the table still holds an entry for it, the robot releases that
+entry, so that a peer that missed the state report does not keep a claim it cannot
+outbid standing in for the completion. The completer sends it in the flush right after
+its visit; a robot that learned the completion from a peer's report sends it after its
+next allocator call. A release already queued for the cell when the completion arrives
+(typically the relay of the completer's own release, received just before its state
+report) is an ordinary allocator message and is still sent: the completion does not
+unsend it (cbaa/3). ``completion_releases=False`` is our earlier rule (the entry is
+dropped silently, and with it any message queued for the cell), kept as a named option
 (docs/allocators_consensus.md).
 
 Heterogeneous teams: the bid prices time, ``5 - d1 / speed`` (docs/dynamic_hetero.md).
@@ -52,7 +52,7 @@ class CbaaDelta(AllocatorMessage):
 @register
 class CBAA(Allocator):
     name = "cbaa"
-    version = 3   # issue 18: completion releases; cbaa/3: a queued release survives the completion
+    version = 3   # cbaa/3: completion releases; a queued release survives the completion
     objective_specific = False
     default_params = {"shared": {"completion_releases": True}}
 

@@ -1,4 +1,4 @@
-"""DMCHBA: the Distributed Multi-task Clone Hungarian allocator (Samiei et al. 2024), SPEC 5.5.
+"""DMCHBA: the Distributed Multi-task Clone Hungarian allocator (Samiei et al. 2024).
 
 DMCHBA extends the one-to-one Distributed Hungarian Based Algorithm (DHBA, Ismail &
 Sun 2017) to multi-task allocation by cloning agents: each known agent gets
@@ -14,6 +14,9 @@ It re-solves when a peer completion removed a target from its route, when its ro
 empty (and the candidates or team positions changed since the last solve), and after
 a collision-avoidance event; an own completion just pops the target. After a stall
 recovery it plans for itself only for the rest of the trial.
+
+Rules and the choices where the paper is silent: docs/allocators_matching_evolutionary.md,
+"DMCHBA".
 """
 
 from __future__ import annotations
@@ -29,7 +32,8 @@ from ..geometry import Cell
 from .spec import register
 from .base import REWARD, Allocator, RobotView
 
-#: Targets committed from the ordered own assignment (SPEC 5.5).
+#: Targets committed from the ordered own assignment (docs/allocators_matching_evolutionary.md,
+#: "DMCHBA").
 COMMIT_DEPTH = 3
 #: Cost of every pseudo-task column (its value never changes the real assignment).
 PSEUDO_TASK_COST = 1.0e6
@@ -226,6 +230,9 @@ class DMCHBA(Allocator):
         return tuple(self.route)
 
     def assigned_route(self) -> tuple[Cell, ...]:
-        """The full ordered own assignment of the last solve (the pre-allocation view, SPEC 8;
-        the :class:`~.base.FullAssignment` protocol)."""
+        """The full ordered own assignment of the last solve.
+
+        The pre-allocation observer reads it (docs/prealloc.md; the
+        :class:`~.base.FullAssignment` protocol).
+        """
         return self.assigned

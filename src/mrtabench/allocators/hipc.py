@@ -1,4 +1,4 @@
-"""HIPC: Hybrid Information and Plan Consensus (Johnson, Choi & How 2016), SPEC 5.4.
+"""HIPC: Hybrid Information and Plan Consensus (Johnson, Choi & How 2016).
 
 A robot plans for its *planning neighbourhood*, itself plus every peer whose position
 it knows and whose plans it can still predict, with one greedy team-level assignment
@@ -8,6 +8,8 @@ new peer bundle with the first task this robot predicted for that peer; a peer w
 three or more bad predictions is no longer planned for (its claims are respected as
 they are) until its predictions match again. Predictions keep being made for excluded
 peers, from a greedy over every known robot, so they can be re-admitted.
+
+Rules and the choices where the paper is silent: docs/allocators_consensus.md, "HIPC".
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from .prediction import PredictionTracker
 from .bidding import BundleAllocator, outbids
 from .routes import NO_WINNER, appended_bids, first_broken
 
-#: Bad predictions after which a peer leaves the planning neighbourhood (SPEC 5.4).
+#: Bad predictions after which a peer leaves the planning neighbourhood.
 BAD_PREDICTION_LIMIT = 3
 
 
@@ -227,8 +229,8 @@ class HIPC(BundleAllocator):
         """Bundle records when the bundle signature changed, else removal records.
 
         A bundle still holding a just-completed task is not announced: the planning
-        event due at the next wake repairs it first (SPEC 3.1: any local completion
-        clears the goal).
+        event due at the next wake repairs it first (any local completion clears the goal:
+        docs/benchmark.md, "Event loop").
         """
         entries, me = self.table.entries, self.robot_id
         if any(c not in entries for c in self.path):
@@ -259,7 +261,7 @@ class HIPC(BundleAllocator):
         return True
 
     def on_collision_event(self, view):
-        """Release the whole bundle on a collision-avoidance event (SPEC 5.4)."""
+        """Release the whole bundle on a collision-avoidance event (the benchmark's HIPC rule)."""
         self.release_suffix(0)
         return True
 

@@ -1,4 +1,4 @@
-"""PI: the Performance Impact algorithm (Zhao, Wang & Wang 2016), SPEC 5.3.
+"""PI: the Performance Impact algorithm (Zhao, Wang & Wang 2016).
 
 Each robot keeps an ordered path of at most ``depth`` = B tasks and, per cell, the
 believed owner, that owner's *removal significance* (route cost with the task minus
@@ -13,10 +13,11 @@ measures each task against the rest of the route, so the surviving suffix stays 
 once it is rescored (no suffix truncation). Records are snapshots of the own path sent
 when its signature changes; PI does not relay other robots' records.
 
-Published rules (the defaults, SPEC 5.3): a record is merged and the own path repaired
-and rescored at once (the merge of Zhao et al. is followed by task removal and the
-significance update); a snapshot is sent only when the path signature changes. Our
-earlier additions are named options (docs/allocators_consensus.md, issue 18):
+Published rules (the defaults; docs/allocators_consensus.md, "PI"): a record is merged
+and the own path repaired and rescored at once (the merge of Zhao et al. is followed by
+task removal and the significance update); a snapshot is sent only when the path
+signature changes. Our
+earlier additions are named options (docs/allocators_consensus.md):
 ``deferred_rescoring`` (after a loss the survivors are rescored just before the next
 announcement, so later records of a batch are judged against the announced
 significances) and ``answer_rejected`` (an own task that a rejected rival record
@@ -64,7 +65,7 @@ class PiRecord(AllocatorMessage):
 def includable(me: int, impact: float, owner: int, significance: float) -> bool:
     """PI's inclusion test: unowned, own, or an impact below the owner's significance.
 
-    Equal values (within eps) go to the lower robot id (SPEC 5 tie-break).
+    Equal values (within eps) go to the lower robot id (docs/benchmark.md, "Allocators").
     """
     if owner < 0 or owner == me:
         return True
@@ -76,7 +77,7 @@ class PI(BundleAllocator):
     """Performance-impact task exchange with removal-significance rescoring."""
 
     name = "pi"
-    version = 2   # issue 18: the published merge (immediate rescoring, no answers) by default
+    version = 2   # pi/2: the published merge (immediate rescoring, no answers) by default
     objective_specific = True
     default_params = {"minmax": {"depth": 2, "deferred_rescoring": False, "answer_rejected": False},
                       "minsum": {"depth": 5, "deferred_rescoring": False, "answer_rejected": False}}
@@ -177,7 +178,7 @@ class PI(BundleAllocator):
         return self.path[0] if self.path else None
 
     def receive(self, message: AllocatorMessage, view: RobotView) -> bool:
-        """Merge one record (SPEC 5.3), then remove the lost own tasks and rescore the rest.
+        """Merge one record, then remove the lost own tasks and rescore the rest.
 
         Published: the survivors are rescored at once, so the next record is judged
         against the repaired path. With ``deferred_rescoring`` they are rescored before
@@ -206,7 +207,7 @@ class PI(BundleAllocator):
         return goal is not None and (not self.path or self.path[0] != goal)
 
     def flush(self, view: RobotView):
-        """Snapshot records of the own path when its signature changed (SPEC 5.3).
+        """Snapshot records of the own path when its signature changed.
 
         Otherwise nothing is sent, as published. With ``answer_rejected`` the own tasks
         that a rejected rival claim contested are re-announced, so the rival learns it
@@ -239,7 +240,7 @@ class PI(BundleAllocator):
         """Forget a completed cell; a path task is removed at the next planning event.
 
         The shell clears the goal on every local completion, so that planning event
-        follows at the robot's next wake (SPEC 3.1).
+        follows at the robot's next wake (docs/benchmark.md, "Event loop").
         """
         self.removed.add(cell)
         self.table.pop(cell)
@@ -253,7 +254,7 @@ class PI(BundleAllocator):
         return bool(self.path) and self.path[0] != first
 
     def on_collision_event(self, view):
-        """Release the whole path on a collision-avoidance event (SPEC 5.3)."""
+        """Release the whole path on a collision-avoidance event (the benchmark's PI rule)."""
         self.release_path()
         return True
 

@@ -1,10 +1,10 @@
 """Route-insertion, marginal-cost and bundle helpers shared by ACBBA, PI and HIPC.
 
-All three multi-task allocators reason about one robot's *open* route (no return to
-the start, SPEC 1) measured in shortest-path steps from the robot's current cell
-(SPEC 5 conventions), as the trial's distance oracle gives them (``view.oracle``;
-Manhattan distance on an empty map, issue 14). Every helper takes that oracle. The
-helpers here are the only implementation of those costs:
+All three multi-task allocators reason about one robot's *open* route (no return to the
+start; docs/benchmark.md, "Problem") measured in shortest-path steps from the robot's
+current cell (docs/benchmark.md, "Allocators"), as the trial's distance oracle gives
+them (``view.oracle``; Manhattan distance on an empty map; docs/maps.md). Every helper
+takes that oracle. The helpers here are the only implementation of those costs:
 
 * :func:`insertion_cost`: the cheapest increase of the route length when one cell is
   inserted, over every insertion position (ACBBA's marginal bid, PI's inclusion
@@ -46,7 +46,7 @@ def insertion_cost(start: Cell, route: Sequence[Cell], cell: Cell, oracle) -> tu
 
     Every position ``0..len(route)`` is tried; inserting before ``route[k]`` replaces
     the leg ``prev -> route[k]`` by ``prev -> cell -> route[k]``, appending adds the
-    leg ``route[-1] -> cell``. Ties go to the earlier index (SPEC 5.2).
+    leg ``route[-1] -> cell``. Ties go to the earlier index (the benchmark's ACBBA rule).
 
     Returns:
         ``(increase, index)``: the route-length increase and the insertion index.
@@ -220,6 +220,7 @@ class ClaimTable:
         return len(self.entries)
 
 
-#: The planning depth ``B`` of the bundle methods (ACBBA, PI, HIPC; SPEC 5, 6): the most
-#: targets a robot holds. The depth-tuning campaign sweeps 2..12.
+#: The planning depth ``B`` of the bundle methods (ACBBA, PI, HIPC; docs/benchmark.md,
+#: "Objectives and planning depth"): the most targets a robot holds. The depth-tuning
+#: campaign sweeps 2..12.
 DEPTH = Param("depth", "int", 1, 1000, doc="planning depth B (targets held at most)")

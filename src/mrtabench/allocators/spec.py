@@ -40,7 +40,8 @@ class AllocatorSpec:
         name: registry name.
         objective: the route objective the robots optimise (``minmax``/``minsum``).
         record_objective: what the trial record carries: ``shared`` for a method with
-            one implementation for both objectives (SPEC 6), else ``objective``.
+            one implementation for both objectives (docs/benchmark.md, "Objectives and
+            planning depth"), else ``objective``.
         params: every resolved parameter as ``(name, value)`` pairs sorted by name.
         views: the objective views (``minmax``/``minsum``) whose analysis uses this
             setting's records (both for a shared setting by default).

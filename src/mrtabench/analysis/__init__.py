@@ -1,4 +1,7 @@
-"""Analysis of campaign records: statistics (SPEC 10), tables, figures, the report (SPEC 11).
+"""Analysis of campaign records: statistics, tables, figures, the report.
+
+What is computed and shown: docs/benchmark.md, "Statistics" and "Outputs"; how:
+docs/analysis.md.
 
 Every function takes plain DataFrames of trial or pre-allocation records, so the
 analysis runs, and is tested, without the campaign store; the CLI (``mrtabench stats``,

@@ -1,4 +1,4 @@
-"""Complete paired blocks (SPEC 10): the scenario is the replicate.
+"""Complete paired blocks (docs/benchmark.md, "Statistics"): the scenario is the replicate.
 
 Within one outcome, condition and objective view, a *block* is the set of records of
 one ``scenario_id``, one per method. Only complete blocks enter the statistics; every

@@ -1,4 +1,4 @@
-"""Seeded, vectorized paired scenario bootstrap (SPEC 10).
+"""Seeded, vectorized paired scenario bootstrap (docs/benchmark.md, "Statistics").
 
 A resample draws ``n`` blocks (scenarios) with replacement and keeps every method's
 value of a drawn block together, so differences between methods keep their pairing.

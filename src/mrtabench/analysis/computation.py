@@ -1,4 +1,6 @@
-"""Computation studies (SPEC 7, 10): descriptive, plus one rank-agreement test.
+"""Computation studies: descriptive, plus one rank-agreement test.
+
+The campaigns are in docs/benchmark.md, "Campaigns"; the tests in "Statistics".
 
 * Execution-integrated computation of complete ideal missions: per method and target
   load, the median team allocator time ``C_mission`` (``alloc_time_s``: all allocator

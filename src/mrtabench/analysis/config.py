@@ -1,4 +1,4 @@
-"""Analysis settings and the outcome catalogue (SPEC 10).
+"""Analysis settings and the outcome catalogue (docs/benchmark.md, "Statistics").
 
 Everything the statistics need to know about an outcome lives in :class:`Outcome`:
 its column, a readable label, the log offset ``c_m`` of the degradation summaries and
@@ -11,11 +11,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from types import MappingProxyType
 
-#: SPEC 10 severity grid (0 = ideal) over which PRDS/PRDA are defined.
+#: Severity grid (0 = ideal) over which PRDS/PRDA are defined (docs/benchmark.md, "Statistics").
 SEVERITIES: tuple[float, ...] = (0.0, 5.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0)
-#: The degraded channel families of the core campaign (SPEC 7).
+#: The degraded channel families of the core campaign (docs/benchmark.md, "Campaigns").
 CHANNEL_FAMILIES: tuple[str, ...] = ("bernoulli", "gilbert_elliott", "rayleigh")
-#: Objective views (SPEC 7): each combines the shared records with its own settings.
+#: Objective views (docs/benchmark.md, "Objectives and planning depth"): each combines the
+#: shared records with its own settings.
 VIEWS = MappingProxyType({"minmax": ("shared", "minmax"), "minsum": ("shared", "minsum")})
 #: A condition of the asynchronous campaigns (the pairing key is ``scenario_id`` within it).
 CONDITION_COLUMNS: tuple[str, ...] = ("comm_model", "comm_level", "grid_size", "n_robots", "n_targets")
@@ -28,7 +29,8 @@ class Outcome:
     Attributes:
         name: record column.
         label: axis/table label.
-        log_offset: ``c_m`` of SPEC 10 (0 for strictly positive outcomes, 1 otherwise).
+        log_offset: the offset ``c`` of docs/benchmark.md, "Statistics" (0 for strictly
+            positive outcomes, 1 otherwise).
         lower_is_better: direction used for leads, top-two counts and wins.
     """
 
@@ -45,7 +47,7 @@ OUTCOMES = MappingProxyType({
     "duplicate_visits": Outcome("duplicate_visits", "duplicate visits", 1.0),
     "mission_time_s": Outcome("mission_time_s", "mission time (s)", 0.0),
 })
-#: Primary outcome of each objective view (SPEC 11 summaries).
+#: Primary outcome of each objective view (the summaries of docs/benchmark.md, "Outputs").
 PRIMARY_OUTCOME = MappingProxyType({"minmax": "s_max", "minsum": "s_sum"})
 
 
@@ -62,7 +64,8 @@ class AnalysisConfig:
     """Knobs of the statistics; validated at construction.
 
     Attributes:
-        n_boot: bootstrap resamples for every CI (SPEC 10 asks 10,000 for PRDA).
+        n_boot: bootstrap resamples for every CI (docs/benchmark.md, "Statistics" asks
+            10,000 for PRDA).
         confidence: two-sided level of every interval.
         alpha: significance level after Holm correction (wins, report highlights).
         seed: root of every bootstrap stream; each analysis derives its own stream from

@@ -1,4 +1,6 @@
-"""Degradation summaries over a severity trajectory: PRDS and PRDA (SPEC 10).
+"""Degradation summaries over a severity trajectory: PRDS and PRDA.
+
+Definitions: docs/benchmark.md, "Statistics".
 
 For an outcome ``Y`` of method ``a`` in trial (scenario) ``t`` at severity ``q``,
 ``Z = log(Y + c_m)``.
@@ -9,7 +11,7 @@ For an outcome ``Y`` of method ``a`` in trial (scenario) ``t`` at severity ``q``
   Student-t interval.
 * **PRDA** (relative degradation area): ``D(q) = [Z_a(q) - Zbar(q)] - [Z_a(0) - Zbar(0)]``
   with ``Zbar`` the mean over methods in the same trial and severity, and
-  ``PRDA = 100 / (q_max - q_0) * trapz_q D`` (``100/70`` on the SPEC grid). Negative
+  ``PRDA = 100 / (q_max - q_0) * trapz_q D`` (``100/70`` on the severity grid). Negative
   PRDA: the method's position relative to the field improves as the channel degrades.
   The method-level value is the trial mean with a paired-trial percentile bootstrap CI.
 

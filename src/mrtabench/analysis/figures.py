@@ -1,4 +1,6 @@
-"""SPEC 11 figures with matplotlib: each function draws on a given ``Axes`` and returns it.
+"""The report's figures with matplotlib: each function draws on a given ``Axes`` and returns it.
+
+The list of figures: docs/benchmark.md, "Outputs".
 
 No function calls ``pyplot`` (so nothing here touches global figure state or needs a
 display); callers make a :class:`matplotlib.figure.Figure` (see :func:`new_figure`),
@@ -65,7 +67,7 @@ def plot_severity(ax: Axes, summary: pd.DataFrame, view: str, outcome: str, fami
 
 def plot_tradeoff(ax: Axes, summary: pd.DataFrame, view: str = "minmax", conditions=None,
                   outcome: str = "s_max") -> Axes:
-    """Mean ``S_max`` vs mean ``M_step`` per method, one marker per condition (SPEC 11 trade-off)."""
+    """Mean ``S_max`` vs mean ``M_step`` per method, one marker per condition."""
     s = summary[summary["view"] == view]
     if conditions is None:
         conditions = list(dict.fromkeys(s["condition"]))

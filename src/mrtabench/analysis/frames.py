@@ -1,7 +1,8 @@
 """Record frames for analysis: validation, method labels, objective views, conditions.
 
-The analysis works on plain :class:`pandas.DataFrame` trial records (SPEC 9) so it can
-be used, and tested, without the campaign store. :func:`prepare_trials` is the single
+The analysis works on plain :class:`pandas.DataFrame` trial records (docs/benchmark.md,
+"Metrics and the trial record") so it can be used, and tested, without the campaign
+store. :func:`prepare_trials` is the single
 entry point that checks the columns and adds what the statistics rely on:
 
 * ``usable`` -- the trial completed without error (only such trials enter blocks);
@@ -101,7 +102,9 @@ def split_shared_cells(df: pd.DataFrame) -> pd.Series:
 
 
 def objective_view(df: pd.DataFrame, view: str) -> pd.DataFrame:
-    """Records of one objective view (SPEC 7): shared settings plus the view's own.
+    """Records of one objective view: shared settings plus the view's own.
+
+    See docs/benchmark.md, "Objectives and planning depth".
 
     Records that carry the campaign runner's ``views`` column (e.g. ``minmax,minsum``)
     are selected by it, so a setting the campaign declares for both views (DGA's MinMax

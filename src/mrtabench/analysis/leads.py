@@ -1,5 +1,5 @@
-"""Cross-condition summaries (SPEC 10, 11): condition leads, top-two placements and
-Holm-corrected pairwise wins per method.
+"""Cross-condition summaries: condition leads, top-two placements and Holm-corrected
+pairwise wins per method (docs/benchmark.md, "Statistics").
 
 A method *leads* a condition when its mean outcome over the complete blocks is the best
 (ties share the lead); it is *top-two* when its rank is 1 or 2. A *corrected win* is a

@@ -1,4 +1,4 @@
-"""Rankings per scenario set: does an allocator ranking survive obstacle maps? (issue 14)
+"""Rankings per scenario set: does an allocator ranking survive obstacle maps?
 
 A campaign whose scenario sets are different worlds (the ``maps`` campaign: the empty
 19x19 grid, random obstacles, rooms, a warehouse) is summarised per set and channel:

@@ -1,4 +1,6 @@
-"""Optimality gaps and bandwidth per method and condition (SPEC 12).
+"""Optimality gaps and bandwidth per method and condition.
+
+See docs/reference_and_bandwidth.md.
 
 Descriptive tables over records that carry the reference columns of
 :mod:`mrtabench.reference` (``opt_ratio_max = S_max / J_max*``, ``opt_ratio_sum =

@@ -1,4 +1,4 @@
-"""Rank tests on complete paired blocks (SPEC 10).
+"""Rank tests on complete paired blocks (docs/benchmark.md, "Statistics").
 
 Friedman across methods with Kendall's ``W = chi2 / (n (k - 1))``; pairwise Wilcoxon
 signed-rank tests with Holm's step-down correction inside one outcome-condition family;
@@ -42,7 +42,7 @@ class PairResult:
 
 
 def kendall_w(chi2: float, n_blocks: int, n_methods: int) -> float:
-    """Kendall's coefficient of concordance from the Friedman statistic (SPEC 10)."""
+    """Kendall's coefficient of concordance from the Friedman statistic."""
     if n_blocks < 1 or n_methods < 2:
         return float("nan")
     return float(chi2) / (n_blocks * (n_methods - 1))

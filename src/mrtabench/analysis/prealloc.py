@@ -1,10 +1,11 @@
-"""Statistics of synchronous pre-allocation records (SPEC 8, 10).
+"""Statistics of synchronous pre-allocation records (docs/benchmark.md, "Statistics").
 
 A pre-allocation condition is ``(treatment, n_targets)``; the scenario pairs records
 across methods and treatments. Reliability (viable/stable counts) and ``C_term`` use
 the MinMax settings; MinSum route quality uses each method's MinSum records where they
-exist (DGA's MinSum fitness) and its shared records otherwise (SPEC 8: with
-non-binding depth only DGA's objective changes its behaviour).
+exist (DGA's MinSum fitness) and its shared records otherwise (with non-binding depth
+only DGA's objective changes its behaviour; docs/benchmark.md, "Synchronous
+pre-allocation").
 
 * paired stable/not McNemar tests (exact binomial, statsmodels) for every method pair,
   Holm within each condition;
@@ -88,7 +89,7 @@ def _wide(sub: pd.DataFrame, column: str) -> pd.DataFrame:
 
 
 def reliability_table(df: pd.DataFrame) -> pd.DataFrame:
-    """SPEC 11 pre-allocation summary: viable, stable, median ``C_term`` and route costs.
+    """The pre-allocation summary table: viable, stable, median ``C_term`` and route costs.
 
     Counts run over all records of the condition (every planned trial that ran);
     route-cost medians over stable trials (``j_sum`` from the MinSum view).

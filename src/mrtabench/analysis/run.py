@@ -21,7 +21,7 @@ class Analysis:
         trials, prealloc: prepared records (empty frames when absent).
         trial: per-condition statistics of the trial records (None without trials).
         prealloc_tests: McNemar, route-quality and ``C_term`` test rows.
-        reliability: SPEC 11 pre-allocation summary rows.
+        reliability: rows of the pre-allocation summary table.
         computation: median ``C_mission`` / calls per method and target load.
         agreement: static-vs-asynchronous Spearman rows.
         config: the settings used.

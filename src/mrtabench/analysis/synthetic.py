@@ -1,6 +1,7 @@
 """Synthetic campaign records with planted effects, for testing analysis code.
 
-The frames have the exact columns of real trial records (SPEC 9) and pre-allocation
+The frames have the exact columns of real trial records (docs/benchmark.md, "Metrics and
+the trial record") and pre-allocation
 records, but their outcomes follow a known model, so that a statistic's right answer
 is known: method ``a`` in scenario ``t`` at severity ``q`` has
 
@@ -19,7 +20,7 @@ import pandas as pd
 from ..metrics.record import EXTRA_COLUMNS, RECORD_COLUMNS
 from .config import SEVERITIES
 
-#: SPEC 7 Rayleigh receiver thresholds, by severity.
+#: Rayleigh receiver thresholds of the core campaign, by severity (docs/benchmark.md, "Campaigns").
 RAYLEIGH_P_SENS = {5.0: -59.40, 10.0: -56.04, 20.0: -52.15, 30.0: -49.17, 40.0: -46.04,
                    50.0: -42.16, 60.0: -37.79, 70.0: -32.58}
 DEFAULT_SETTINGS = (("cbaa", "shared"), ("acbba", "shared"), ("dmchba", "shared"),

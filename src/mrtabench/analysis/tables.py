@@ -1,4 +1,6 @@
-"""SPEC 11 tables as DataFrames, plus CSV and LaTeX export.
+"""The report's tables as DataFrames, plus CSV and LaTeX export.
+
+The list of tables: docs/benchmark.md, "Outputs".
 
 Each builder returns a display-ready frame (readable column names, one row per method
 or condition). :func:`to_latex` writes a ``booktabs`` tabular itself (no jinja2
@@ -26,7 +28,7 @@ def impaired_summary(analysis, view: str = "minmax") -> pd.DataFrame:
     """Impaired-condition summary of one view: mean primary outcome, leads, top-two, wins, ``M_step``.
 
     Over the degraded conditions at the main part and team scale (:func:`frames.primary_cell`), so
-    that scale-sweep conditions of the same campaign do not mix into the SPEC 11 table.
+    that scale-sweep conditions of the same campaign do not mix into the table.
     """
     if analysis.trial is None:
         return pd.DataFrame()

@@ -1,4 +1,4 @@
-"""Per-condition statistics of asynchronous trial records (SPEC 10).
+"""Per-condition statistics of asynchronous trial records (docs/benchmark.md, "Statistics").
 
 For every objective view, condition and outcome: complete blocks, method means with
 paired-bootstrap CIs, the Friedman omnibus with Kendall's W, and all pairwise

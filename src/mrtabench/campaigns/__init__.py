@@ -1,4 +1,6 @@
-"""Campaigns (SPEC 7): configs as data, paired deterministic plans, executors, result store.
+"""Campaigns: configs as data, paired deterministic plans, executors, result store.
+
+The shipped campaigns: docs/benchmark.md, "Campaigns"; the machinery: docs/campaigns.md.
 
 * :mod:`.config` parses and validates TOML campaign configs (shipped ones in ``configs/``)
   into the frozen specs of :mod:`.spec` (section checks in :mod:`.sections`);

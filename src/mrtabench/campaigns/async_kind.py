@@ -1,4 +1,6 @@
-"""The ``async`` trial kind: one asynchronous event-driven mission (SPEC 3) per trial.
+"""The ``async`` trial kind: one asynchronous event-driven mission per trial.
+
+The mission's rules: docs/benchmark.md, "The robot shell".
 
 The payload is the :class:`~mrtabench.sim.spec.TrialSpec` itself: it is frozen and
 picklable (the allocator, channel and compute specs are plain data), so the planner

@@ -1,4 +1,6 @@
-"""Campaign configs as data (SPEC 7): TOML files parsed into frozen, validated specs.
+"""Campaign configs as data: TOML files parsed into frozen, validated specs.
+
+The format: docs/campaigns.md, "Config format".
 
 A config names scenario sets, allocator settings per objective, communication
 conditions and run options. Every problem is reported as a :class:`ConfigError`

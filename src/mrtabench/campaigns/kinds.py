@@ -11,8 +11,8 @@ The runner is blind to what a trial does. A *kind* supplies three functions:
 
 Records of different kinds have different columns, so the store keeps them apart
 (``DIR/<kind>/<table>/``). ``serial=True`` kinds (the synchronous pre-allocation
-protocol, SPEC 8) always run with one worker and one numerical thread. See
-``docs/campaigns.md`` for a worked example.
+protocol, docs/prealloc.md) always run with one worker and one numerical thread. See
+``docs/campaigns.md``, "Adding a trial kind", for a worked example.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Deterministic, paired campaign plans (SPEC 2, 6, 7).
+"""Deterministic, paired campaign plans (docs/campaigns.md, "Plans: paired and deterministic").
 
 A plan is the full product, per part, of scenario sets x allocator settings x
 conditions. Each product element is a *cell*; its trials are the set's scenarios in id
@@ -8,11 +8,11 @@ the scenario set, so a scenario id means the same layout and seed for every algo
 and condition. Trial ids are ``{cell key}/{scenario id}``: unique within the campaign
 and stable across runs, worker counts, backends and execution orders.
 
-Shared methods (one implementation for both objectives, SPEC 6) are run once per
-parameter combination and serve both objective views; objective-specific methods run
-once per objective. If a shared method resolves to *different* parameters under the
-two objectives (e.g. a tuned depth that differs), each becomes its own setting whose
-records carry the run objective instead of ``shared``.
+Shared methods (one implementation for both objectives; docs/benchmark.md, "Objectives
+and planning depth") are run once per parameter combination and serve both objective
+views; objective-specific methods run once per objective. If a shared method resolves to
+*different* parameters under the two objectives (e.g. a tuned depth that differs), each
+becomes its own setting whose records carry the run objective instead of ``shared``.
 """
 
 from __future__ import annotations

@@ -167,7 +167,7 @@ def run_campaign(config: CampaignConfig, out_dir: str | Path, *, workers: int | 
         _, paths = tune_directory(out_dir, config.tuning.parameter, config.tuning.conditions,
                                   config.tuning.part)
         summary.outputs.extend(paths)
-    if summary.complete:  # centralized optimal references of the layouts (SPEC 12), exact sizes only
+    if summary.complete:  # centralized optimal references of the layouts, exact sizes only
         from ..reference.campaign import write_references
         planned = {(c.scenario_set.set_id, sid) for c in plan.cells for sid in c.scenario_ids}
         summary.outputs.extend(write_references(out_dir, plan.scenario_sets, planned))

@@ -1,4 +1,6 @@
-"""Planning-depth selection from a tuning campaign (SPEC 6).
+"""Planning-depth selection from a tuning campaign.
+
+The rule: docs/benchmark.md, "Objectives and planning depth".
 
 ``B* = argmin_B mean_i [Y_i^ideal(B) + Y_i^Bern0.25(B)] / 2`` per algorithm and
 objective, with ``Y = S_sum`` (MinSum) or ``S_max`` (MinMax) and ties (within 1e-9) to

@@ -24,7 +24,10 @@ _WATCH_INTERVAL_S = 0.5
 
 
 def single_thread_env() -> dict[str, str]:
-    """One numerical thread per worker (timing runs, SPEC 7; serial kinds, SPEC 8)."""
+    """One numerical thread per worker, for timing runs and serial kinds.
+
+    See docs/benchmark.md, "Campaigns".
+    """
     return {name: "1" for name in THREAD_ENV_VARS}
 
 

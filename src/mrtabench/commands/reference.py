@@ -1,4 +1,7 @@
-"""Reference commands (SPEC 12): ``optimal`` (one scenario) and ``references`` (a campaign)."""
+"""Reference commands: ``optimal`` (one scenario) and ``references`` (a campaign).
+
+See docs/reference_and_bandwidth.md, "Centralized optimal references".
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The communication bus (SPEC 4).
+"""The communication bus (docs/benchmark.md, "Communication").
 
 Each publication is evaluated independently for every directed receiver ``j != i``;
 delivered copies arrive after ``0.04 + U(-0.01, 0.01)`` s. Collision intents keep the

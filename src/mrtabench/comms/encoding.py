@@ -1,4 +1,4 @@
-"""Binary wire encoding of every message, so bandwidth can be counted in bytes (SPEC 12).
+"""Binary wire encoding of every message, so bandwidth can be counted in bytes.
 
 A message is encoded as a compact little-endian struct derived from its frozen
 dataclass fields (the layout is documented in ``docs/message_encoding.md``)::

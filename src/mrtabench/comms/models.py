@@ -1,4 +1,4 @@
-"""Loss models: the pluggable channel components of SPEC 4.
+"""Loss models: the pluggable channel components (docs/benchmark.md, "Communication").
 
 A loss model decides, per directed copy ``sender -> receiver``, whether a droppable
 publication is delivered. One instance serves one trial (it may keep per-link state,
@@ -183,7 +183,7 @@ class GilbertElliott(LossModel):
     correlation ``rho`` (``p_GG = 1-(1-rho) p``, ``p_BB = rho+(1-rho) p``), or directly
     by ``p_gg``/``p_bb`` (the frozen variant of the pre-allocation study). Each link
     starts from its stationary distribution; the state is read, then it transitions,
-    once per droppable copy on that link (message-clocked, SPEC 4).
+    once per droppable copy on that link (message-clocked).
     """
 
     name = "gilbert_elliott"
@@ -270,7 +270,7 @@ class GilbertElliott(LossModel):
 
 @register_loss_model
 class Rayleigh(LossModel):
-    """Log-distance path loss with Rayleigh fading (SPEC 4).
+    """Log-distance path loss with Rayleigh fading (docs/benchmark.md, "Communication").
 
     ``d_m = max(d0, dist * s_c)``, ``PL = L0 + 10 eta log10(d_m/d0)``,
     ``P_rx = P_tx - PL + 10 log10(h)``, ``h ~ Exp(1)``; delivered iff ``P_rx >= P_sens``.

@@ -26,8 +26,8 @@ class EnvOptions:
 
     Attributes:
         grid, robots, targets: scenario shape (nominal 19 x 19, 4 robots, 10 targets).
-        n_scenarios, scenario_seed: the paired scenario set episodes draw from (SPEC 2
-            rule; the nominal core set by default).
+        n_scenarios, scenario_seed: the paired scenario set episodes draw from (the rule
+            of docs/benchmark.md, "Scenarios"; the nominal core set by default).
         scenarios: explicit layouts instead (all of one shape); overrides the above.
         channel: loss model ``MODEL[:LEVEL]`` (``ideal``, ``bernoulli:0.25``, ...).
         reward: ``minmax`` (team reward ``-Δ max_i s_i``) or ``minsum`` (``-Δ Σ_i s_i``).

@@ -33,7 +33,8 @@ class Recorder:
         self.steps = [0] * n_robots
         self.completions = [0] * n_robots
         self.alloc_calls = [0] * n_robots
-        #: All allocator-side wall time (entry point, message handling, flush, hooks), SPEC 9.
+        #: All allocator-side wall time (entry point, message handling, flush, hooks): the
+        #: record's ``alloc_time_s`` (docs/benchmark.md, "Metrics and the trial record").
         self.alloc_time_s = [0.0] * n_robots
         #: The entry-point (``plan``) share of it.
         self.alloc_entry_time_s = [0.0] * n_robots

@@ -1,4 +1,7 @@
-"""The synchronous pre-allocation protocol (SPEC 8): a static routing problem in rounds."""
+"""The synchronous pre-allocation protocol: a static routing problem in rounds.
+
+Definition: docs/benchmark.md, "Synchronous pre-allocation"; details: docs/prealloc.md.
+"""
 
 from .observer import StabilityObserver, is_viable
 from .protocol import PREALLOC_COLUMNS, PreallocSpec, run_prealloc

@@ -1,4 +1,4 @@
-"""Thin per-method adapters of the pre-allocation protocol (SPEC 8).
+"""Thin per-method adapters of the pre-allocation protocol (docs/prealloc.md, "Adapters").
 
 An adapter runs a method's *normal* allocation logic in rounds; it does not
 re-implement it. The native adapter serves ACBBA, PI, HIPC and DMCHBA: a round's

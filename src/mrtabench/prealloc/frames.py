@@ -1,13 +1,13 @@
-"""Versioned complete-plan frames for DGA in the pre-allocation protocol (SPEC 8).
+"""Versioned complete-plan frames for DGA in the pre-allocation protocol.
 
 A robot's best complete team plan is serialised as ``(owner, order, cell)`` entries and
 split into fragments of at most ``fragment_entries`` entries. A receiver reassembles
 fragments per ``(sender, version)``; only a frame whose fragments *all* arrived becomes a
 plan, which is then offered to the local DGA (coverage validated, fitness recomputed
 locally, adopted only when better). A sender publishes a frame once per new version
-(SPEC 8; with the DGA option ``frame_rebroadcast`` it re-sends its current frame every
-round, same version while the plan is unchanged); receivers ignore versions they
-already assembled.
+(docs/benchmark.md, "Synchronous pre-allocation"; with the DGA option
+``frame_rebroadcast`` it re-sends its current frame every round, same version while the
+plan is unchanged); receivers ignore versions they already assembled.
 """
 
 from __future__ import annotations

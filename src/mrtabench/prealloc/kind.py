@@ -1,4 +1,4 @@
-"""The ``prealloc`` trial kind of the campaign runner (SPEC 8, issue 9).
+"""The ``prealloc`` trial kind of the campaign runner (docs/prealloc.md).
 
 Registered as a *serial* kind: the runner runs it with one worker and one numerical
 thread, as the study's pre-allocation campaign requires. The treatment label of a

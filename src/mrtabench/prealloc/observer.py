@@ -1,4 +1,4 @@
-"""The read-only observer of the pre-allocation protocol (SPEC 8).
+"""The read-only observer of the pre-allocation protocol (docs/prealloc.md, "Viable and stable").
 
 After every round it composes the team allocation from the robots' local routes and
 checks it. *Viable*: every target appears exactly once across the routes (complete

@@ -1,4 +1,4 @@
-"""The round-based synchronous pre-allocation protocol (SPEC 8).
+"""The round-based synchronous pre-allocation protocol (docs/prealloc.md, "A round").
 
 All targets and robot starts are known at time zero, allocator state starts empty,
 robots stay fixed and depth limits are non-binding. Each round: every robot updates
@@ -66,7 +66,7 @@ class PreallocSpec:
             raise ValueError(f"max_rounds must be positive, got {self.max_rounds}")
 
 
-#: Parameters lifted to the number of targets so that limits are non-binding (SPEC 8).
+#: Parameters lifted to the number of targets so that limits are non-binding.
 NON_BINDING_PARAMS = ("depth", "commit_depth")
 
 

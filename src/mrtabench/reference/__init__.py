@@ -1,4 +1,6 @@
-"""Centralized optimal references (SPEC 12): exact DP, heuristic with bounds, record columns.
+"""Centralized optimal references: exact DP, heuristic with bounds, record columns.
+
+See docs/reference_and_bandwidth.md, "Centralized optimal references".
 
 ``optimal_references(scenario)`` returns the optimal open-route ``J_max*`` and
 ``J_sum*`` with their routes; ``add_optimal_columns(records, scenarios)`` appends

@@ -1,6 +1,7 @@
 """Lower bounds on ``J_sum*`` and ``J_max*`` for instances too large for the exact DP.
 
-Every bound here is a relaxation of the open-route problem (SPEC 1), valid for any
+Every bound here is a relaxation of the open-route problem (docs/benchmark.md, "Problem"),
+valid for any
 metric distances (shortest-path steps on a map, Manhattan on the empty grid, satisfy the triangle inequality):
 
 * **Spanning forest** (MST with all starts contracted into one root): the union of the

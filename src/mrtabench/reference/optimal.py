@@ -1,7 +1,8 @@
-"""Centralized optimal references ``J_max*`` and ``J_sum*`` for a scenario (SPEC 12).
+"""Centralized optimal references ``J_max*`` and ``J_sum*`` for a scenario.
 
 A centralized planner that knows every start and target and ignores motion, turns,
-collisions and communication solves the open-route problem of SPEC 1 exactly (dynamic
+collisions and communication solves the open-route problem (docs/benchmark.md,
+"Problem") exactly (dynamic
 programming, :mod:`.exact`) up to ``exact_limit`` targets; beyond that it runs the
 iterated local search of :mod:`.heuristic` and brackets the optimum with the lower
 bounds of :mod:`.bounds`, reporting the gap. Every realized ``S_max`` / ``S_sum`` of a

@@ -1,4 +1,4 @@
-"""Trial replay: an opt-in event trace of one simulation and its viewers (SPEC 11).
+"""Trial replay: an opt-in event trace of one simulation and its viewers (docs/replay.md).
 
 * :class:`Tracer` receives the simulator's hooks (``run_trial(spec, tracer=Tracer())``).
 * :class:`Trace` is the stored form (JSON lines beside the record) and recomputes the

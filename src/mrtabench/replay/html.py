@@ -1,4 +1,4 @@
-"""One self-contained HTML replay page per trace (SPEC 11: "a replay of any single trial").
+"""One self-contained HTML replay page per trace ("a replay of any single trial").
 
 The page inlines its stylesheet, its viewer script (``assets/replay.js``) and the trace
 itself, so it opens from a file, offline, in any modern browser, and can be mailed or

@@ -3,8 +3,8 @@
 The HTML viewer (``assets/replay.js``) does the same reconstruction in the browser;
 both are checked against the trial record at the end of the timeline.
 
-Display conventions (SPEC 3.1): a move takes effect at its wake, so counters, target
-states and the robot's *logical* cell change at the move event; the drawn robot
+Display conventions (docs/benchmark.md, "Event loop"): a move takes effect at its wake, so
+counters, target states and the robot's *logical* cell change at the move event; the drawn robot
 glides from the old to the new cell over the motion interval that follows (until its
 next own action), and a quarter turn rotates over its 0.30 s. The glide is cosmetic.
 """
@@ -155,7 +155,7 @@ class Timeline:
 
     # -- queries ------------------------------------------------------------------------------------
     def counters_at(self, t: float) -> tuple[dict, tuple[int, ...]]:
-        """Running counters (SPEC 9 names) after every event at or before ``t``."""
+        """Running counters (named as the record's columns) after every event at or before ``t``."""
         row = self._cumulative[bisect.bisect_right(self._times, t)]
         n = self.n
         steps = tuple(int(v) for v in row[:n])

@@ -4,7 +4,7 @@ Line 1 is the header object (format, version, grid, starts, headings, targets, e
 time, the trial record); every further line is one event row ``[t, kind, robot, ...]``
 (fields in :data:`~mrtabench.replay.events.EVENT_FIELDS`). :meth:`Trace.totals`
 recomputes the record's counters from the events alone, which is how the replay is
-shown to agree with its record (SPEC 9 names).
+shown to agree with its record (counters named as the record's columns).
 """
 
 from __future__ import annotations

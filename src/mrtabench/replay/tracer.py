@@ -1,4 +1,4 @@
-"""The event tracer: what the simulator reports when tracing is on (SPEC 3, 4, 11).
+"""The event tracer: what the simulator reports when tracing is on (docs/replay.md, "The trace").
 
 The shell and the bus call these hooks only when a tracer was passed to
 :func:`mrtabench.sim.engine.run_trial` (``tracer=None`` costs one ``is not None``

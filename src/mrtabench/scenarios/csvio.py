@@ -1,4 +1,4 @@
-"""Scenario CSV export and import (SPEC 2).
+"""Scenario CSV export and import (docs/benchmark.md, "Scenarios").
 
 Format (the study's files): an optional first comment line with the set parameters,
 ``# grid_size=19, num_targets=10, num_robots=4, layout=edge_even, seed=20260630``,
@@ -9,7 +9,7 @@ the nominal 19x19 grid, 4 robots, seed 20260630). Starts are edge-even on the em
 grid and every row is validated against grid and starts. Our writer emits the same
 comment line, so our files carry their grid and team size.
 
-A scenario set on a map (issue 14) starts instead with a preamble of ``# key=value``
+A scenario set on a map (docs/maps.md) starts instead with a preamble of ``# key=value``
 lines before the header, the first one ``map``: ``map`` (the name or path it was loaded
 by), ``map_sha256`` (the occupancy hash), ``starts`` (``x:y;x:y;...``) and ``seed``. The
 reader loads the map by that name (a relative path is also tried beside the CSV),

@@ -2,7 +2,8 @@
 
 Each generator is one exact procedure from ``(layout, counts, rate, seed)``, so a set is
 reproducible and paired across allocators: the target cells are the nominal layout's
-(SPEC 2 rule, unchanged) and only the release column, speeds and tags are added.
+(the rule of docs/benchmark.md, "Scenarios", unchanged) and only the release column,
+speeds and tags are added.
 
 Streams. Trial ``k`` of a set with seed ``s`` draws its release times from
 ``Generator(PCG64(SeedSequence([s, k, 1])))`` and its target tags from

@@ -1,4 +1,4 @@
-"""Paired, reproducible scenario layouts (SPEC 2).
+"""Paired, reproducible scenario layouts (docs/benchmark.md, "Scenarios").
 
 The exact reproduction rule lists eligible cells in ``for y: for x:`` order (start
 cells skipped), opens one :class:`random.Random` stream with the set's seed and draws
@@ -27,7 +27,9 @@ NOMINAL_TRIALS = 500
 
 
 def edge_even_starts(grid_size: int, n_robots: int) -> tuple[Cell, ...]:
-    """Start cells on the ``x = 0`` edge, evenly spread (SPEC 2 "edge_even").
+    """Start cells on the ``x = 0`` edge, evenly spread ("edge_even").
+
+    See docs/benchmark.md, "Scenarios".
 
     Raises:
         ValueError: unless ``1 <= n_robots <= grid_size``.
@@ -201,7 +203,9 @@ def eligible_cells(grid_size: int, starts: tuple[Cell, ...]) -> list[Cell]:
 def generate_scenarios(grid_size: int = NOMINAL_GRID, n_robots: int = NOMINAL_ROBOTS,
                        n_targets: int = NOMINAL_TARGETS, n_trials: int = NOMINAL_TRIALS,
                        seed: int = NOMINAL_SEED) -> ScenarioSet:
-    """Generate ``n_trials`` layouts by the exact reproduction rule (SPEC 2).
+    """Generate ``n_trials`` layouts by the exact reproduction rule.
+
+    See docs/benchmark.md, "Scenarios".
 
     Trial ids are ``0 .. n_trials-1`` in draw order; each trial's simulator seed is
     :func:`trial_seed` of the set seed and trial id.

@@ -1,14 +1,15 @@
-"""Paired, reproducible scenario layouts on a map (issue 14; SPEC 2's rule, extended).
+"""Paired, reproducible scenario layouts on a map: the nominal rule, extended.
 
-The rule, exactly (it reduces to SPEC 2's nominal rule on an empty square map):
+The rule, exactly (it reduces to the nominal rule of docs/benchmark.md, "Scenarios", on an
+empty square map):
 
 1. **Component.** Scenario cells come from one free component of the map: the one
    holding the first explicit start if starts are given, else the largest (ties: the
    one whose first cell comes first in ``for y: for x:`` order).
 2. **Starts** ("edge_even on the map"): robot ``i`` has the anchor ``(0, round(i *
    (H - 1) / (N - 1)))`` (``(0, (H - 1) // 2)`` for one robot) on the west edge, as in
-   SPEC 2's ``edge_even``, and starts on the component cell nearest its anchor by the key
-   ``(|dx| + |dy|, x, y)``, robots placed in id order and never sharing a cell. An
+   the nominal ``edge_even``, and starts on the component cell nearest its anchor by
+   the key ``(|dx| + |dy|, x, y)``, robots placed in id order and never sharing a cell. An
    explicit list of starts may be given instead; it is validated, not moved.
 3. **Targets.** The eligible cells are the component's free cells in ``for y: for x:``
    order with the starts skipped; one ``random.Random(seed)`` stream draws trial after

@@ -1,4 +1,6 @@
-"""Compute-aware timing: allocator computation delays the robot in simulated time (SPEC 12).
+"""Compute-aware timing: allocator computation delays the robot in simulated time.
+
+See docs/reference_and_bandwidth.md, "Compute-aware simulation".
 
 In the baseline shell an allocator call takes no simulated time. An embedded robot
 thinks before it acts: with a :class:`ComputeModel` other than ``off``, each call's

@@ -1,4 +1,7 @@
-"""Frozen shell configuration: timing constants, caps and planner costs (SPEC 3)."""
+"""Frozen shell configuration: timing constants, caps and planner costs.
+
+The rules they parameterise: docs/benchmark.md, "The robot shell".
+"""
 
 from __future__ import annotations
 
@@ -37,12 +40,13 @@ class ShellConfig:
     fast_planner: bool = True
     #: Refresh the perception snapshot at every planning-phase wake (idle and back-off
     #: wakes included, the robot being at rest). ``False``: only when a move completed
-    #: (and at the first wake), the strictest reading of SPEC 3.1.
+    #: (and at the first wake), the strictest reading of docs/benchmark.md, "Event loop".
     sense_at_rest: bool = True
     #: A goal invalidated by an allocator message also cancels the pending turn, settle
-    #: and move of the current cycle (our earlier rule). ``False`` (the study's, SPEC 3.1):
-    #: the goal is cleared but the cycle continues ("pending turns and movement actions
-    #: continue without another call"); only local completions cancel pending actions.
+    #: and move of the current cycle (our earlier rule). ``False`` (the study's;
+    #: docs/benchmark.md, "Event loop"): the goal is cleared but the cycle continues
+    #: ("pending turns and movement actions continue without another call"); only local
+    #: completions cancel pending actions.
     message_cancels_cycle: bool = False
     #: How robots learn of a target released during the mission (docs/dynamic_hetero.md):
     #: ``instant`` (every robot at the release) or ``bus`` (the operator node announces it
@@ -55,7 +59,8 @@ class ShellConfig:
             if getattr(self, name) <= 0:
                 raise ValueError(f"shell config {name} must be positive, got {getattr(self, name)}")
         if self.settle_s <= self.delay_s + self.delay_jitter_s:
-            raise ValueError("settle interval must exceed the maximum message delay (SPEC 3.3)")
+            raise ValueError("settle interval must exceed the maximum message delay "
+                             "(docs/benchmark.md, 'Collision safety')")
         if not 0.0 <= self.quarantine_jitter <= 1.0:
             raise ValueError(f"shell config quarantine_jitter must be in [0, 1], got {self.quarantine_jitter}")
         if self.announce not in ("instant", "bus"):

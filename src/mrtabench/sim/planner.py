@@ -1,4 +1,4 @@
-"""Shared A* planner on the four-connected grid (SPEC 3.2).
+"""Shared A* planner on the four-connected grid (docs/benchmark.md, "Planner").
 
 Priority ``g + Manhattan(cell, goal)``; neighbours expanded in order N, E, S, W with a
 FIFO tie-break. The step cost into a cell is ``1.0 + 0.3 x quarter turns`` from the

@@ -1,4 +1,4 @@
-"""Per-robot shell state (SPEC 3): what the shell knows and does for one robot.
+"""Per-robot shell state: what the shell knows and does for one robot.
 
 Everything here is the robot's *local* knowledge: its pose, goal and path, its local
 active target set, quarantine table, the peer positions and intents it has received,
@@ -83,7 +83,10 @@ class RobotState:
         return self._live
 
     def sense(self) -> None:
-        """Take the perception snapshot (a robot senses when it stops, SPEC 3.1)."""
+        """Take the perception snapshot: a robot senses when it stops.
+
+        See docs/benchmark.md, "Event loop".
+        """
         if self.peer_seen != self.peer_live:
             self.peer_seen = dict(self.peer_live)
             self.peer_seen_sorted = MappingProxyType(dict(sorted(self.peer_seen.items())))

@@ -1,4 +1,6 @@
-"""The event-driven robot shell shared by every allocator (SPEC 3).
+"""The event-driven robot shell shared by every allocator.
+
+The rules it implements: docs/benchmark.md, "The robot shell".
 
 One :class:`Simulation` holds the ground-truth recorder, one :class:`RobotState` and
 one allocator per robot, and the bus. Processing one wake event delivers every message
@@ -77,9 +79,10 @@ class Simulation:
         tracer: optional event tracer (see :mod:`mrtabench.replay`); ``None`` costs nothing.
         clock: wall clock used to time allocator work: every call into the allocator
             (entry point, delivered messages, flush, hooks) counts in ``alloc_time_s``,
-            the entry point alone also in ``alloc_entry_time_s`` (SPEC 9). ``None``: an
-            untimed trial (its record says NaN): hooks are then called without reading
-            a clock, and the entry point's elapsed time is 0.
+            the entry point alone also in ``alloc_entry_time_s`` (docs/benchmark.md,
+            "Metrics and the trial record"). ``None``: an untimed trial (its record says
+            NaN): hooks are then called without reading a clock, and the entry point's
+            elapsed time is 0.
         compute: compute-aware timing (:mod:`.compute`); ``None`` is the baseline (off).
         world: the map (``None``: the empty square). Its blocked cells, and the cells of
             the ``grid_size`` square outside it, are never entered; the trial's distance
@@ -243,7 +246,7 @@ class Simulation:
             self.bus.publish(self.now, robot.rid, ALLOC, message, self.positions)
 
     def work(self, rid: int, hook, *args):
-        """Call an allocator hook (not the entry point); book its wall time as allocator work (SPEC 9)."""
+        """Call an allocator hook (not the entry point); book its wall time as allocator work."""
         if not self.timed:
             return hook(*args)
         start = self.clock()

@@ -1,4 +1,4 @@
-"""The frozen, picklable description of one asynchronous trial (SPEC 3), :class:`TrialSpec`.
+"""The frozen, picklable description of one asynchronous trial, :class:`TrialSpec`.
 
 It is also the payload a campaign worker receives (trial kinds ``async`` and
 ``prealloc``), so it lives apart from the engine: building one imports no simulation

@@ -1,4 +1,6 @@
-"""Public conformance checks for allocators and loss models (SPEC 5.7).
+"""Public conformance checks for allocators and loss models.
+
+The checks are listed in docs/extending.md, "Worked example: greedy nearest target".
 
 Run them on your own plugin::
 

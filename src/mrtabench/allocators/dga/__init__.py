@@ -1,4 +1,6 @@
-"""DGA, the Decentralized Genetic Algorithm (Patel et al. 2020), SPEC 5.6, as a subpackage.
+"""DGA, the Decentralized Genetic Algorithm (Patel et al. 2020), as a subpackage.
+
+Its rules and choices: docs/allocators_matching_evolutionary.md, "DGA".
 
 Modules: :mod:`.allocator` (the allocator and its protocol), :mod:`.plans` (team plans,
 prefix-delta messages, the receiver's mirror, the planning snapshot), :mod:`.search`

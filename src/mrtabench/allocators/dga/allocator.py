@@ -1,4 +1,4 @@
-"""DGA: the Decentralized Genetic Algorithm (Patel et al. 2020), SPEC 5.6.
+"""DGA: the Decentralized Genetic Algorithm (Patel et al. 2020).
 
 Every robot evolves complete team plans (an ordered route per team robot covering all
 its current candidates) and follows the first ``commit_depth`` (3) targets of its own
@@ -19,13 +19,16 @@ target it may not serve: the GA's repair drops such a cell and appends it to the
 cheapest robot that may serve it, and the greedy seed forms only allowed pairs
 (:mod:`.ops`). A homogeneous team runs the integer fitness of the study unchanged.
 
-For protocols that exchange complete plans (SPEC 8), DGA implements the
+For protocols that exchange complete plans (docs/prealloc.md), DGA implements the
 :class:`~mrtabench.allocators.base.PlanExchanger` protocol: :meth:`DGA.export_plan`
 returns the best complete team plan and :meth:`DGA.offer_plan` validates a received
 complete plan, recomputes its fitness locally, pools it and adopts it when better.
 ``frame_rebroadcast`` belongs to that protocol only (the asynchronous shell ignores it):
 ``False`` (the study's exchange) publishes a frame once per new plan version, ``True``
 (our earlier rule, a named option) re-sends the current frame every round.
+
+Rules and the choices where the paper is silent: docs/allocators_matching_evolutionary.md,
+"DGA".
 """
 
 from __future__ import annotations
@@ -41,10 +44,11 @@ from .ops import KEY_SCALE, MINMAX, MINSUM
 from .plans import CandidateTable, DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas
 from .search import BACKENDS, DgaConfig, DrawBuffer, Population, search
 
-#: Parameters of the pre-allocation frame exchange (SPEC 8), not of the GA.
+#: Parameters of the pre-allocation frame exchange (docs/prealloc.md), not of the GA.
 FRAME_PARAMS = ("frame_rebroadcast",)
-#: The published settings (SPEC 5.6), stated once in :class:`DgaConfig`; ``backend`` is
-#: an implementation choice with identical results, not a setting. ``frame_rebroadcast``
+#: The published settings (docs/allocators_matching_evolutionary.md, "DGA"), stated once
+#: in :class:`DgaConfig`; ``backend`` is an implementation choice with identical results,
+#: not a setting. ``frame_rebroadcast``
 #: is the pre-allocation exchange option (off: the study's exchange).
 _DEFAULTS = {**DgaConfig().settings(), "frame_rebroadcast": False}
 _CAP = 10_000  # generous upper bounds: a typo such as generations=1000000000 fails at parse time
@@ -83,7 +87,7 @@ def _nearest_candidate_reference(view: RobotView, ctx: PlanningContext, robot: i
 @register
 class DGA(Allocator):
     name = "dga"
-    version = 2   # issue 15: time pricing and capability masks in heterogeneous teams (homogeneous records unchanged)
+    version = 2   # dga/2: time pricing and capability masks in heterogeneous teams
     objective_specific = True
     default_params = {"minmax": dict(_DEFAULTS), "minsum": dict(_DEFAULTS)}
     parameters = (
@@ -447,7 +451,7 @@ class DGA(Allocator):
         rest = self.best.route_of(self.robot_id) if self.best is not None else ()
         return tuple(self.committed) + tuple(c for c in rest if c not in self.committed)
 
-    # -- complete-plan exchange (SPEC 8 pre-allocation) -------------------------------------
+    # -- complete-plan exchange (pre-allocation, docs/prealloc.md) ----------------------------
     def export_plan(self) -> TeamPlan | None:
         """The robot's best complete team plan (``None`` before its first update)."""
         return self.best

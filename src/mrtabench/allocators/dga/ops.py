@@ -1,4 +1,4 @@
-"""Reference GA operators of DGA (Patel et al. 2020), SPEC 5.6: plain, readable Python.
+"""Reference GA operators of DGA (Patel et al. 2020): plain, readable Python.
 
 This module is the executable definition of what DGA's search computes. The fast path
 (:mod:`mrtabench.allocators.dga.fast`) must produce bit-identical results from the same
@@ -44,7 +44,8 @@ import numpy as np
 MINMAX, MINSUM = 0, 1
 #: ``fitness = key / KEY_SCALE``: the secondary objective weight is ``1 / KEY_SCALE = 0.05``.
 KEY_SCALE = 20
-#: Mutation operators (Patel et al. 2020 use move/swap/reinsert/reverse; SPEC 5.6 adds drop-invalid).
+#: Mutation operators (Patel et al. 2020 use move/swap/reinsert/reverse; the benchmark adds
+#: drop-invalid, docs/allocators_matching_evolutionary.md, "One update (25 generations)").
 MOVE, SWAP, REINSERT, REVERSE, DROP_INVALID = range(5)
 N_OPERATORS = 5
 #: Draws per child besides the tournaments and the per-robot crossover draws.
@@ -207,12 +208,15 @@ def child_stride(tournament: int, n_slots: int) -> int:
 
 
 def combine(j_max: int, j_sum: int, objective: int) -> int:
-    """Integer fitness key ``20 * fitness`` (SPEC 5.6 fitness, lower is better)."""
+    """Integer fitness key ``20 * fitness``, lower is better.
+
+    See docs/allocators_matching_evolutionary.md, "Encoding and fitness".
+    """
     return KEY_SCALE * j_max + j_sum if objective == MINMAX else KEY_SCALE * j_sum + j_max
 
 
 def route_length(slot: int, route, start_dist, cell_dist) -> int:
-    """Open route length ``L_i`` of ``route`` from slot ``slot`` (SPEC 1)."""
+    """Open route length ``L_i`` of ``route`` from slot ``slot`` (docs/benchmark.md, "Problem")."""
     if not route:
         return 0
     total = start_dist[slot][route[0]]
@@ -265,7 +269,7 @@ def rank(population, problem: GaProblem):
 
 # -- repair and seeds ------------------------------------------------------------------------
 def repair(raw_routes, problem: GaProblem):
-    """Turn any raw plan into a valid one (SPEC 5.6 repair).
+    """Turn any raw plan into a valid one (DGA's repair).
 
     Scanning slots in order and each route in order, keep the first occurrence of each
     current candidate on a robot that may serve it (dedupe, drop invalid: indices outside
@@ -472,7 +476,8 @@ def evolve(population, problem: GaProblem, generations: int, elites: int, tourna
     """Run the generational loop on a population of valid plans; return it ranked.
 
     Each generation keeps the ``elites`` best plans and breeds the rest: two tournament
-    parents, per-robot crossover, mutation, repair (Patel et al. 2020; SPEC 5.6).
+    parents, per-robot crossover, mutation, repair (Patel et al. 2020;
+    docs/allocators_matching_evolutionary.md, "One update (25 generations)").
     """
     ranked = rank(population, problem)
     n_pop = len(ranked)

@@ -1,7 +1,7 @@
 """A receiver's challenge inputs packed in one array, for :func:`.fast.challenge_packed`.
 
 At 16 robots x 100 targets a DGA receiver challenges its local best with ~150,000
-received plans per mission (issue 17), and Numba's call of the compiled challenge paid
+received plans per mission, and Numba's call of the compiled challenge paid
 for each of its 17 arguments: about as much as the encoding and most of the bounded
 repair of a losing plan. The snapshot's tables do not change between those calls (a
 snapshot lives until the candidates or the team change, ~80 challenges on average), so

@@ -1,11 +1,12 @@
-"""DGA team plans, their prefix-delta messages and the planning snapshot (SPEC 5.6).
+"""DGA team plans, their prefix-delta messages and the planning snapshot.
 
 * :class:`TeamPlan` is a complete (or, when rebuilt from a peer's prefixes, partial)
   team plan in cells and robot ids: what a robot exports, pools and adopts.
 * :class:`DgaPrefixDelta` is one changed slot of one owner's committed prefix;
   :func:`prefix_deltas` computes them, :class:`PeerPlanMirror` rebuilds a sender's
   prefix plan from the deltas that arrived (Patel et al. 2020 share the best solution;
-  SPEC 5.6 sends only the changed committed-prefix slots).
+  the benchmark sends only the changed committed-prefix slots,
+  docs/allocators_matching_evolutionary.md, "Messages").
 * :class:`PlanningContext` maps cells and robots to the index encoding of the GA
   (:mod:`.ops`) for one snapshot of candidates and team positions; snapshots on the same
   candidates share a :class:`CandidateTable`.
@@ -56,7 +57,10 @@ class TeamPlan:
         return [cell for _, route in self.routes for cell in route]
 
     def covers_exactly(self, candidates) -> bool:
-        """Every candidate appears exactly once and nothing else appears (SPEC 8 validation)."""
+        """Every candidate appears exactly once and nothing else appears.
+
+        This is the local validation of a received plan in pre-allocation (docs/prealloc.md).
+        """
         cells = self.cells()
         return len(cells) == len(set(cells)) and set(cells) == set(candidates)
 
@@ -82,11 +86,12 @@ def _genes(rows) -> np.ndarray:
 class DgaPrefixDelta(AllocatorMessage):
     """One changed slot of ``owner``'s committed prefix in the sender's best plan.
 
-    Fields follow SPEC 5.6: ``solution_id``, ``generation`` (the sender's cumulative
-    generation count), ``fitness``, ``owner``, ``order`` (slot index), ``prefix_size``
-    (the owner's new prefix length), ``timestamp`` (per-sender message counter: a
-    receiver ignores a slot update older than the one it holds), ``x, y`` (``cell``:
-    the new cell, or the removed one) and ``removed`` (the slot no longer exists).
+    Fields follow docs/allocators_matching_evolutionary.md, "Messages": ``solution_id``,
+    ``generation`` (the sender's cumulative generation count), ``fitness``, ``owner``,
+    ``order`` (slot index), ``prefix_size`` (the owner's new prefix length),
+    ``timestamp`` (per-sender message counter: a receiver ignores a slot update older
+    than the one it holds), ``x, y`` (``cell``: the new cell, or the removed one) and
+    ``removed`` (the slot no longer exists).
     """
 
     wire_tag: ClassVar[int] = 7

@@ -1,4 +1,4 @@
-"""One DGA update (Patel et al. 2020, SPEC 5.6): configuration, backends and the search.
+"""One DGA update (Patel et al. 2020): configuration, backends and the search.
 
 :func:`search` seeds a population (greedy, current-path, repaired previous and received
 plans, random balanced fill) and runs the generational loop. The operators come from a
@@ -23,7 +23,9 @@ from .pcg64 import fill_random
 
 @dataclass(frozen=True)
 class DgaConfig:
-    """Validated DGA parameters (SPEC 5.6 defaults).
+    """Validated DGA parameters, defaulting to the published settings.
+
+    The settings: docs/allocators_matching_evolutionary.md, "One update (25 generations)".
 
     Attributes:
         generations: generations per triggered update (25; the iteration-sensitivity
@@ -313,7 +315,8 @@ def search(problem: GaProblem, config: DgaConfig, rng: np.random.Generator, forc
            seed_batches=None) -> Population:
     """One GA update; returns the final population, ranked (best first).
 
-    Seeds (SPEC 5.6): the greedy plan, the current-path plan (greedy with ``forced``,
+    Seeds (docs/allocators_matching_evolutionary.md, "One update (25 generations)"): the
+    greedy plan, the current-path plan (greedy with ``forced``,
     the own current route as candidate indices, first on the own route), and the
     ``raw_seeds`` (previous population, received pool, local best; repaired here).
     The seeds are ranked, repeated plans dropped and the best ``population`` kept;
