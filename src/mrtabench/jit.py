@@ -14,7 +14,6 @@ the dispatcher it returns (no global Numba setting is changed).
 
 from __future__ import annotations
 
-import ast
 import hashlib
 from functools import lru_cache
 from pathlib import Path
@@ -22,7 +21,8 @@ from pathlib import Path
 from numba import njit
 from numba.core.caching import CompileResultCacheImpl, FunctionCache
 
-PACKAGE_ROOT = Path(__file__).resolve().parent
+from .source_graph import PACKAGE_ROOT, imported_modules, module_file
+
 #: The compiled layer, relative to the package: packages (every ``.py`` below) and modules.
 LAYER: tuple[str, ...] = ("sim/compiled", "allocators/dga/kernels", "sim/planner_fast.py", "jit.py")
 
@@ -35,43 +35,13 @@ def _layer_files() -> list[Path]:
     return files
 
 
-def _module_file(module: str) -> Path | None:
-    """The source file of ``mrtabench.<...>`` (a module or a package's ``__init__``), if any."""
-    parts = module.split(".")[1:]
-    base = PACKAGE_ROOT.joinpath(*parts) if parts else PACKAGE_ROOT
-    for candidate in (base.with_suffix(".py"), base / "__init__.py"):
-        if candidate.is_file():
-            return candidate
-    return None
-
-
-def _imported_modules(path: Path) -> set[str]:
-    """The ``mrtabench`` modules a file imports (absolute or relative), one level deep."""
-    relative = path.relative_to(PACKAGE_ROOT).with_suffix("")
-    package = ["mrtabench", *relative.parts[:-1]]  # a package's __init__ is in its own package
-    found = set()
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package[:len(package) - node.level + 1]
-                name = ".".join(base + ([node.module] if node.module else []))
-            else:
-                name = node.module or ""
-            if name.startswith("mrtabench"):
-                found.add(name)
-                found.update(f"{name}.{alias.name}" for alias in node.names)  # a submodule imported by name
-        elif isinstance(node, ast.Import):
-            found.update(alias.name for alias in node.names if alias.name.startswith("mrtabench"))
-    return found
-
-
 @lru_cache(maxsize=1)
 def covered_files() -> tuple[Path, ...]:
     """Every file the layer's cache stamp covers: the layer and the modules it imports."""
     files = set(_layer_files())
     for path in list(files):
-        for module in _imported_modules(path):
-            source = _module_file(module)
+        for module in imported_modules(path):
+            source = module_file(module)
             if source is not None:
                 files.add(source)
     return tuple(sorted(files))
