@@ -44,7 +44,7 @@ PACKAGE_PATH = "src/mrtabench/allocators/dga"
 #: ``--large``: bench_speed.py's large cell (19x19, 16 robots, 100 targets) and its layout seed.
 LARGE = (19, 16, 100, 20261216)
 #: Record fields left out of the comparison (bench_speed.UNTIMED_FREE): wall times and labels.
-UNTIMED = {"alloc_time_s", "alloc_entry_time_s", "params", "version", "implementation", "algorithm_id"}
+UNTIMED = {"alloc_time_s", "alloc_entry_time_s", "engine", "params", "version", "implementation", "algorithm_id"}
 
 
 def load_revision_package(rev: str, workdir: Path):

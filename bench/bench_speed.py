@@ -47,7 +47,7 @@ CORE_PER_SETTING = 12_500
 LARGE = (19, 16, 100, 20261216)
 #: Record columns left out of the behaviour digest: measured wall time and labels that
 #: name the implementation rather than describe the trial.
-UNTIMED_FREE = {"alloc_time_s", "alloc_entry_time_s", "params", "version", "implementation", "algorithm_id"}
+UNTIMED_FREE = {"alloc_time_s", "alloc_entry_time_s", "engine", "params", "version", "implementation", "algorithm_id"}
 
 
 def core_conditions() -> list[str]:

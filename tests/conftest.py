@@ -8,6 +8,17 @@ def _private_cost_cache(tmp_path_factory, monkeypatch):
     """Calibrated campaign costs go to a per-session temporary cache, never the user's."""
     monkeypatch.setenv("MRTABENCH_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "mrtabench-cache"))
 
+
+@pytest.fixture
+def verified_twins(monkeypatch):
+    """Every compiled twin runs, whatever ``twin_digests.json`` says: the equivalence tests
+    compare a twin with its Python reference, and must do so after an edit to the
+    reference, before ``scripts/refresh_twins.py`` records the pair as verified (otherwise
+    they would compare the reference with itself)."""
+    from mrtabench import twins
+    monkeypatch.setattr(twins, "current", lambda name: True)
+
+
 MIN_MOTION_S = 1.5
 
 

@@ -20,7 +20,7 @@ import math
 from pathlib import Path
 from typing import Iterable
 
-from .metrics.record import without_timing
+from .metrics.record import behaviour
 
 GOLDEN_SETTINGS: tuple[tuple[str, str], ...] = (
     ("cbaa", "minmax"), ("acbba", "minmax"), ("dmchba", "minmax"),
@@ -41,7 +41,7 @@ def _clean(value):
 
 
 def _row(row: dict) -> dict:
-    return {k: _clean(v) for k, v in without_timing(row).items()}  # wall-clock columns are not behaviour
+    return {k: _clean(v) for k, v in behaviour(row).items()}  # the wall clock and the engine are not behaviour
 
 
 def golden_cases() -> Iterable[tuple[str, str, str, int]]:

@@ -11,7 +11,7 @@ from mrtabench.comms import bus as bus_module
 from mrtabench.comms.bus import ALLOC
 from mrtabench.comms.encoding import decode, encode, encoded_size
 from mrtabench.scenarios import nominal_scenarios
-from mrtabench.metrics.record import TIMING_COLUMNS
+from mrtabench.metrics.record import NON_BEHAVIOUR_COLUMNS
 from mrtabench.sim.compute import ComputeModel, parse_compute
 from mrtabench.sim.engine import TrialSpec, build_simulation, run_trial
 
@@ -76,7 +76,7 @@ def test_zero_cost_reproduces_the_baseline_exactly(name, zero):
     other = run_trial(spec(name, compute=zero)).record
     assert base["compute_mode"] == "off" and other["compute_mode"] == parse_compute(zero).label
     assert other["compute_delay_s"] == 0.0
-    assert same_except(base, other, "compute_mode", *TIMING_COLUMNS)
+    assert same_except(base, other, "compute_mode", *NON_BEHAVIOUR_COLUMNS)
 
 
 @pytest.mark.parametrize("name", ALGORITHMS)

@@ -24,6 +24,9 @@ from mrtabench.sim.engine import TrialSpec, build_simulation, run_trial, trial_r
 
 from .test_compiled_core import CHANNELS, _compiled_trial, _differences
 
+#: The equivalence test of the five team twins (:mod:`mrtabench.twins`): they run whatever the digests say.
+pytestmark = pytest.mark.usefixtures("verified_twins")
+
 #: Per allocator, the ``(objective, parameters)`` compared: the published defaults and every
 #: named option the loop runs, at several depths over both objectives.
 VARIANTS = {

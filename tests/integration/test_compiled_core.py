@@ -19,14 +19,17 @@ from mrtabench.allocators.dmchba import DMCHBA
 from mrtabench.allocators.policy import ensure_registered
 from mrtabench.allocators.policy.observation import ObservationLayout
 from mrtabench.envs import AllocationSession
+from mrtabench.metrics.record import NON_BEHAVIOUR_COLUMNS
 from mrtabench.scenarios import generate_scenarios, nominal_scenarios
 from mrtabench.sim import core
 from mrtabench.sim.compute import parse_compute
 from mrtabench.sim.config import ShellConfig
 from mrtabench.sim.engine import TrialSpec, build_simulation, run_trial, trial_result
 
+#: The equivalence test of the ``shell`` twin (:mod:`mrtabench.twins`): the compiled loop runs whatever the digests say.
+pytestmark = pytest.mark.usefixtures("verified_twins")
 CHANNELS = ("ideal", "bernoulli:0.5", "gilbert_elliott:0.5", "rayleigh:-45")
-TIMING = {"alloc_time_s", "alloc_entry_time_s"}
+TIMING = set(NON_BEHAVIOUR_COLUMNS)  # the wall clock, and the engine (which differs by construction)
 
 
 def _same(a, b) -> bool:

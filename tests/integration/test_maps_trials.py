@@ -8,7 +8,7 @@ from mrtabench.allocators import resolve_setting
 from mrtabench.cli import main
 from mrtabench.golden import GOLDEN_SETTINGS
 from mrtabench.maps import load_map, write_map
-from mrtabench.metrics.record import TIMING_COLUMNS
+from mrtabench.metrics.record import NON_BEHAVIOUR_COLUMNS
 from mrtabench.replay.api import traced_trial
 from mrtabench.scenarios import (generate_map_scenarios, generate_scenarios, read_scenarios_csv,
                                  write_scenarios_csv)
@@ -45,7 +45,7 @@ def test_empty_map_gives_records_identical_to_no_map(name, objective):
     for channel in ("ideal", "gilbert_elliott:0.3"):
         a = run_trial(TrialSpec(plain, setting, channel))
         b = run_trial(TrialSpec(mapped, setting, channel))
-        strip = lambda r: {k: v for k, v in r.items() if k not in TIMING_COLUMNS}  # noqa: E731
+        strip = lambda r: {k: v for k, v in r.items() if k not in NON_BEHAVIOUR_COLUMNS}  # noqa: E731
         assert strip(a.record) == strip(b.record)
         assert [strip(r) for r in a.robots] == [strip(r) for r in b.robots]
         assert [strip(t) for t in a.targets] == [strip(t) for t in b.targets]

@@ -11,6 +11,8 @@ from mrtabench.scenarios import nominal_scenarios
 from mrtabench.scenarios.dynamic import apply_dynamics
 from mrtabench.sim.engine import TrialSpec, build_simulation, run_trial
 
+#: The equivalence test of the ``dga`` twin (:mod:`mrtabench.twins`): the kernels run whatever the digests say.
+pytestmark = pytest.mark.usefixtures("verified_twins")
 FAST, REF = BACKENDS["fast"], BACKENDS["reference"]
 
 
@@ -310,7 +312,8 @@ def test_a_nominal_trial_is_identical_with_the_reference_backend(hetero):
     b = run_trial(TrialSpec(scenario, ref, "bernoulli:0.3")).record
     assert a["completed"] and b["completed"]
     differing = {k for k in a if a[k] != b[k] and a[k] == a[k]}
-    assert differing == {"params"}
+    assert differing == {"params", "engine"}  # the backend is named in both, and nothing else moves
+    assert (a["engine"], b["engine"]) == ("kernels", "python")
     sims = [build_simulation(TrialSpec(scenario, s, "bernoulli:0.3")) for s in (fast, ref)]
     for sim in sims:
         sim.run()

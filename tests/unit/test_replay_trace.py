@@ -9,6 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mrtabench.allocators import ALLOCATORS, resolve_setting
+from mrtabench.metrics.record import behaviour
 from mrtabench.replay import AGREEING_COLUMNS, EVENT_FIELDS, Trace, Tracer, traced_trial
 from mrtabench.replay.timeline import Timeline
 from mrtabench.scenarios import generate_scenarios, nominal_scenarios
@@ -90,7 +91,8 @@ def test_tracing_does_not_change_the_record():
     plain = run_trial(spec).record
     traced = run_trial(spec, Tracer()).record
     same = lambda a, b: a == b or (isinstance(a, float) and math.isnan(a) and math.isnan(b))
-    assert all(same(plain[k], traced[k]) for k in plain)
+    assert all(same(plain[k], traced[k]) for k in behaviour(plain))
+    assert (plain["engine"], traced["engine"]) == ("compiled", "python")  # a tracer keeps the Python shell
     assert run_trial(spec).trace is None
 
 

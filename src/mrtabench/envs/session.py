@@ -21,6 +21,7 @@ from ..sim import core as compiled_core
 from ..sim.config import ShellConfig
 from ..sim.engine import TrialSpec, build_simulation, trial_result
 from ..sim.shell import DecisionPending
+from ..twins import COMPILED
 from .compiled_observation import CompiledObserver
 
 
@@ -130,4 +131,4 @@ class AllocationSession:
 
     def record(self) -> TrialResult:
         """The episode's trial record (the same columns ``run_trial`` writes)."""
-        return trial_result(self.spec, self.sim)
+        return trial_result(self.spec, self.sim, engine=COMPILED if self.core is not None else None)

@@ -4,9 +4,12 @@
 extra columns after them carry settings and diagnostics. ``alloc_time_s`` (all
 allocator-side work: entry point, message handling, flush, hooks) and
 ``alloc_entry_time_s`` (the entry point alone) are wall-clock measurements taken only
-when the trial spec asks for timing (NaN otherwise): every other column is bit-identical for the same trial spec whatever the
-machine, worker count or execution order (``TIMING_COLUMNS`` lists the exceptions so
-that comparisons of timed runs can leave them out).
+when the trial spec asks for timing (NaN otherwise). ``engine`` says which code ran the
+trial (:data:`mrtabench.twins.ENGINES`: ``compiled``, ``kernels`` or ``python``); the
+engines give identical records, so it is no behaviour either. Every other column is
+bit-identical for the same trial spec whatever the machine, worker count, execution
+order or engine (``NON_BEHAVIOUR_COLUMNS`` lists the exceptions so that comparisons can
+leave them out: :func:`behaviour`).
 """
 
 from __future__ import annotations
@@ -32,17 +35,27 @@ RECORD_COLUMNS: tuple[str, ...] = (
 )
 EXTRA_COLUMNS: tuple[str, ...] = ("params", "channel", "sim_time_s", "path_failures", "error",
                                   "bytes_sent", "bytes_alloc", "bytes_per_step",
-                                  "compute_mode", "compute_delay_s", "implementation", "alloc_entry_time_s")
+                                  "compute_mode", "compute_delay_s", "implementation", "alloc_entry_time_s",
+                                  "engine")
+#: The wall-clock columns.
 TIMING_COLUMNS: tuple[str, ...] = ("alloc_time_s", "alloc_entry_time_s")
+#: Columns that are no behaviour: the wall clock, and which code ran (the same records either way).
+NON_BEHAVIOUR_COLUMNS: tuple[str, ...] = TIMING_COLUMNS + ("engine",)
 
 
-def without_timing(row: dict) -> dict:
-    """``row`` without the wall-clock columns: what two runs of one trial must agree on.
+def behaviour(row: dict) -> dict:
+    """``row`` without the columns that are no behaviour (:data:`NON_BEHAVIOUR_COLUMNS`: the
+    wall clock and the engine): what two runs of one trial must agree on.
 
-    Untimed trials record NaN there and NaN != NaN, so comparisons of repeated trials
-    (and the golden records) use this instead of restating the column names.
+    Untimed trials record NaN there and NaN != NaN, and a trial gives the same record in
+    the compiled loop and in Python, so comparisons of repeated trials (and the golden
+    records) use this instead of restating the column names.
     """
-    return {k: v for k, v in row.items() if k not in TIMING_COLUMNS}
+    return {k: v for k, v in row.items() if k not in NON_BEHAVIOUR_COLUMNS}
+
+
+#: The earlier name of :func:`behaviour` (it dropped the timing columns only, before ``engine``).
+without_timing = behaviour
 
 #: Added (after the extras) only to records of trials with release times, speed factors
 #: or capability tags, so static homogeneous records keep exactly their columns; a table

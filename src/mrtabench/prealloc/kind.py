@@ -32,7 +32,7 @@ def fail_prealloc(trial: TrialSpec, message: str) -> dict[str, list[dict]]:
                   comm_model=channel.model, comm_level=float(channel.level),
                   n_targets=trial.scenario.n_targets, scenario_id=trial.scenario.scenario_id,
                   termination="error", viable=False, stable=False, seed=int(trial.scenario.seed),
-                  params=trial.setting.params_text, error=message[:2000])
+                  params=trial.setting.params_text, error=message[:2000], engine="")
     return {"records": [record]}
 
 

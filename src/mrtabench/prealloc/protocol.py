@@ -24,6 +24,7 @@ from ..allocators.base import RobotView
 from ..comms.channel import ChannelSpec, parse_channel
 from ..geometry import EAST, open_route_length
 from ..scenarios.layout import Scenario
+from ..twins import python_engine
 from .adapters import adapter_for
 from .observer import StabilityObserver
 
@@ -31,7 +32,7 @@ PREALLOC_COLUMNS: tuple[str, ...] = (
     "campaign", "trial_id", "algorithm", "objective", "treatment", "comm_model", "comm_level",
     "n_targets", "scenario_id", "termination", "viable", "stable", "first_viable_round", "stable_round", "rounds",
     "c_term_s", "messages_sent", "messages_delivered", "messages_dropped", "j_max", "j_sum",
-    "seed", "params", "routes", "error", "implementation",
+    "seed", "params", "routes", "error", "implementation", "engine",
 )
 _CHANNEL_STREAM, _ROBOT_STREAMS = 0, 1
 
@@ -95,7 +96,7 @@ def run_prealloc(spec: PreallocSpec, clock=time.perf_counter) -> dict:
     record.update(campaign=spec.campaign, algorithm=setting.name, objective=setting.record_objective,
                   implementation=setting.implementation, treatment=spec.treatment,
                   comm_model=spec.channel.model, n_targets=scenario.n_targets,
-                  scenario_id=scenario.scenario_id, seed=int(scenario.seed), error="",
+                  scenario_id=scenario.scenario_id, seed=int(scenario.seed), error="", engine="",
                   trial_id=spec.trial_id or f"{setting.name}/{setting.record_objective}/{spec.treatment}/"
                                             f"{scenario.n_targets}/{scenario.scenario_id}")
     try:
@@ -121,6 +122,7 @@ def _run(spec: PreallocSpec, record: dict, clock) -> None:
         allocator = setting.build()
         allocator.setup(rid, n, setting.objective, streams[_ROBOT_STREAMS + rid])
         adapters.append(adapter_for(allocator)(allocator, rid, n))
+    record["engine"] = python_engine([adapter.allocator for adapter in adapters])
     observer = StabilityObserver(scenario.targets, spec.confirm, spec.validate)
     starts = scenario.starts
     c_term = 0.0

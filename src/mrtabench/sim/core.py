@@ -71,6 +71,7 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from .. import twins
 from ..allocators.base import EPS, REWARD, RobotView
 from ..allocators.acbba import ACBBA, AcbbaRecord
 from ..allocators.cbaa import CBAA, CbaaDelta
@@ -169,7 +170,8 @@ def supports(sim, spec) -> bool:
     """Whether :func:`run` reproduces ``sim`` exactly (see the module docstring): its
     allocators quiet (:attr:`~mrtabench.allocators.base.Allocator.quiet`), silent, or a team
     the loop runs whole (a consensus team or DMCHBA: :func:`_compiled_team`), and the trial
-    one the loop implements."""
+    one the loop implements; and the loop's Python reference unchanged since it was verified
+    (:func:`mrtabench.twins.current`)."""
     if sim.schedule is not None or sim.announcer is not None or sim.tracer is not None or sim.masks is None:
         return False
     if sim.world is not None and not sim.world.is_empty:
@@ -180,7 +182,7 @@ def supports(sim, spec) -> bool:
         return False
     if sim.bus.observer is not None:
         return False
-    return _hook_mode(sim.allocators) is not None or _compiled_team(sim.allocators) is not None
+    return (_hook_mode(sim.allocators) is not None or _compiled_team(sim.allocators) is not None) and twins.current("shell")
 
 
 #: The longest list (an ACBBA bundle: its depth) an allocator message carries in the loop.
@@ -192,7 +194,8 @@ def _compiled_team(allocators) -> tuple[int, dict] | None:
     :class:`CBAA`, every one an :class:`ACBBA` with the published ``ended_claims=False``,
     every one a :class:`PI` with both of our options off, every one a :class:`HIPC`, the
     last three with a depth up to :data:`MAX_LIST`, or every one a :class:`DMCHBA`; exactly
-    those classes (a subclass may change the rules) and one set of parameters; else ``None``."""
+    those classes (a subclass may change the rules) and one set of parameters, and the class's
+    sources unchanged since its twin was verified (:func:`mrtabench.twins.current`); else ``None``."""
     kinds = {type(a) for a in allocators}
     if len(kinds) != 1:
         return None
@@ -201,16 +204,16 @@ def _compiled_team(allocators) -> tuple[int, dict] | None:
     if len(options) != 1:
         return None
     options = dict(options.pop())
-    if kind is CBAA:
+    if kind is CBAA and twins.current("cbaa"):
         return A_CBAA, options
-    if kind is ACBBA and not options["ended_claims"] and options["depth"] <= MAX_LIST:
+    if kind is ACBBA and not options["ended_claims"] and options["depth"] <= MAX_LIST and twins.current("acbba"):
         return A_ACBBA, options
     if (kind is PI and not options["deferred_rescoring"] and not options["answer_rejected"]
-            and options["depth"] <= MAX_LIST):
+            and options["depth"] <= MAX_LIST and twins.current("pi")):
         return A_PI, options
-    if kind is HIPC and options["depth"] <= MAX_LIST:
+    if kind is HIPC and options["depth"] <= MAX_LIST and twins.current("hipc"):
         return A_HIPC, options
-    if kind is DMCHBA:
+    if kind is DMCHBA and twins.current("dmchba"):
         return A_DMCHBA, options
     return None
 

@@ -12,7 +12,7 @@ import traceback
 
 import numpy as np
 
-from .. import __version__
+from .. import __version__, twins
 from ..comms.bus import ALLOC, INTENT, STATE, Bus
 from ..metrics.record import EXTRA_COLUMNS, RECORD_COLUMNS, TrialResult, dynamic_summary, gini
 from . import core as compiled_core
@@ -78,7 +78,7 @@ def _base_record(spec: TrialSpec) -> dict:
         comm_model=channel.model, comm_level=float(channel.level), severity=float(spec.severity),
         grid_size=scenario.grid_size, n_robots=scenario.n_robots, n_targets=scenario.n_targets,
         seed=int(scenario.seed), params=spec.setting.params_text, channel=channel.text,
-        implementation=spec.setting.implementation,
+        implementation=spec.setting.implementation, engine="",
         error="", compute_mode=spec.compute.label, compute_delay_s=0.0,
         bytes_sent=0, bytes_alloc=0, bytes_per_step=float("nan"),
     )
@@ -110,17 +110,24 @@ def warm_up(spec: TrialSpec) -> bool:
     layout = generate_scenarios(scenario.grid_size, scenario.n_robots, scenario.n_targets, 1,
                                 WARM_UP_SEED).scenarios[0]
     trial = TrialSpec(layout, setting, spec.channel, shell=spec.shell, campaign="warm-up")
-    _run(trial, build_simulation(trial))
+    sim = build_simulation(trial)
+    _run(sim, _engine(trial, sim))
     return True
 
 
-def _run(spec: TrialSpec, sim: Simulation, compiled: bool = True) -> str:
-    """Run a built simulation to its end: in the compiled event loop when it reproduces
-    the trial exactly (:func:`mrtabench.sim.core.supports`: quiet, silent or consensus teams, a static
-    homogeneous mission on the empty grid), else in the Python shell."""
+def _engine(spec: TrialSpec, sim: Simulation, compiled: bool = True) -> str:
+    """Which code will run a built simulation (the record's ``engine``): the compiled event
+    loop when it reproduces the trial exactly (:func:`mrtabench.sim.core.supports`: quiet,
+    silent or consensus teams, a static homogeneous mission on the empty grid, verified
+    twins), else the Python shell, with or without an allocator's compiled kernels."""
     if compiled and compiled_core.supports(sim, spec):
-        return compiled_core.run_quiet(sim)
-    return sim.run()
+        return twins.COMPILED
+    return twins.python_engine(sim.allocators)
+
+
+def _run(sim: Simulation, engine: str) -> str:
+    """Run a built simulation to its end on the chosen ``engine``; return the termination."""
+    return compiled_core.run_quiet(sim) if engine == twins.COMPILED else sim.run()
 
 
 def run_trial(spec: TrialSpec, tracer=None, compiled: bool = True) -> TrialResult:
@@ -131,33 +138,38 @@ def run_trial(spec: TrialSpec, tracer=None, compiled: bool = True) -> TrialResul
     of the compiled loop; the records are the same).
     """
     record = _base_record(spec)
+    engine = ""
     try:
         if spec.timed:
             warm_up(spec)
         sim = build_simulation(spec, tracer)
-        termination = _run(spec, sim, compiled)
+        engine = _engine(spec, sim, compiled)
+        termination = _run(sim, engine)
     except Exception as exc:  # recorded, never a crash of the campaign
         message = f"{type(exc).__name__}: {exc} | {traceback.format_exc(limit=-3).strip()}"
-        return TrialResult(error_record(spec, message), (), (), tracer)
-    return _finish(spec, sim, termination, record, tracer)
+        return TrialResult(error_record(spec, message, engine), (), (), tracer)
+    return _finish(spec, sim, termination, record, tracer, engine)
 
 
-def trial_result(spec: TrialSpec, sim: Simulation, tracer=None) -> TrialResult:
+def trial_result(spec: TrialSpec, sim: Simulation, tracer=None, engine: str | None = None) -> TrialResult:
     """The record of a simulation built from ``spec`` and driven to its end by someone else
-    (the learning environments step it with :meth:`Simulation.advance`)."""
+    (the learning environments step it with :meth:`Simulation.advance`, or through the
+    compiled loop: ``engine="compiled"``; default: the Python shell's engine)."""
     if sim.termination is None:
         raise ValueError("the simulation has not terminated yet")
-    return _finish(spec, sim, sim.termination, _base_record(spec), tracer)
+    engine = twins.python_engine(sim.allocators) if engine is None else engine
+    return _finish(spec, sim, sim.termination, _base_record(spec), tracer, engine)
 
 
-def error_record(spec: TrialSpec, message: str) -> dict:
+def error_record(spec: TrialSpec, message: str, engine: str = "") -> dict:
     """The record of a trial that raised (or whose worker died): ``termination = "error"``.
 
     Counts are 0, measured floats NaN, so error records have the same columns and types
-    as completed ones whichever process builds them.
+    as completed ones whichever process builds them. ``engine`` is the code chosen to run
+    the trial, ``""`` when it failed before one was (or the worker died).
     """
     record = _base_record(spec)
-    record.update(completed=False, termination="error", error=message[:2000])
+    record.update(completed=False, termination="error", error=message[:2000], engine=engine)
     for name in RECORD_COLUMNS + ("path_failures",):
         if record[name] is None:
             record[name] = 0
@@ -171,7 +183,7 @@ def _target_wait(release_s: float, first_s: float | None, tag: str) -> dict:
     return dict(release_s=release_s, wait_s=float("nan") if first_s is None else first_s - release_s, tag=tag)
 
 
-def _finish(spec: TrialSpec, sim: Simulation, termination: str, record: dict, tracer) -> TrialResult:
+def _finish(spec: TrialSpec, sim: Simulation, termination: str, record: dict, tracer, engine: str) -> TrialResult:
     rec, bus = sim.recorder, sim.bus
     steps = rec.steps
     s_sum = sum(steps)
@@ -192,7 +204,7 @@ def _finish(spec: TrialSpec, sim: Simulation, termination: str, record: dict, tr
         sim_time_s=sim.now, path_failures=sum(rec.path_failures),
         bytes_sent=bytes_sent, bytes_alloc=bus.bytes_published[ALLOC],
         bytes_per_step=(bytes_sent / s_sum) if s_sum else float("nan"),
-        compute_delay_s=float(sum(sim.compute_delay_s)),
+        compute_delay_s=float(sum(sim.compute_delay_s)), engine=engine,
     )
     dynamic = sim.schedule is not None
     if dynamic:

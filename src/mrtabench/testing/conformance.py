@@ -21,7 +21,7 @@ from ..allocators.base import AllocatorMessage, RobotView
 from ..comms.channel import parse_channel
 from ..comms.models import LOSS_MODELS, LossModel
 from ..maps import OccupancyGrid
-from ..metrics.record import TIMING_COLUMNS
+from ..metrics.record import behaviour
 from ..scenarios import Scenario, generate_scenarios, trial_seed
 from ..sim.engine import TrialSpec, build_simulation, run_trial
 
@@ -51,10 +51,6 @@ def _example_channel(name: str) -> str:
 
 def _setting(allocator: str | AllocatorSpec) -> AllocatorSpec:
     return allocator if isinstance(allocator, AllocatorSpec) else resolve_setting(allocator, "minmax")
-
-
-def _record_without_timing(record: dict) -> dict:
-    return {k: v for k, v in record.items() if k not in TIMING_COLUMNS}
 
 
 def check_registered_class(setting: AllocatorSpec) -> None:
@@ -87,12 +83,12 @@ def check_deterministic(setting: AllocatorSpec) -> None:
         spec = TrialSpec(scenario, setting, "bernoulli:0.3")
         random.seed(1)
         np.random.seed(1)  # noqa: NPY002 - deliberately disturbing global state
-        first = _record_without_timing(run_trial(spec).record)
+        first = behaviour(run_trial(spec).record)
         random.seed(99)
         np.random.seed(12345)  # noqa: NPY002
         random.random()
         np.random.random(17)  # noqa: NPY002
-        second = _record_without_timing(run_trial(spec).record)
+        second = behaviour(run_trial(spec).record)
         if first != second:
             diff = sorted(k for k in first if first[k] != second[k] and first[k] == first[k])
             raise ConformanceError(

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ... import twins
 from ...geometry import Cell
 from ..spec import register
 from ..base import Allocator, AllocatorMessage, RobotView
@@ -39,7 +40,7 @@ from ...params import Param, ParamError
 from ..prediction import PredictionTracker
 from .ops import KEY_SCALE, MINMAX, MINSUM
 from .plans import CandidateTable, DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas
-from .search import BACKENDS, DgaConfig, DrawBuffer, Population, search
+from .search import BACKENDS, DgaConfig, DrawBuffer, Population, backend_for, search
 
 #: Parameters of the pre-allocation frame exchange (SPEC 8), not of the GA.
 FRAME_PARAMS = ("frame_rebroadcast",)
@@ -119,6 +120,13 @@ class DGA(Allocator):
         except ValueError as exc:
             raise ParamError(f"allocator 'dga': {exc}") from None
         return checked
+
+    @property
+    def engine(self) -> str:
+        """Which code runs this robot's GA (the record's ``engine`` in the Python shell):
+        ``"kernels"`` (:mod:`.fast`) or ``"python"`` (:mod:`.ops`: ``backend="reference"``, or
+        a fast backend whose kernels are not verified against the current :mod:`.ops`)."""
+        return twins.KERNELS if backend_for(self.config).name == "fast" else twins.PYTHON
 
     @property
     def params(self):
@@ -238,7 +246,7 @@ class DGA(Allocator):
     def _evaluate(self, plans, ctx: PlanningContext) -> Population:
         """Repair plans to the snapshot (drop stale cells and non-team owners, add missing)."""
         raw, lens = ctx.encode_plans(plans)
-        return BACKENDS[self.config.backend].repair(ctx.problem, raw, lens)
+        return backend_for(self.config).repair(ctx.problem, raw, lens)
 
     def _encoded_pool(self, ctx: PlanningContext):
         """The received-plan pool encoded for ``ctx`` (cached while the pool is unchanged and
@@ -376,7 +384,7 @@ class DGA(Allocator):
         ctx = self.context(view)
         if not ctx.candidates:
             return False
-        backend = BACKENDS[self.config.backend]
+        backend = backend_for(self.config)
         challenger, better = backend.challenge(ctx.problem, genes, ctx.lookups, self._evaluated_best(ctx))
         if not better:
             return False

@@ -5,7 +5,8 @@ plans, random balanced fill) and runs the generational loop. The operators come 
 *backend*: ``"fast"`` (:mod:`.fast`, Numba on arrays) or ``"reference"``
 (:mod:`.ops`, plain Python). Both exchange populations as :class:`Population`
 arrays and consume the same uniform draws, so a search gives identical results with
-either; the allocator uses the fast one.
+either; the allocator uses the fast one while it is verified against :mod:`.ops`
+(:func:`backend_for`: the ``dga`` twin of :mod:`mrtabench.twins`).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from ... import twins
 from . import fast, ops
 from .ops import GaProblem, child_stride
 from .packed import tables_for
@@ -272,6 +274,15 @@ class FastBackend:
 BACKENDS = {"fast": FastBackend(), "reference": ReferenceBackend()}
 
 
+def backend_for(config: DgaConfig):
+    """The backend a search with ``config`` runs: the asked one, except that ``"fast"``
+    runs the reference while :mod:`.ops` differs from the sources the kernels were verified
+    against (:func:`mrtabench.twins.current`; the results are the same either way)."""
+    if config.backend == "fast" and not twins.current("dga"):
+        return BACKENDS["reference"]
+    return BACKENDS[config.backend]
+
+
 @lru_cache(maxsize=64)
 def empty_seeds(n_slots: int) -> tuple[np.ndarray, np.ndarray]:
     """No raw plans: ``(raw[0, n_slots, 1], raw_lens[0, n_slots])``, one pair per size
@@ -323,7 +334,7 @@ def search(problem: GaProblem, config: DgaConfig, rng: np.random.Generator, forc
     ``seed_batches`` (instead of ``raw_seeds``): up to three raw batches, the received
     pool first, seeded as ``raw_seeds`` stacked in that order would be.
     """
-    backend = BACKENDS[config.backend]
+    backend = backend_for(config)
     if seed_batches is not None:
         pool = backend.prepare_batches(problem, seed_batches, np.asarray(forced, np.int64), config.population)
     else:
