@@ -10,6 +10,17 @@ def _private_cost_cache(tmp_path_factory, monkeypatch):
     # a trial whose team is not compiled yet compiles it at once (no background build, no Python stand-in)
     monkeypatch.setenv("MRTABENCH_BACKGROUND_BUILD", "0")
 
+
+@pytest.fixture
+def verified_twins(monkeypatch):
+    """Every compiled twin runs, whatever ``twin_digests.json`` says: the equivalence tests
+    compare a twin with its Python reference, and must do so after an edit to the
+    reference, before ``scripts/refresh_twins.py`` records the pair as verified (otherwise
+    they would compare the reference with itself)."""
+    from mrtabench import twins
+    monkeypatch.setattr(twins, "current", lambda name: True)
+
+
 MIN_MOTION_S = 1.5
 
 

@@ -22,8 +22,8 @@ def plan_async(ctx: TrialContext) -> TrialSpec:
 
 
 def run_async(trial: TrialSpec) -> dict[str, list[dict]]:
-    from ..sim.engine import run_trial  # imported in the worker only
-    result = run_trial(trial)
+    from ..sim.engine import WHEN_BUILT, run_trial  # imported in the worker only
+    result = run_trial(trial, compiled=WHEN_BUILT)  # a team not built yet: the Python reference meanwhile
     return {"records": [dict(result.record)], "robots": [dict(r) for r in result.robots],
             "targets": [dict(t) for t in result.targets]}
 

@@ -21,7 +21,7 @@ from ..scenarios.dynamic import apply_dynamics
 from ..scenarios.layout import NOMINAL_GRID, NOMINAL_ROBOTS, NOMINAL_SEED
 from ..sim.config import ShellConfig
 from ..sim.compute import parse_compute
-from ..sim.engine import TrialSpec, run_trial
+from ..sim.engine import WHEN_BUILT, TrialSpec, run_trial
 
 
 class DeprecatedAlias(argparse.Action):
@@ -179,7 +179,7 @@ def json_safe(record: dict) -> dict:
 
 
 def cmd_trial(args) -> int:
-    result = run_trial(trial_spec_from_args(args))
+    result = run_trial(trial_spec_from_args(args), compiled=WHEN_BUILT)  # no wait for a first compile
     record = result.record
     if args.json:
         print(json.dumps(json_safe(record), allow_nan=False))

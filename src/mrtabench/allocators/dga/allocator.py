@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ... import twins
 from ...geometry import Cell
 from ..spec import register
 from ..base import Allocator, AllocatorMessage, RobotView
@@ -42,7 +43,7 @@ from ...params import Param, ParamError
 from ..prediction import PredictionTracker
 from .ops import KEY_SCALE, MINMAX, MINSUM
 from .plans import CandidateTable, DgaPrefixDelta, PeerPlanMirror, PlanningContext, TeamPlan, prefix_deltas
-from .search import BACKENDS, DgaConfig, DrawBuffer, Population, search
+from .search import BACKENDS, DgaConfig, DrawBuffer, Population, backend_for, search
 
 #: Parameters of the pre-allocation frame exchange (docs/prealloc.md), not of the GA.
 FRAME_PARAMS = ("frame_rebroadcast",)
@@ -123,6 +124,13 @@ class DGA(Allocator):
         except ValueError as exc:
             raise ParamError(f"allocator 'dga': {exc}") from None
         return checked
+
+    @property
+    def engine(self) -> str:
+        """Which code runs this robot's GA (the record's ``engine`` in the Python shell):
+        ``"kernels"`` (:mod:`.fast`) or ``"python"`` (:mod:`.ops`: ``backend="reference"``, or
+        a fast backend whose kernels are not verified against the current :mod:`.ops`)."""
+        return twins.KERNELS if backend_for(self.config).name == "fast" else twins.PYTHON
 
     @property
     def params(self):
@@ -242,7 +250,7 @@ class DGA(Allocator):
     def _evaluate(self, plans, ctx: PlanningContext) -> Population:
         """Repair plans to the snapshot (drop stale cells and non-team owners, add missing)."""
         raw, lens = ctx.encode_plans(plans)
-        return BACKENDS[self.config.backend].repair(ctx.problem, raw, lens)
+        return backend_for(self.config).repair(ctx.problem, raw, lens)
 
     def _encoded_pool(self, ctx: PlanningContext):
         """The received-plan pool encoded for ``ctx`` (cached while the pool is unchanged and
@@ -380,7 +388,7 @@ class DGA(Allocator):
         ctx = self.context(view)
         if not ctx.candidates:
             return False
-        backend = BACKENDS[self.config.backend]
+        backend = backend_for(self.config)
         challenger, better = backend.challenge(ctx.problem, genes, ctx.lookups, self._evaluated_best(ctx))
         if not better:
             return False

@@ -11,9 +11,10 @@ layer", gives the modules and what each may import:
   :mod:`.view`: what a robot's view is made of; :mod:`.loop`: the events and robot rules;
 * :mod:`.teams`: one module per allocator team, and :mod:`.registry`, the loop's door to them;
 * :mod:`.driver`: :class:`CompiledShell`, which imports a started simulation's state,
-  drives the loop and writes the records back.
+  drives the loop and writes the records back; :mod:`.warm`: building the teams once.
 """
 
 from .driver import CompiledShell, run_quiet, supports
+from .warm import ready
 
-__all__ = ["CompiledShell", "run_quiet", "supports"]
+__all__ = ["CompiledShell", "ready", "run_quiet", "supports"]

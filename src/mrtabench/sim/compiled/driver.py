@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from ... import twins
 from ...allocators.base import RobotView
 from ...comms.bus import ALLOC, INTENT, IntentMessage, STATE, StateMessage
 from ...comms.encoding import encoded_size
@@ -29,6 +30,7 @@ from .layout import (ACTIVE, ANNCELL, ANNINT, ANNSET, AR_CALLS, AT_ALL, AT_ENTRY
                      S_EVENTS, S_LOGN, S_PENDING, S_PUB_AL, S_PUB_IN, S_PUB_ST, S_REMAIN, S_STAG, S_TERM, S_WANT,
                      S_WSEQ, S_WSIZE, TEMP, TERMINATIONS, TSTEP, TURNS)
 from .loop import run, start_robot, start_wakes
+from .warm import mark_warm
 from .registry import PYTHON, team_for, team_marker
 from .teams.spec import no_tables
 
@@ -40,7 +42,8 @@ def supports(sim, spec) -> bool:
     """Whether :func:`run` reproduces ``sim`` exactly (see the module docstring): its
     allocators quiet (:attr:`~mrtabench.allocators.base.Allocator.quiet`), silent, or a team
     the loop runs whole (:func:`.registry.team_for`), and the trial
-    one the loop implements."""
+    one the loop implements, and the Python shell unchanged since the loop was verified
+    (:func:`mrtabench.twins.current`)."""
     if sim.schedule is not None or sim.announcer is not None or sim.tracer is not None or sim.masks is None:
         return False
     if sim.world is not None and not sim.world.is_empty:
@@ -51,12 +54,17 @@ def supports(sim, spec) -> bool:
         return False
     if sim.bus.observer is not None:
         return False
-    return _hook_mode(sim.allocators) is not None or _compiled_team(sim.allocators) is not None
+    if _hook_mode(sim.allocators) is None and _compiled_team(sim.allocators) is None:
+        return False
+    return twins.current("shell")  # the loop runs only while the Python shell is the one it mirrors
 
 
 def _compiled_team(allocators):
-    """``(spec, options)`` of a team the loop runs whole (:func:`.registry.team_for`), else ``None``."""
-    return team_for(allocators)
+    """``(spec, options)`` of a team the loop runs whole (:func:`.registry.team_for`) whose
+    Python class is unchanged since its twin was verified (:func:`mrtabench.twins.current`,
+    which says so on stderr otherwise), else ``None``."""
+    team = team_for(allocators)
+    return team if team is not None and twins.current(team[0].name) else None
 
 
 def _hook_mode(allocators) -> tuple[bool, bool] | None:
@@ -85,6 +93,8 @@ def run_quiet(sim) -> str:
         started = clock()
         goal = allocators[shell.paused].plan(view)
         termination = shell.decide(goal, clock() - started)
+    if shell.team is not None:
+        mark_warm(shell.team.name)  # its loop is in the disk cache now
     return termination
 
 
@@ -201,6 +211,7 @@ class CompiledShell:
                              "(see supports)")
         spec, options = team if team is not None else (None, {})
         kind = A_PYTHON if spec is None else spec.kind
+        self.team = spec  #: the team the loop runs whole (its :class:`~.teams.spec.TeamSpec`), or ``None``
         if spec is not None and not all(spec.fresh(a) for a in sim.allocators):
             raise ValueError("the compiled shell takes the teams it runs whole over before their first call only")
         #: Publications one event can make: a state report, an intent and a compiled allocator's

@@ -21,7 +21,7 @@ from ..layout import (B_LEN, B_LOC, B_SEND, B_STAMP, CAT_ALLOC, CELL, I_DEPTH, I
                       K_MSG, K_ORDER, K_PATH, K_ROB, K_RX, K_TCELL, MAX_LIST)
 from .common import (CL_BID, CL_PRES, CL_STAMP, CL_WIN, COMMON_F, COMMON_I, COMMON_R, R_CLOCK, R_PLEN, ac_set,
                      cheapest_insertion, drop_stale, insert, on_path, path_announceable, publish_path,
-                     signature_changed, stamp, undercuts, unown)
+                     signature_changed, undercuts, unown)
 from .spec import TeamSpec
 from ..view import is_valid, manhattan
 
