@@ -104,3 +104,53 @@ def kernel(function=None, **options):
         dispatcher._cache = _LayerCache(fn)  # replaces the per-file stamp njit installed
         return dispatcher
     return wrap(function) if function is not None else wrap
+
+
+# -- which groups of kernels are built ---------------------------------------------------------------
+def marker_dir() -> Path:
+    """Where the "built" markers live: beside Numba's cache (``NUMBA_CACHE_DIR``, else the
+    package's ``__pycache__``)."""
+    from numba.core import config
+    base = Path(config.CACHE_DIR) if config.CACHE_DIR else PACKAGE_ROOT / "__pycache__"
+    return base / "mrtabench-built"
+
+
+def _marker(name: str) -> Path:
+    return marker_dir() / f"{name}-{layer_digest()[:16]}"
+
+
+def is_built(name: str) -> bool:
+    """Whether the kernels of ``name`` (a compiled team, ``dga``) are in the cache for the
+    current sources: a marker named after them and the layer's digest (an edit to the
+    layer makes the old markers count for nothing)."""
+    return _marker(name).exists()
+
+
+def mark_built(name: str) -> None:
+    """Record that the kernels of ``name`` are compiled for the current sources."""
+    if not is_built(name):
+        try:
+            marker = _marker(name)
+            marker.parent.mkdir(parents=True, exist_ok=True)
+            marker.write_text("built\n")
+        except OSError:  # an unwritable cache: they are compiled again next time anyway
+            pass
+
+
+#: Groups this process has checked (:func:`first_compile_notice`): one look, one line, per process.
+_NOTICED: set[str] = set()
+
+
+def first_compile_notice(name: str, what: str, mark: bool = True) -> None:
+    """Before the first use of ``name``'s kernels in a process: if they are not built, say on
+    stderr that they compile now, once per install, and (``mark``) mark them built; a caller
+    that marks them itself once they are (:mod:`mrtabench.sim.compiled.warm`) passes ``False``."""
+    if name in _NOTICED:
+        return
+    _NOTICED.add(name)
+    if not is_built(name):
+        import sys
+        print(f"mrtabench: compiling {what} (once per install and source change; 'mrtabench compile' "
+              "does it ahead of time)", file=sys.stderr)
+        if mark:
+            mark_built(name)

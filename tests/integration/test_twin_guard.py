@@ -108,7 +108,7 @@ def test_a_subclass_of_a_built_in_runs_its_own_python_code(no_outbid, capsys):
                                          "trial_id": sub["trial_id"], "implementation": sub["implementation"]}
         changed[1] += (sub["s_sum"], sub["m_alloc"]) != (base["s_sum"], base["m_alloc"])
     assert changed[0] >= 3 and changed[1] >= 3
-    assert "mrtabench:" not in capsys.readouterr().err  # a subclass is no stale twin: nothing to report
+    assert "changed since" not in capsys.readouterr().err  # a subclass is no stale twin: nothing to report
 
 
 def test_the_engine_column_says_which_code_ran():

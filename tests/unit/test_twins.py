@@ -47,7 +47,8 @@ def test_the_registry_names_a_reference_compiled_files_and_a_test_that_exist(nam
     if ":" in twin.mirrors:
         assert inspect.isclass(reference) and reference.__module__ == twin.module
     for path in twin.compiled:
-        assert (PACKAGE_ROOT / path).is_file(), f"{name}: compiled file {path} is missing"
+        target = PACKAGE_ROOT / path  # a module, or a package of kernels (DGA's)
+        assert target.is_file() or (target / "__init__.py").is_file(), f"{name}: compiled file {path} is missing"
         assert twins._compiled_layer(path), f"{name}: {path} is not in twins.COMPILED_LAYER"
     assert (REPO / twin.test).is_file(), f"{name}: equivalence test {twin.test} is missing"
     sources = twins.sources(twin)

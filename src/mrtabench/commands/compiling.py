@@ -6,7 +6,8 @@ import sys
 
 
 def cmd_compile(args) -> int:
-    from ..sim.compiled.warm import TEAM_NAMES, is_warm, start_background, warm
+    from ..sim.compiled.warm import TEAM_NAMES, is_warm, start_background
+    from ..sim.prebuild import warm
     names = args.teams or list(TEAM_NAMES)
     unknown = [n for n in names if n not in TEAM_NAMES]
     if unknown:

@@ -17,6 +17,7 @@ from functools import lru_cache
 import numpy as np
 
 from ... import twins
+from ...jit import first_compile_notice
 from . import fast, ops
 from .ops import GaProblem, child_stride
 from .packed import tables_for
@@ -280,8 +281,10 @@ def backend_for(config: DgaConfig):
     """The backend a search with ``config`` runs: the asked one, except that ``"fast"``
     runs the reference while :mod:`.ops` differs from the sources the kernels were verified
     against (:func:`mrtabench.twins.current`; the results are the same either way)."""
-    if config.backend == "fast" and not twins.current("dga"):
-        return BACKENDS["reference"]
+    if config.backend == "fast":
+        if not twins.current("dga"):
+            return BACKENDS["reference"]
+        first_compile_notice("dga", "DGA's GA kernels")
     return BACKENDS[config.backend]
 
 

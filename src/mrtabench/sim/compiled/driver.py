@@ -9,6 +9,7 @@ import math
 import numpy as np
 
 from ... import twins
+from ...jit import first_compile_notice
 from ...allocators.base import RobotView
 from ...comms.bus import ALLOC, INTENT, IntentMessage, STATE, StateMessage
 from ...comms.encoding import encoded_size
@@ -30,9 +31,9 @@ from .layout import (ACTIVE, ANNCELL, ANNINT, ANNSET, AR_CALLS, AT_ALL, AT_ENTRY
                      S_EVENTS, S_LOGN, S_PENDING, S_PUB_AL, S_PUB_IN, S_PUB_ST, S_REMAIN, S_STAG, S_TERM, S_WANT,
                      S_WSEQ, S_WSIZE, TEMP, TERMINATIONS, TSTEP, TURNS)
 from .loop import run, start_robot, start_wakes
-from .warm import mark_warm
 from .registry import PYTHON, team_for, team_marker
 from .teams.spec import no_tables
+from .warm import mark_warm
 
 
 _new_object, _set_attribute = object.__new__, object.__setattr__
@@ -85,6 +86,9 @@ def run_quiet(sim) -> str:
     termination (``Simulation.run``'s protocol). A quiet or silent team's calls are timed
     with the simulation's clock, as the Python shell times them; a team the loop runs whole never
     returns here before the end (the loop times its work itself)."""
+    team = team_for(sim.allocators)
+    name = team[0].name if team is not None else PYTHON
+    first_compile_notice(name, f"the compiled {name} loop", mark=False)
     shell = CompiledShell(sim, start=True)
     clock, allocators = sim.clock, sim.allocators
     termination = shell.advance()
@@ -93,8 +97,7 @@ def run_quiet(sim) -> str:
         started = clock()
         goal = allocators[shell.paused].plan(view)
         termination = shell.decide(goal, clock() - started)
-    if shell.team is not None:
-        mark_warm(shell.team.name)  # its loop is in the disk cache now
+    mark_warm(name)  # its loop is in the disk cache now
     return termination
 
 
