@@ -22,7 +22,10 @@ def plan_async(ctx: TrialContext) -> TrialSpec:
 
 
 def run_async(trial: TrialSpec) -> dict[str, list[dict]]:
-    from ..sim.engine import WHEN_BUILT, run_trial  # imported in the worker only
+    from ..sim.compiled.warm import await_build  # imported in the worker only
+    from ..sim.engine import WHEN_BUILT, run_trial
+    if trial.setting.name == "dga" and dict(trial.setting.params).get("backend", "fast") == "fast":
+        await_build("dga")  # one build for every worker
     result = run_trial(trial, compiled=WHEN_BUILT)  # a team not built yet: the Python reference meanwhile
     return {"records": [dict(result.record)], "robots": [dict(r) for r in result.robots],
             "targets": [dict(t) for t in result.targets]}

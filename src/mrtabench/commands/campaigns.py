@@ -99,11 +99,22 @@ def _calibration(plan, args) -> dict:
     return calibration.calibrate(plan, trials=args.calibrate_trials, refresh=args.recalibrate, progress=report)
 
 
+def _note_unbuilt_timing(config) -> None:
+    """One line when a campaign times trials while compiled teams are not built yet: those
+    trials run on the Python reference meanwhile, so their timing measures the Python classes."""
+    from ..sim.compiled.warm import TEAM_NAMES, is_warm
+    if config.kind == "async" and config.timing and not all(is_warm(n) for n in TEAM_NAMES):
+        print("mrtabench: not every compiled team is built yet: timed trials of those run on the Python "
+              "reference and time the Python classes (record engine=python); 'mrtabench compile' first "
+              "gives compiled timings", file=sys.stderr)
+
+
 def cmd_run(args) -> int:
     from ..campaigns.runner import run_campaign
     check_output_dir(args.out)
     config = _config(args)
     costs = load_costs(args.costs) if args.costs else None
+    _note_unbuilt_timing(config)
     summary = run_campaign(config, args.out, workers=args.workers, backend=args.backend, scheduler=args.scheduler,
                            limit=args.limit, only=_only(args.only), progress=not args.no_progress, costs=costs,
                            log=print)

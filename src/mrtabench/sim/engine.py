@@ -118,8 +118,8 @@ def warm_up(spec: TrialSpec) -> bool:
 
 
 #: ``run_trial(compiled=WHEN_BUILT)``: the compiled loop only for a team already built; else the
-#: Python reference (same record) while one background process builds it
-#: (:func:`mrtabench.sim.compiled.warm.ready`). Timed trials wait for the compiler instead.
+#: Python reference (same record; a timed trial then times the Python class) while one
+#: background process builds it (:func:`mrtabench.sim.compiled.warm.ready`).
 WHEN_BUILT = "when-built"
 
 
@@ -130,7 +130,7 @@ def _engine(spec: TrialSpec, sim: Simulation, compiled: bool | str = True) -> st
     twins) and, with ``compiled=WHEN_BUILT``, the team is built; else the Python shell,
     with or without an allocator's compiled kernels."""
     if compiled and compiled_core.supports(sim, spec):
-        if compiled != WHEN_BUILT or spec.timed or compiled_core.ready(sim.allocators):
+        if compiled != WHEN_BUILT or compiled_core.ready(sim.allocators):
             return twins.COMPILED
     return twins.python_engine(sim.allocators)
 

@@ -8,6 +8,7 @@ It sits above the engine, which the compiled layer may not import.
 
 from __future__ import annotations
 
+import os
 import sys
 
 from .compiled.warm import TEAM_NAMES, is_warm, lock_path, mark_warm
@@ -45,8 +46,10 @@ def warm(names, announce=print) -> list[str]:
 
 def main(argv=None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
-    release = "--release-lock" in args
+    release = "--release-lock" in args  # the background build (warm.start_background)
     names = [a for a in args if a != "--release-lock"] or list(TEAM_NAMES)
+    if release:
+        os.nice(10)  # the trials running meanwhile go first
     try:
         warm(names, announce=lambda line: print(line, flush=True))
     finally:

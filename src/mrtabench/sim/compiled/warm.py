@@ -21,9 +21,10 @@ from pathlib import Path
 
 from ...jit import is_built, layer_digest, mark_built, marker_dir
 
-#: The teams that can be compiled ahead: the five the loop runs whole, the loop of quiet or
-#: silent Python teams (``python``) and DGA's GA kernels (``dga``).
-TEAM_NAMES: tuple[str, ...] = ("cbaa", "acbba", "pi", "hipc", "dmchba", "dga")
+#: What can be built ahead, in the order a build takes them: DGA's GA kernels first (a DGA
+#: trial has no Python stand-in fast enough: the reference GA takes seconds a trial), then the
+#: five teams the loop runs whole.
+TEAM_NAMES: tuple[str, ...] = ("dga", "cbaa", "acbba", "pi", "hipc", "dmchba")
 
 
 def is_warm(name: str) -> bool:
@@ -96,3 +97,14 @@ def ready(allocators) -> bool:
     return False
 
 
+def await_build(name: str, timeout_s: float = 600.0) -> None:
+    """Before a process first needs ``name``'s kernels (DGA's: they have no quick stand-in):
+    if they are not built, have the one background build make them and wait for it, rather
+    than compile them here too (two campaign workers compiling the same kernels at once
+    took twice the time). Returns at once when they are built, or when no build runs."""
+    if is_built(name) or os.environ.get("MRTABENCH_BACKGROUND_BUILD", "1") == "0":
+        return
+    start_background([name])
+    deadline = time.monotonic() + timeout_s
+    while building() and not is_built(name) and time.monotonic() < deadline:
+        time.sleep(0.25)
