@@ -93,7 +93,7 @@ _WARMED: set[tuple] = set()
 WARM_UP_SEED = 7
 
 
-def warm_up(spec: TrialSpec) -> bool:
+def warm_up(spec: TrialSpec, compiled: bool | str = True) -> bool:
     """Run one untimed trial of ``spec``'s setting on a fresh layout of the same size, once
     per setting and process; return whether it ran.
 
@@ -113,7 +113,7 @@ def warm_up(spec: TrialSpec) -> bool:
                                 WARM_UP_SEED).scenarios[0]
     trial = TrialSpec(layout, setting, spec.channel, shell=spec.shell, campaign="warm-up")
     sim = build_simulation(trial)
-    _run(sim, _engine(trial, sim))
+    _run(sim, _engine(trial, sim, compiled))
     return True
 
 
@@ -152,7 +152,7 @@ def run_trial(spec: TrialSpec, tracer=None, compiled: bool | str = True) -> Tria
     engine = ""
     try:
         if spec.timed:
-            warm_up(spec)
+            warm_up(spec, compiled)
         sim = build_simulation(spec, tracer)
         engine = _engine(spec, sim, compiled)
         termination = _run(sim, engine)

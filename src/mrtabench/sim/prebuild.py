@@ -48,9 +48,11 @@ def main(argv=None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     release = "--release-lock" in args  # the background build (warm.start_background)
     names = [a for a in args if a != "--release-lock"] or list(TEAM_NAMES)
-    if release:
-        os.nice(10)  # the trials running meanwhile go first
     try:
+        if release and "dga" in names:  # campaign workers wait for these: build them at full speed
+            warm(["dga"], announce=lambda line: print(line, flush=True))
+        if release:
+            os.nice(10)  # the trials running meanwhile on the Python stand-in go first
         warm(names, announce=lambda line: print(line, flush=True))
     finally:
         if release:
