@@ -1,4 +1,9 @@
-"""TODO docstring."""
+"""Publishing through the loss models: :meth:`mrtabench.comms.bus.Bus.publish` over the
+loop's arrays (the loss model per receiver in id order, then the delays of the kept copies).
+
+Delivery is the loop's (:func:`.loop._deliver_due`): the bus never calls back into the loop
+or into a team.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,7 @@
-"""TODO docstring."""
+"""The allocator clock: the loop times allocator work around the calls the Python shell
+times (``alloc_time_s``, ``alloc_entry_time_s``), with the monotonic clock
+``time.perf_counter`` reads, so a compiled trial's allocator time measures the compiled code.
+"""
 
 from __future__ import annotations
 
@@ -11,7 +14,6 @@ from ...jit import kernel
 from .layout import AT_ALL, AT_ENTRY, I_TIMED, K_ATIME, K_CLK, K_ICFG
 
 
-# -- the allocator clock --------------------------------------------------------------------------
 CLOCK_MONOTONIC = 1  # Linux's id; time.perf_counter reads this clock too
 
 

@@ -1,4 +1,15 @@
-"""TODO docstring."""
+""":class:`CompiledShell`: a started :class:`~mrtabench.sim.shell.Simulation` taken over by
+the compiled loop, and its records written back.
+
+The simulation's state comes in through its public snapshots (the wake queue, the copies in
+flight, the loss model's links, the random buffers, the stagnation counters) and the
+allocators' :meth:`is_fresh`; at every return the recorder, the bus counters and the clock
+get the compiled trial's values, so ``trial_result(spec, sim)`` writes its record. A quiet
+or silent team's hook calls (``on_target_removed``, ``on_collision_event``, ``recover``) are
+logged by the loop and replayed in order, with the view Python would have built, before the
+next decision is handed out. Once a simulation is driven here it must not be stepped by
+:meth:`Simulation.advance` again: the Python objects' generators are not moved on.
+"""
 
 from __future__ import annotations
 

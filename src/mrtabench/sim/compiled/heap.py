@@ -1,16 +1,20 @@
-"""TODO docstring."""
+"""The compiled loop's two heaps (robot wakes, copies in flight) and its random draws.
+
+Heaps pop by unique ``(time, sequence)`` keys, so any correct heap pops the order the Python
+shell's ``heapq`` pops. Every stream the loop draws from (the shell's, the bus delays', the
+loss model's, each robot's quarantine stream) is a buffer of the values the Python objects
+would hand out next, in order; :mod:`.driver` tops the buffers up between events.
+
+Kernels here and in the loop are compiled with Numba's ``_nrt=False``: they allocate
+nothing, and with reference counting every call paid increfs and decrefs for the arrays of
+the table tuple (10.8 -> 7.3 ms per nominal episode without them).
+"""
 
 from __future__ import annotations
 
 from ...jit import kernel
 
 
-# -- compiled helpers -----------------------------------------------------------------------------
-# The helpers take the whole table tuple and are compiled with Numba's ``_nrt=False``: they
-# allocate nothing, and with reference counting on every call paid increfs and decrefs for
-# the ~30 arrays in the tuple (10.8 -> 7.3 ms per nominal episode without them). The entry
-# points (run, start_robot, start_wakes) too: Python's call of run() then costs ~4.8
-# instead of ~9.3 us (measured on this tuple).
 @kernel(_nrt=False, inline="always")
 def _heap_less(times, ints, a, b):
     return times[a] < times[b] or (times[a] == times[b] and ints[a, 0] < ints[b, 0])

@@ -1,4 +1,14 @@
-"""TODO docstring."""
+"""The robot shell's event loop in compiled code: :class:`mrtabench.sim.shell.Simulation`
+over arrays, statement for statement, for the trials :func:`.driver.supports` accepts.
+
+Robots turn, announce, move, publish their state reports and intents through the bus and the
+loss model, sense, plan paths (:mod:`mrtabench.sim.planner_fast`) and keep their safety
+rules; the loop returns to Python only when a Python allocator must decide, a random buffer
+needs topping up or the trial ends (:func:`run`'s codes). A team the loop runs whole is
+reached only through :mod:`.registry`. Floating-point expressions are written in the Python
+shell's operation order. The Python shell stays the reference
+(``tests/integration/test_compiled_core.py``).
+"""
 
 from __future__ import annotations
 

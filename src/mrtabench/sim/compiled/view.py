@@ -1,4 +1,7 @@
-"""TODO docstring."""
+"""What a robot's view is made of in the loop: its valid targets and the empty grid's
+distances (:class:`mrtabench.allocators.base.RobotView` builds the same from the same state).
+Teams read a robot's view only through these.
+"""
 
 from __future__ import annotations
 
