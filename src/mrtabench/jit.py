@@ -39,7 +39,7 @@ def _compiles(path: Path) -> bool:
     """Whether a layer file holds compiled code (kernels, overloads, intrinsics), whose
     machine code the cache keeps; the layer's plain Python (the driver) is not cached."""
     text = path.read_text()
-    return any(mark in text for mark in ("@kernel", "@overload", "@intrinsic", "kernel(")) or path.name == "jit.py"
+    return any(mark in text for mark in ("@kernel", "@overload", "@intrinsic", "kernel("))
 
 
 @lru_cache(maxsize=1)
@@ -119,11 +119,18 @@ def _marker(name: str) -> Path:
     return marker_dir() / f"{name}-{layer_digest()[:16]}"
 
 
+#: Groups seen built in this process (a marker is never removed for the sources in use), so a
+#: campaign worker looks for a team's marker once, not at every trial.
+_BUILT: set[str] = set()
+
+
 def is_built(name: str) -> bool:
     """Whether the kernels of ``name`` (a compiled team, ``dga``) are in the cache for the
     current sources: a marker named after them and the layer's digest (an edit to the
     layer makes the old markers count for nothing)."""
-    return _marker(name).exists()
+    if name not in _BUILT and _marker(name).exists():
+        _BUILT.add(name)
+    return name in _BUILT
 
 
 def mark_built(name: str) -> None:

@@ -102,8 +102,9 @@ def _calibration(plan, args) -> dict:
 def _note_unbuilt_timing(config) -> None:
     """One line when a campaign times trials while compiled teams are not built yet: those
     trials run on the Python reference meanwhile, so their timing measures the Python classes."""
-    from ..sim.compiled.warm import TEAM_NAMES, is_warm
-    if config.kind == "async" and config.timing and not all(is_warm(n) for n in TEAM_NAMES):
+    from ..jit import is_built
+    from ..sim.compiled.warm import TEAM_NAMES
+    if config.kind == "async" and config.timing and not all(is_built(n) for n in TEAM_NAMES):
         print("mrtabench: not every compiled team is built yet: timed trials of those run on the Python "
               "reference and time the Python classes (record engine=python); 'mrtabench compile' first "
               "gives compiled timings", file=sys.stderr)

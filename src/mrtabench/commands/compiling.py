@@ -6,13 +6,14 @@ import sys
 
 
 def cmd_compile(args) -> int:
-    from ..sim.compiled.warm import TEAM_NAMES, is_warm, start_background
+    from ..jit import is_built
+    from ..sim.compiled.warm import TEAM_NAMES, start_background
     from ..sim.prebuild import warm
     names = args.teams or list(TEAM_NAMES)
     unknown = [n for n in names if n not in TEAM_NAMES]
     if unknown:
         raise ValueError(f"no compiled team named {', '.join(unknown)}: known teams are {', '.join(TEAM_NAMES)}")
-    cold = [n for n in names if not is_warm(n)]
+    cold = [n for n in names if not is_built(n)]
     if not cold:
         print("mrtabench: every compiled team asked for is built already")
         return 0

@@ -11,22 +11,21 @@ from __future__ import annotations
 import os
 import sys
 
-from .compiled.warm import TEAM_NAMES, is_warm, lock_path, mark_warm
+from ..jit import is_built, mark_built
+from .compiled.warm import TEAM_NAMES, lock_path
 
 
 def _compile_one(name: str) -> None:
-    """Run one small trial of ``name`` on the compiled path (which compiles and caches it: the
-    channel, the depth and the timing are values of the tables, not types, so one trial
-    compiles every trial of the team; DGA's two objectives call different kernels)."""
+    """Run the engine's untimed warm-up trial of ``name`` on the compiled path (which compiles
+    and caches it: the channel, the depth and the timing are values of the tables, not types,
+    so one trial compiles every trial of the team; DGA's two objectives call different
+    kernels). A failure raises."""
     from ..allocators import resolve_setting
-    from ..scenarios import generate_scenarios
-    from .engine import TrialSpec, run_trial
-    layout = generate_scenarios(19, 4, 10, 1, 7).scenarios[0]
+    from ..scenarios import nominal_scenarios
+    from .engine import TrialSpec, warm_up
+    scenario = nominal_scenarios(1).by_id(0)  # only its size is used: warm_up lays out its own
     for objective in ("minsum", "minmax") if name == "dga" else ("minsum",):
-        record = run_trial(TrialSpec(layout, resolve_setting(name, objective), "bernoulli:0.25",
-                                     campaign="warm-up")).record
-        if record["termination"] == "error":
-            raise RuntimeError(f"compiling {name} failed: {record['error']}")
+        warm_up(TrialSpec(scenario, resolve_setting(name, objective), "bernoulli:0.25"))
 
 
 def warm(names, announce=print) -> list[str]:
@@ -34,12 +33,12 @@ def warm(names, announce=print) -> list[str]:
     return the names compiled."""
     done = []
     for name in names:
-        if name not in TEAM_NAMES or is_warm(name):
+        if name not in TEAM_NAMES or is_built(name):
             continue
         if announce is not None:
             announce(f"mrtabench: building {name} (up to a minute)")
         _compile_one(name)
-        mark_warm(name)
+        mark_built(name)
         done.append(name)
     return done
 

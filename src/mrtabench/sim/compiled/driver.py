@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from ... import twins
-from ...jit import first_compile_notice
+from ...jit import first_compile_notice, mark_built
 from ...allocators.base import RobotView
 from ...comms.bus import ALLOC, INTENT, IntentMessage, STATE, StateMessage
 from ...comms.encoding import encoded_size
@@ -44,7 +44,6 @@ from .layout import (ACTIVE, ANNCELL, ANNINT, ANNSET, AR_CALLS, AT_ALL, AT_ENTRY
 from .loop import run, start_robot, start_wakes
 from .registry import PYTHON, team_for, team_marker
 from .teams.spec import no_tables
-from .warm import mark_warm
 
 
 _new_object, _set_attribute = object.__new__, object.__setattr__
@@ -108,7 +107,7 @@ def run_quiet(sim) -> str:
         started = clock()
         goal = allocators[shell.paused].plan(view)
         termination = shell.decide(goal, clock() - started)
-    mark_warm(name)  # its loop is in the disk cache now
+    mark_built(name)  # its loop is in the disk cache now
     return termination
 
 

@@ -102,23 +102,16 @@ def _call(tb, r, now):
     spec = _spec(tb)
     if spec is None:
         return lambda tb, r, now: -1
-    plan, flush = spec.plan, spec.flush
+    plan = spec.plan
 
     def call(tb, r, now):
         started = clock_ns(tb)
         goal = plan(tb, r, now)
         book(tb, r, started, True)
         tb[K_AL_R][r, AR_CALLS] += 1
-        flush(tb, r, now)
+        team_flush(tb, r, now)  # nothing for a team that sends nothing
         return goal
-
-    def call_silent(tb, r, now):
-        started = clock_ns(tb)
-        goal = plan(tb, r, now)
-        book(tb, r, started, True)
-        tb[K_AL_R][r, AR_CALLS] += 1
-        return goal
-    return call if flush is not None else call_silent
+    return call
 
 
 @overload(team_flush)

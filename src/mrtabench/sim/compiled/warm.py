@@ -8,7 +8,7 @@ Python reference (its record says ``engine = "python"``) while one background pr
 compiles it (``python -m mrtabench.sim.compiled.warm TEAM...``), and later trials run
 compiled. ``mrtabench compile`` and ``scripts/setup.sh`` compile every team ahead of time.
 
-A team is *warm* when its marker exists (:func:`mrtabench.jit.is_built`).
+A team is built when its marker exists (:func:`mrtabench.jit.is_built`).
 """
 
 from __future__ import annotations
@@ -19,17 +19,12 @@ import sys
 import time
 from pathlib import Path
 
-from ...jit import is_built, layer_digest, mark_built, marker_dir
+from ...jit import is_built, layer_digest, marker_dir
 
 #: What can be built ahead, in the order a build takes them: DGA's GA kernels first (a DGA
 #: trial has no Python stand-in fast enough: the reference GA takes seconds a trial), then the
 #: five teams the loop runs whole.
 TEAM_NAMES: tuple[str, ...] = ("dga", "cbaa", "acbba", "pi", "hipc", "dmchba")
-
-
-def is_warm(name: str) -> bool:
-    """Whether team ``name``'s compiled code is in the cache for the current sources."""
-    return is_built(name)
 
 
 def lock_path() -> Path:
@@ -46,10 +41,10 @@ def building() -> bool:
 
 
 def start_background(names) -> bool:
-    """Start one detached process compiling the teams ``names`` that are not warm, unless one
+    """Start one detached process compiling the teams ``names`` that are not built, unless one
     runs already; return whether one was started. Its output goes to ``build.log`` beside
     the markers."""
-    names = [n for n in names if n in TEAM_NAMES and not is_warm(n)]
+    names = [n for n in names if n in TEAM_NAMES and not is_built(n)]
     if not names or building():
         return False
     directory = marker_dir()
@@ -68,9 +63,10 @@ def start_background(names) -> bool:
     return True
 
 
-def mark_warm(name: str) -> None:
-    """Record that team ``name`` is compiled for the current sources (after a compiled run)."""
-    mark_built(name)
+def background_builds() -> bool:
+    """Whether a cold team may wait for the background build (``MRTABENCH_BACKGROUND_BUILD=0``:
+    no, it compiles at once, as the tests do)."""
+    return os.environ.get("MRTABENCH_BACKGROUND_BUILD", "1") != "0"
 
 
 #: Teams whose stand-in notice this process printed (one line per team and process).
@@ -78,14 +74,13 @@ _ANNOUNCED: set[str] = set()
 
 
 def ready(allocators) -> bool:
-    """Whether a trial of ``allocators`` should take the compiled path now: its team is warm,
-    it is not one of :data:`TEAM_NAMES` (a quiet or silent Python team compiles at once), or
-    background builds are off (``MRTABENCH_BACKGROUND_BUILD=0``: compile at once, as the
-    tests do). Otherwise start the background build and say once, on stderr, that the
+    """Whether a trial of ``allocators`` should take the compiled path now: its team is built,
+    it is no team the loop runs whole (a quiet or silent Python team compiles at once), or
+    background builds are off (:func:`background_builds`). Otherwise start the background build and say once, on stderr, that the
     Python reference runs meanwhile."""
     from .registry import team_for
     team = team_for(allocators)
-    if team is None or is_warm(team[0].name) or os.environ.get("MRTABENCH_BACKGROUND_BUILD", "1") == "0":
+    if team is None or is_built(team[0].name) or not background_builds():
         return True
     name = team[0].name
     start_background([name])
@@ -102,7 +97,7 @@ def await_build(name: str, timeout_s: float = 600.0) -> None:
     if they are not built, have the one background build make them and wait for it, rather
     than compile them here too (two campaign workers compiling the same kernels at once
     took twice the time). Returns at once when they are built, or when no build runs."""
-    if is_built(name) or os.environ.get("MRTABENCH_BACKGROUND_BUILD", "1") == "0":
+    if is_built(name) or not background_builds():
         return
     start_background([name])
     deadline = time.monotonic() + timeout_s
